@@ -1,0 +1,45 @@
+cmake_minimum_required(VERSION 3.16)
+project(rigcal VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+find_package(Ceres 2.1 REQUIRED)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
+find_package(glog REQUIRED)
+find_package(gflags REQUIRED)
+find_package(Threads REQUIRED)
+
+# Warnings are for our own code; third-party headers come in as SYSTEM includes.
+set(RIGCAL_WARNINGS -Wall -Wextra -Wno-unused-parameter)
+
+add_library(rigcal_core
+  residuals/camera.cc
+  residuals/rigid.cc
+  io/atomic_file.cc
+  io/calibration_file.cc
+  io/corners_file.cc
+  io/dataset.cc
+  io/parallel.cc
+)
+target_include_directories(rigcal_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(rigcal_core SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
+target_link_libraries(rigcal_core PUBLIC Ceres::ceres Eigen3::Eigen ${OpenCV_LIBS} glog::glog Threads::Threads)
+target_compile_options(rigcal_core PRIVATE ${RIGCAL_WARNINGS})
+
+add_executable(rigcal
+  tools/main.cc
+  tools/command.cc
+  tools/cmd_info.cc
+  tools/cmd_show.cc
+)
+target_link_libraries(rigcal PRIVATE rigcal_core gflags)
+target_compile_options(rigcal PRIVATE ${RIGCAL_WARNINGS})
+
+enable_testing()
+add_subdirectory(tests)

@@ -1,0 +1,54 @@
+// A rig calibration: the cameras present, their intrinsics, the two extrinsics and the depth model,
+// as CONTRACT.md's calibration file holds them. Cameras absent from the rig are absent here.
+#pragma once
+
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+
+#include "residuals/camera.h"
+
+namespace rigcal {
+
+struct DepthCalibration {
+  double shift_u_px = 0.0;  // depth pixel (u, v) sees IR pixel (u + shift_u, v + shift_v)
+  double shift_v_px = 0.0;
+  double W[3] = {0.0, 0.0, 0.0};  // f(Z) = W0 + W1 Z + W2 Z^2, Z in mm, f in mm
+  cv::Mat1f distortion_map;       // D(u, v), depth image size (rows = height); empty = no correction
+  double unit_mm = 1.0;           // a raw depth value times unit_mm is Z in mm
+
+  // D at a pixel (0 where the map is empty or the pixel is outside).
+  double D(int u, int v) const {
+    if (distortion_map.empty() || u < 0 || v < 0 || u >= distortion_map.cols || v >= distortion_map.rows)
+      return 0.0;
+    return distortion_map(v, u);
+  }
+};
+
+// One standard deviation per parameter of a block, with a flag for blocks the data left undetermined.
+struct Uncertainty {
+  std::vector<std::string> names;
+  std::vector<double> stddev;
+  bool determined = true;
+  std::string note;  // why a block is undetermined, or how it was computed
+};
+
+struct RigCalibration {
+  std::map<std::string, Camera> cameras;  // "left", "right", "ir"
+  std::optional<Eigen::Matrix4d> T_left_right;
+  std::optional<Eigen::Matrix4d> T_left_ir;
+  std::optional<DepthCalibration> depth;
+  std::map<std::string, Uncertainty> uncertainty;  // by block name (optional key "uncertainty")
+  std::map<std::string, std::string> provenance;   // free-form key/value (optional key "provenance")
+
+  bool Has(const std::string& camera) const { return cameras.count(camera) > 0; }
+  // Empty when consistent (T_left_right iff left and right, T_left_ir iff left and ir, depth needs
+  // ir, every camera valid), else the first problem found.
+  std::string Validate() const;
+};
+
+}  // namespace rigcal

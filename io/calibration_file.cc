@@ -1,0 +1,297 @@
+#include "io/calibration_file.h"
+
+#include <cmath>
+
+#include "io/atomic_file.h"
+#include "io/error.h"
+#include "residuals/depth_model.h"
+#include "residuals/rigid.h"
+
+namespace rigcal {
+
+namespace {
+
+const char* const kCameraNames[] = {"left", "right", "ir"};
+
+void WriteCamera(cv::FileStorage& fs, const std::string& name, const Camera& cam) {
+  cv::Mat K = (cv::Mat_<double>(3, 3) << cam.fx(), 0, cam.cx(), 0, cam.fy(), cam.cy(), 0, 0, 1);
+  const std::vector<double> dist = cam.Distortion();
+  cv::Mat D(1, static_cast<int>(dist.size()), CV_64F);
+  for (size_t i = 0; i < dist.size(); ++i) D.at<double>(0, static_cast<int>(i)) = dist[i];
+  fs << name << "{";
+  fs << "model" << CameraModelName(cam.model);
+  fs << "image_width" << cam.width << "image_height" << cam.height;
+  fs << "camera_matrix" << K << "distortion_coefficients" << D;
+  fs << "}";
+}
+
+Camera ReadCamera(const cv::FileNode& node, const std::string& file, const std::string& name) {
+  if (!node.isMap()) throw Error(file, "'" + name + "' is not a map");
+  Camera cam;
+  const std::string model = node["model"].empty() ? "" : static_cast<std::string>(node["model"]);
+  if (!ParseCameraModel(model, &cam.model))
+    throw Error(file, "'" + name + ".model' is '" + model + "', expected fisheye or pinhole");
+  if (node["image_width"].empty() || node["image_height"].empty())
+    throw Error(file, "'" + name + "' lacks image_width or image_height");
+  cam.width = static_cast<int>(node["image_width"]);
+  cam.height = static_cast<int>(node["image_height"]);
+  cv::Mat K = ReadMatNode(node["camera_matrix"], file, name + ".camera_matrix");
+  if (K.rows != 3 || K.cols != 3) throw Error(file, "'" + name + ".camera_matrix' is not 3x3");
+  cv::Mat D = ReadMatNode(node["distortion_coefficients"], file, name + ".distortion_coefficients");
+  const int nd = NumDistortion(cam.model);
+  if (static_cast<int>(D.total()) != nd)
+    throw Error(file, "'" + name + ".distortion_coefficients' has " + std::to_string(D.total()) +
+                          " values, the " + model + " model has " + std::to_string(nd));
+  std::vector<double> dist(D.begin<double>(), D.end<double>());
+  cam = Camera::Make(cam.model, cam.width, cam.height, K.at<double>(0, 0), K.at<double>(1, 1),
+                     K.at<double>(0, 2), K.at<double>(1, 2), dist);
+  if (std::abs(K.at<double>(0, 1)) > 1e-12)
+    throw Error(file, "'" + name + ".camera_matrix' has a skew term; rigcal's models have none");
+  const std::string problem = cam.Validate();
+  if (!problem.empty()) throw Error(file, "'" + name + "': " + problem);
+  return cam;
+}
+
+}  // namespace
+
+cv::Mat ToCvMat(const Eigen::Matrix4d& T) {
+  cv::Mat M(4, 4, CV_64F);
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) M.at<double>(r, c) = T(r, c);
+  return M;
+}
+
+cv::Mat ReadMatNode(const cv::FileNode& node, const std::string& file, const std::string& key) {
+  if (node.empty()) throw Error(file, "missing key '" + key + "'");
+  cv::Mat m;
+  try {
+    node >> m;
+  } catch (const cv::Exception& e) {
+    throw Error(file, "'" + key + "' is not a matrix");
+  }
+  if (m.empty()) throw Error(file, "'" + key + "' is not a matrix or is empty");
+  cv::Mat d;
+  m.convertTo(d, CV_64F);
+  if (!cv::checkRange(d)) throw Error(file, "'" + key + "' has non-finite values");
+  return d;
+}
+
+Eigen::Matrix4d ReadTransformNode(const cv::FileNode& node, const std::string& file, const std::string& key) {
+  cv::Mat M = ReadMatNode(node, file, key);
+  if (M.rows != 4 || M.cols != 4) throw Error(file, "'" + key + "' is not 4x4");
+  Eigen::Matrix4d T;
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) T(r, c) = M.at<double>(r, c);
+  const std::string problem = CheckRigid(T, 1e-6);
+  if (!problem.empty()) throw Error(file, "'" + key + "': " + problem);
+  return T;
+}
+
+std::string RigCalibration::Validate() const {
+  for (const auto& [name, cam] : cameras) {
+    if (name != "left" && name != "right" && name != "ir") return "unknown camera '" + name + "'";
+    const std::string p = cam.Validate();
+    if (!p.empty()) return name + ": " + p;
+  }
+  if (!Has("left")) return "a rig needs a left camera (the reference frame)";
+  if (Has("right") != T_left_right.has_value()) return "T_left_right must be given exactly when there is a right camera";
+  if (Has("ir") != T_left_ir.has_value()) return "T_left_ir must be given exactly when there is an ir camera";
+  if (depth && !Has("ir")) return "depth needs an ir camera";
+  if (depth && !(depth->unit_mm > 0)) return "depth.unit_mm must be positive";
+  return "";
+}
+
+void WriteCalibrationKeys(cv::FileStorage& fs, const RigCalibration& calib) {
+  for (const char* name : kCameraNames) {
+    auto it = calib.cameras.find(name);
+    if (it != calib.cameras.end()) WriteCamera(fs, name, it->second);
+  }
+  if (calib.T_left_right) fs << "T_left_right" << ToCvMat(*calib.T_left_right);
+  if (calib.T_left_ir) fs << "T_left_ir" << ToCvMat(*calib.T_left_ir);
+  if (calib.depth) {
+    const DepthCalibration& d = *calib.depth;
+    fs << "depth" << "{";
+    fs << "shift_u" << d.shift_u_px << "shift_v" << d.shift_v_px;
+    fs << "W" << (cv::Mat_<double>(1, 3) << d.W[0], d.W[1], d.W[2]);
+    if (!d.distortion_map.empty()) fs << "distortion_map" << cv::Mat(d.distortion_map);
+    fs << "unit_mm" << d.unit_mm;
+    fs << "}";
+  }
+  if (!calib.uncertainty.empty()) {
+    fs << "uncertainty" << "{";
+    for (const auto& [block, u] : calib.uncertainty) {
+      fs << block << "{";
+      fs << "names" << "[";
+      for (const auto& n : u.names) fs << n;
+      fs << "]";
+      fs << "stddev" << cv::Mat(u.stddev, true).reshape(1, 1);
+      fs << "determined" << (u.determined ? 1 : 0);
+      fs << "note" << u.note;
+      fs << "}";
+    }
+    fs << "}";
+  }
+  if (!calib.provenance.empty()) {
+    fs << "provenance" << "{";
+    for (const auto& [k, v] : calib.provenance) fs << k << v;
+    fs << "}";
+  }
+}
+
+void WriteCalibration(const std::string& path, const RigCalibration& calib,
+                      const std::function<void(cv::FileStorage&)>& extra) {
+  const std::string problem = calib.Validate();
+  if (!problem.empty()) throw Error(path, "refusing to write an inconsistent calibration: " + problem);
+  std::string text;
+  try {
+    cv::FileStorage fs(".yaml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML);
+    WriteCalibrationKeys(fs, calib);
+    if (extra) extra(fs);
+    text = fs.releaseAndGetString();
+  } catch (const cv::Exception& e) {
+    throw Error(path, std::string("cannot format calibration: ") + e.what());
+  }
+  WriteFileAtomically(path, text);
+}
+
+RigCalibration ReadCalibration(const std::string& path) {
+  cv::FileStorage fs;
+  try {
+    if (!fs.open(path, cv::FileStorage::READ)) throw Error(path, "cannot open calibration file");
+  } catch (const cv::Exception& e) {
+    throw Error(path, "not a readable OpenCV FileStorage file");
+  }
+  RigCalibration calib;
+  for (const char* name : kCameraNames) {
+    if (!fs[name].empty()) calib.cameras[name] = ReadCamera(fs[name], path, name);
+  }
+  if (!fs["T_left_right"].empty()) calib.T_left_right = ReadTransformNode(fs["T_left_right"], path, "T_left_right");
+  if (!fs["T_left_ir"].empty()) calib.T_left_ir = ReadTransformNode(fs["T_left_ir"], path, "T_left_ir");
+  const cv::FileNode dn = fs["depth"];
+  if (!dn.empty()) {
+    if (!dn.isMap()) throw Error(path, "'depth' is not a map");
+    DepthCalibration d;
+    for (const char* key : {"shift_u", "shift_v", "unit_mm"}) {
+      if (dn[key].empty() || (!dn[key].isReal() && !dn[key].isInt()))
+        throw Error(path, std::string("'depth.") + key + "' is missing or not a number");
+    }
+    d.shift_u_px = static_cast<double>(dn["shift_u"]);
+    d.shift_v_px = static_cast<double>(dn["shift_v"]);
+    d.unit_mm = static_cast<double>(dn["unit_mm"]);
+    cv::Mat W = ReadMatNode(dn["W"], path, "depth.W");
+    if (W.total() != 3) throw Error(path, "'depth.W' must have 3 values");
+    for (int i = 0; i < 3; ++i) d.W[i] = W.at<double>(i);
+    if (!dn["distortion_map"].empty()) {
+      cv::Mat D = ReadMatNode(dn["distortion_map"], path, "depth.distortion_map");
+      D.convertTo(d.distortion_map, CV_32F);
+    }
+    if (!std::isfinite(d.shift_u_px) || !std::isfinite(d.shift_v_px))
+      throw Error(path, "'depth' shift is not finite");
+    calib.depth = d;
+  }
+  const cv::FileNode un = fs["uncertainty"];
+  if (un.isMap()) {
+    for (const auto& block : un) {
+      Uncertainty u;
+      for (const auto& n : block["names"]) u.names.push_back(static_cast<std::string>(n));
+      cv::Mat s;
+      block["stddev"] >> s;
+      if (!s.empty()) {
+        s.convertTo(s, CV_64F);
+        u.stddev.assign(s.begin<double>(), s.end<double>());
+      }
+      u.determined = static_cast<int>(block["determined"]) != 0;
+      u.note = static_cast<std::string>(block["note"]);
+      calib.uncertainty[block.name()] = u;
+    }
+  }
+  const cv::FileNode pn = fs["provenance"];
+  if (pn.isMap()) {
+    for (const auto& kv : pn) calib.provenance[kv.name()] = kv.isString() ? static_cast<std::string>(kv) : "";
+  }
+  const std::string problem = calib.Validate();
+  if (!problem.empty()) throw Error(path, problem);
+  return calib;
+}
+
+}  // namespace rigcal
+
+#include <iomanip>
+#include <sstream>
+
+namespace rigcal {
+
+namespace {
+
+std::string StddevOf(const RigCalibration& calib, const std::string& block, const std::string& name) {
+  auto it = calib.uncertainty.find(block);
+  if (it == calib.uncertainty.end()) return "";
+  const Uncertainty& u = it->second;
+  for (size_t i = 0; i < u.names.size() && i < u.stddev.size(); ++i) {
+    if (u.names[i] == name) {
+      std::ostringstream s;
+      s << std::setprecision(3) << " +- " << u.stddev[i];
+      return s.str();
+    }
+  }
+  return "";
+}
+
+void DescribeTransform(std::ostringstream& out, const std::string& name, const Eigen::Matrix4d& T) {
+  const Eigen::Vector3d t = T.topRightCorner<3, 1>();
+  const Eigen::Vector3d rpy = RollPitchYawDeg(T.topLeftCorner<3, 3>());
+  out << name << " (maps " << name.substr(name.rfind('_') + 1) << " points into left):\n"
+      << "  translation [mm]: " << t.x() << " " << t.y() << " " << t.z() << "  (|t| = " << t.norm() << ")\n"
+      << "  rotation [deg]: angle " << RotationAngleDeg(T.topLeftCorner<3, 3>()) << ", roll " << rpy.x()
+      << " pitch " << rpy.y() << " yaw " << rpy.z() << "\n";
+}
+
+}  // namespace
+
+std::string DescribeCalibration(const RigCalibration& calib) {
+  std::ostringstream out;
+  out << std::fixed << std::setprecision(4);
+  for (const char* name : {"left", "right", "ir"}) {
+    auto it = calib.cameras.find(name);
+    if (it == calib.cameras.end()) continue;
+    const Camera& c = it->second;
+    out << name << ": " << CameraModelName(c.model) << " " << c.width << "x" << c.height << "\n"
+        << "  fx " << c.fx() << StddevOf(calib, name, "fx") << " px, fy " << c.fy() << StddevOf(calib, name, "fy")
+        << " px\n  cx " << c.cx() << StddevOf(calib, name, "cx") << " px, cy " << c.cy()
+        << StddevOf(calib, name, "cy") << " px\n  distortion";
+    const std::vector<double> d = c.Distortion();
+    const char* const fisheye_names[] = {"k1", "k2", "k3", "k4"};
+    const char* const pinhole_names[] = {"k1", "k2", "p1", "p2", "k3"};
+    for (size_t i = 0; i < d.size(); ++i)
+      out << " " << (c.model == CameraModelType::kFisheye ? fisheye_names[i] : pinhole_names[i]) << "="
+          << std::setprecision(6) << d[i] << std::setprecision(4);
+    out << "\n";
+  }
+  if (calib.T_left_right) DescribeTransform(out, "T_left_right", *calib.T_left_right);
+  if (calib.T_left_ir) DescribeTransform(out, "T_left_ir", *calib.T_left_ir);
+  if (calib.depth) {
+    const DepthCalibration& d = *calib.depth;
+    out << "depth: unit " << d.unit_mm << " mm\n"
+        << "  shift [px]: u " << d.shift_u_px << StddevOf(calib, "depth", "shift_u") << ", v " << d.shift_v_px
+        << StddevOf(calib, "depth", "shift_v") << "\n"
+        << std::setprecision(6) << "  f(Z) = " << d.W[0] << " + " << d.W[1] << " Z + " << d.W[2] << " Z^2 (mm)\n";
+    if (!d.distortion_map.empty()) {
+      double lo, hi;
+      cv::minMaxLoc(d.distortion_map, &lo, &hi);
+      const cv::Scalar mean = cv::mean(d.distortion_map);
+      out << "  D: " << d.distortion_map.cols << "x" << d.distortion_map.rows << ", min " << lo << ", max " << hi
+          << ", mean " << mean[0] << "\n";
+      const double f1 = DepthMagnitude(d.W, 1000.0), f3 = DepthMagnitude(d.W, 3000.0);
+      out << "  |f(Z) D| max: " << std::max(std::abs(lo), std::abs(hi)) * std::abs(f1) << " mm at 1 m, "
+          << std::max(std::abs(lo), std::abs(hi)) * std::abs(f3) << " mm at 3 m\n";
+    } else {
+      out << "  D: none (no spatial correction)\n";
+    }
+  }
+  for (const auto& [block, u] : calib.uncertainty)
+    if (!u.determined) out << "warning: " << block << " is not determined by the data: " << u.note << "\n";
+  for (const auto& [k, v] : calib.provenance) out << "provenance." << k << ": " << v << "\n";
+  return out.str();
+}
+
+}  // namespace rigcal

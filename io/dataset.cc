@@ -1,0 +1,310 @@
+#include "io/dataset.h"
+
+#include <algorithm>
+#include <filesystem>
+#include <mutex>
+#include <set>
+#include <sstream>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "io/error.h"
+#include "io/parallel.h"
+
+namespace fs = std::filesystem;
+
+namespace rigcal {
+
+namespace {
+
+void CheckKeys(const cv::FileNode& node, const std::set<std::string>& allowed, const std::string& file,
+               const std::string& where) {
+  for (const std::string& key : node.keys()) {
+    if (!allowed.count(key)) {
+      std::string list;
+      for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
+      throw Error(file, "unknown key '" + where + key + "' (known here: " + list + ")");
+    }
+  }
+}
+
+double ReadNumber(const cv::FileNode& node, const std::string& file, const std::string& key) {
+  if (node.empty()) throw Error(file, "missing key '" + key + "'");
+  if (!node.isInt() && !node.isReal()) throw Error(file, "'" + key + "' is not a number");
+  return static_cast<double>(node);
+}
+
+std::string TypeName(const cv::Mat& m) {
+  const std::string bits = m.depth() == CV_8U ? "8-bit" : m.depth() == CV_16U ? "16-bit" : "other-depth";
+  const std::string ch = m.channels() == 1 ? "grey" : "colour";
+  return bits + " " + ch;
+}
+
+}  // namespace
+
+DatasetSpec ReadDatasetSpec(const std::string& path) {
+  if (!fs::exists(path)) throw Error(path, "missing (a dataset folder needs dataset.yaml)");
+  cv::FileStorage store;
+  try {
+    if (!store.open(path, cv::FileStorage::READ)) throw Error(path, "cannot open");
+  } catch (const cv::Exception& e) {
+    throw Error(path, "not a readable OpenCV FileStorage YAML file");
+  }
+  const cv::FileNode root = store.root();
+  if (!root.isMap()) throw Error(path, "top level is not a map");
+  CheckKeys(root, {"board", "cameras", "depth"}, path, "");
+  DatasetSpec spec;
+
+  const cv::FileNode b = root["board"];
+  if (b.empty() || !b.isMap()) throw Error(path, "missing map 'board'");
+  CheckKeys(b, {"type", "cols", "rows", "square_mm", "margin_mm"}, path, "board.");
+  spec.board.type = b["type"].empty() ? "chessboard" : static_cast<std::string>(b["type"]);
+  spec.board.cols = static_cast<int>(ReadNumber(b["cols"], path, "board.cols"));
+  spec.board.rows = static_cast<int>(ReadNumber(b["rows"], path, "board.rows"));
+  spec.board.square_mm = ReadNumber(b["square_mm"], path, "board.square_mm");
+  if (!b["margin_mm"].empty()) spec.board.margin_mm = ReadNumber(b["margin_mm"], path, "board.margin_mm");
+  const std::string board_problem = spec.board.Validate();
+  if (!board_problem.empty()) throw Error(path, board_problem);
+
+  const cv::FileNode c = root["cameras"];
+  if (c.empty() || !c.isMap()) throw Error(path, "missing map 'cameras'");
+  CheckKeys(c, {"left", "right", "ir"}, path, "cameras.");
+  for (const std::string& name : c.keys()) {
+    const cv::FileNode n = c[name];
+    const std::string where = "cameras." + name;
+    if (!n.isMap()) throw Error(path, "'" + where + "' is not a map");
+    CheckKeys(n, {"model", "width", "height"}, path, where + ".");
+    CameraSpec cam;
+    const std::string model = n["model"].isString() ? static_cast<std::string>(n["model"]) : "";
+    if (!ParseCameraModel(model, &cam.model))
+      throw Error(path, "'" + where + ".model' is '" + model + "': unknown camera model (fisheye or pinhole)");
+    if (!n["width"].empty()) cam.width = static_cast<int>(ReadNumber(n["width"], path, where + ".width"));
+    if (!n["height"].empty()) cam.height = static_cast<int>(ReadNumber(n["height"], path, where + ".height"));
+    if (cam.width < 0 || cam.height < 0) throw Error(path, "'" + where + "' has a negative size");
+    spec.cameras[name] = cam;
+  }
+  if (!spec.cameras.count("left")) throw Error(path, "the rig needs a 'left' camera (the reference frame)");
+
+  const cv::FileNode d = root["depth"];
+  if (!d.empty()) {
+    if (!d.isMap()) throw Error(path, "'depth' is not a map");
+    CheckKeys(d, {"unit_mm"}, path, "depth.");
+    if (!spec.cameras.count("ir")) throw Error(path, "'depth' needs an 'ir' camera in 'cameras'");
+    spec.has_depth = true;
+    if (!d["unit_mm"].empty()) spec.depth_unit_mm = ReadNumber(d["unit_mm"], path, "depth.unit_mm");
+    if (!(spec.depth_unit_mm > 0)) throw Error(path, "'depth.unit_mm' must be positive");
+  }
+  return spec;
+}
+
+cv::Mat ReadGreyImage(const std::string& path) {
+  cv::Mat img;
+  try {
+    img = cv::imread(path, cv::IMREAD_UNCHANGED);
+  } catch (const cv::Exception&) {
+    img.release();
+  }
+  if (img.empty()) throw Error(path, "cannot read image (missing, empty or not an image format OpenCV reads)");
+  if (img.channels() == 3) cv::cvtColor(img, img, cv::COLOR_BGR2GRAY);
+  if (img.channels() == 4) cv::cvtColor(img, img, cv::COLOR_BGRA2GRAY);
+  if (img.depth() == CV_16U) img.convertTo(img, CV_8U, 1.0 / 257.0);
+  if (img.type() != CV_8UC1) throw Error(path, "unsupported image type " + TypeName(img));
+  return img;
+}
+
+cv::Mat1w ReadDepthMap(const std::string& path) {
+  cv::Mat img;
+  try {
+    img = cv::imread(path, cv::IMREAD_UNCHANGED);
+  } catch (const cv::Exception&) {
+    img.release();
+  }
+  if (img.empty()) throw Error(path, "cannot read depth map (missing, empty or not an image)");
+  if (img.type() != CV_16UC1)
+    throw Error(path, "depth map is " + TypeName(img) + ", must be 16-bit single channel");
+  return cv::Mat1w(img);
+}
+
+cv::Size Dataset::ImageSize(const std::string& camera) const {
+  auto it = spec.cameras.find(camera);
+  if (it != spec.cameras.end() && it->second.width > 0) return cv::Size(it->second.width, it->second.height);
+  const SensorFrames* s = Sensor(camera);
+  if (s && s->width > 0) return cv::Size(s->width, s->height);
+  return cv::Size(0, 0);
+}
+
+Dataset LoadDataset(const std::string& root, const LoadOptions& options) {
+  if (!fs::is_directory(root)) throw Error(root, "not a dataset folder (no such directory)");
+  Dataset ds;
+  ds.root = root;
+  ds.spec = ReadDatasetSpec((fs::path(root) / "dataset.yaml").string());
+
+  std::vector<std::string> sensor_names;
+  for (const auto& [name, cam] : ds.spec.cameras) sensor_names.push_back(name);
+  if (ds.spec.has_depth) {
+    sensor_names.push_back("depth");
+    sensor_names.push_back("wall");
+  }
+  for (const char* folder : {"left", "right", "ir", "depth", "wall"}) {
+    if (fs::is_directory(fs::path(root) / folder) &&
+        std::find(sensor_names.begin(), sensor_names.end(), folder) == sensor_names.end())
+      ds.problems.push_back((fs::path(root) / folder).string() +
+                            ": folder ignored, the sensor is not part of the rig in dataset.yaml");
+  }
+
+  // Collect candidate files per sensor, then check them (in parallel: decoding is the slow part).
+  struct Item {
+    std::string sensor, stem, path;
+    bool ok = false;
+    int width = 0, height = 0;
+    std::string type, problem;
+  };
+  std::vector<Item> items;
+  for (const std::string& sensor : sensor_names) {
+    const fs::path dir = fs::path(root) / sensor;
+    if (!fs::is_directory(dir)) continue;
+    std::vector<fs::path> files;
+    for (const auto& e : fs::directory_iterator(dir)) {
+      if (e.is_regular_file() && e.path().filename().string()[0] != '.') files.push_back(e.path());
+    }
+    std::sort(files.begin(), files.end());
+    std::set<std::string> stems;
+    for (const auto& f : files) {
+      Item it;
+      it.sensor = sensor;
+      it.stem = f.stem().string();
+      it.path = f.string();
+      if (!stems.insert(it.stem).second) {
+        ds.problems.push_back(it.path + ": a second file for stem '" + it.stem + "'; skipped");
+        continue;
+      }
+      items.push_back(it);
+    }
+  }
+  const bool read = options.read_images;
+  ParallelFor(static_cast<int>(items.size()), [&](int i) {
+    Item& it = items[i];
+    const bool is_depth = it.sensor == "depth" || it.sensor == "wall";
+    if (!read) {
+      it.ok = true;
+      return;
+    }
+    cv::Mat img;
+    try {
+      img = cv::imread(it.path, cv::IMREAD_UNCHANGED);
+    } catch (const cv::Exception&) {
+      img.release();
+    }
+    if (img.empty()) {
+      it.problem = "cannot read image (empty, damaged or not an image format OpenCV reads)";
+      return;
+    }
+    it.width = img.cols;
+    it.height = img.rows;
+    it.type = TypeName(img);
+    if (is_depth && img.type() != CV_16UC1) {
+      it.problem = "depth map is " + it.type + ", must be 16-bit single channel";
+      return;
+    }
+    if (!is_depth && img.depth() != CV_8U && img.depth() != CV_16U) {
+      it.problem = "image is " + it.type + ", must be 8 or 16 bit";
+      return;
+    }
+    if (is_depth && cv::countNonZero(img) == 0) {
+      it.problem = "depth map has no measurement (all zero)";
+      return;
+    }
+    it.ok = true;
+  }, options.threads);
+
+  for (const std::string& sensor : sensor_names) {
+    SensorFrames frames;
+    // The expected size: dataset.yaml's, else the most common size among the sensor's images. For
+    // depth and wall maps the most common size.
+    std::map<std::pair<int, int>, int> size_count;
+    for (const Item& it : items)
+      if (it.sensor == sensor && it.ok && read) size_count[{it.width, it.height}]++;
+    std::pair<int, int> expected{0, 0};
+    int best = 0;
+    for (const auto& [sz, n] : size_count)
+      if (n > best) best = n, expected = sz;
+    auto cam = ds.spec.cameras.find(sensor);
+    if (cam != ds.spec.cameras.end() && cam->second.width > 0) expected = {cam->second.width, cam->second.height};
+    for (Item& it : items) {
+      if (it.sensor != sensor) continue;
+      if (it.ok && read && std::make_pair(it.width, it.height) != expected) {
+        it.ok = false;
+        it.problem = "image is " + std::to_string(it.width) + "x" + std::to_string(it.height) + " but " +
+                     sensor + " images are " + std::to_string(expected.first) + "x" +
+                     std::to_string(expected.second);
+      }
+      if (!it.ok) {
+        ds.problems.push_back(it.path + ": " + it.problem + "; frame skipped");
+        continue;
+      }
+      frames.files[it.stem] = it.path;
+      frames.type = it.type;
+    }
+    frames.width = expected.first;
+    frames.height = expected.second;
+    if (!frames.files.empty()) ds.sensors[sensor] = frames;
+  }
+
+  const std::string corners_path = (fs::path(root) / "corners.yaml").string();
+  if (fs::exists(corners_path)) {
+    ds.has_corners_file = true;
+    std::vector<std::string> cams;
+    for (const auto& [name, c] : ds.spec.cameras) cams.push_back(name);
+    ds.corners = ReadCorners(corners_path, ds.spec.board, cams, &ds.problems);
+  }
+  for (const auto& [name, cam] : ds.spec.cameras) {
+    if (ds.ImageSize(name).width <= 0)
+      throw Error((fs::path(root) / "dataset.yaml").string(),
+                  "camera '" + name + "' has no images, so dataset.yaml must give its width and height");
+  }
+
+  std::set<std::string> stems;
+  for (const auto& [name, cam] : ds.spec.cameras)
+    if (const SensorFrames* s = ds.Sensor(name))
+      for (const auto& [stem, path] : s->files) stems.insert(stem);
+  if (const SensorFrames* s = ds.Sensor("depth"))
+    for (const auto& [stem, path] : s->files) stems.insert(stem);
+  for (const auto& o : ds.corners) stems.insert(o.stem);
+  ds.board_stems.assign(stems.begin(), stems.end());
+  return ds;
+}
+
+std::string Dataset::Summary() const {
+  std::ostringstream out;
+  out << "dataset " << root << "\n";
+  out << "  board: " << spec.board.type << " " << spec.board.cols << "x" << spec.board.rows
+      << " inner corners, " << spec.board.square_mm << " mm squares\n";
+  out << "  board stems: " << board_stems.size() << "\n";
+  std::map<std::string, int> corner_count;
+  for (const auto& o : corners) corner_count[o.camera]++;
+  for (const auto& [name, cam] : spec.cameras) {
+    const cv::Size sz = ImageSize(name);
+    const SensorFrames* s = Sensor(name);
+    out << "  " << name << ": " << CameraModelName(cam.model) << ", " << sz.width << "x" << sz.height << ", "
+        << (s ? s->files.size() : 0) << " images";
+    if (s) out << " (" << s->type << ")";
+    if (has_corners_file) out << ", " << corner_count[name] << " corner observations";
+    out << "\n";
+  }
+  if (spec.has_depth) {
+    const SensorFrames* d = Sensor("depth");
+    const SensorFrames* w = Sensor("wall");
+    out << "  depth: unit " << spec.depth_unit_mm << " mm, " << (d ? d->files.size() : 0) << " board maps";
+    if (d) out << " (" << d->width << "x" << d->height << ")";
+    out << ", " << (w ? w->files.size() : 0) << " wall maps\n";
+  }
+  out << "  corners.yaml: " << (has_corners_file ? "yes" : "no") << "\n";
+  if (!problems.empty()) {
+    out << "  problems (" << problems.size() << "):\n";
+    for (const auto& p : problems) out << "    " << p << "\n";
+  }
+  return out.str();
+}
+
+}  // namespace rigcal

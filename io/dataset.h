@@ -1,0 +1,76 @@
+// Loads a dataset folder (CONTRACT.md): dataset.yaml, the image folders matched by stem, corners.yaml.
+// Dataset-level problems (missing or malformed dataset.yaml, unknown keys or models, depth without
+// ir, a camera with neither images nor a size) throw rigcal::Error naming the file. Frame-level
+// problems (unreadable or empty image, wrong size, depth map that is not 16-bit single channel)
+// skip that frame of that sensor and are listed in Dataset::problems with the file named.
+#pragma once
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "io/corners_file.h"
+#include "residuals/board.h"
+#include "residuals/camera_models.h"
+
+namespace rigcal {
+
+struct CameraSpec {
+  CameraModelType model = CameraModelType::kPinhole;
+  int width = 0;  // from dataset.yaml, else from the images
+  int height = 0;
+};
+
+struct DatasetSpec {
+  BoardSpec board;
+  std::map<std::string, CameraSpec> cameras;  // "left", "right", "ir"
+  bool has_depth = false;
+  double depth_unit_mm = 1.0;
+};
+
+// Reads and checks dataset.yaml alone.
+DatasetSpec ReadDatasetSpec(const std::string& path);
+
+// The frames of one sensor folder: stem -> file, with the common image size.
+struct SensorFrames {
+  std::map<std::string, std::string> files;
+  int width = 0;
+  int height = 0;
+  std::string type;  // e.g. "8-bit grey", "16-bit grey", "8-bit colour"
+};
+
+struct Dataset {
+  std::string root;
+  DatasetSpec spec;
+  // Keys: camera names, "depth" and "wall"; only sensors of the rig (wall needs depth).
+  std::map<std::string, SensorFrames> sensors;
+  bool has_corners_file = false;
+  std::vector<CornerObservation> corners;
+  std::vector<std::string> board_stems;  // every stem of a board sensor or of corners.yaml, sorted
+  std::vector<std::string> problems;     // skipped frames and observations, each naming its file
+
+  const SensorFrames* Sensor(const std::string& name) const {
+    auto it = sensors.find(name);
+    return it == sensors.end() ? nullptr : &it->second;
+  }
+  // Image size of a camera (from dataset.yaml or its images); 0x0 when unknown.
+  cv::Size ImageSize(const std::string& camera) const;
+  // A human-readable summary (what `rigcal info` prints).
+  std::string Summary() const;
+};
+
+struct LoadOptions {
+  bool read_images = true;  // decode every image to check it (false: trust file names)
+  int threads = 0;          // 0 = all cores
+};
+
+Dataset LoadDataset(const std::string& root, const LoadOptions& options = {});
+
+// Reads an image as 8-bit grey (colour is converted, 16-bit scaled); throws rigcal::Error naming the file.
+cv::Mat ReadGreyImage(const std::string& path);
+// Reads a depth map: must be 16-bit single channel; throws rigcal::Error naming the file.
+cv::Mat1w ReadDepthMap(const std::string& path);
+
+}  // namespace rigcal

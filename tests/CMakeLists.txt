@@ -1,0 +1,24 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# One gtest binary per library folder, mirroring the source tree.
+function(rigcal_test name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE rigcal_core GTest::gtest GTest::gtest_main)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
+  target_compile_options(${name} PRIVATE ${RIGCAL_WARNINGS})
+  target_compile_definitions(${name} PRIVATE
+    RIGCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    RIGCAL_BINARY="$<TARGET_FILE:rigcal>")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endfunction()
+
+rigcal_test(residuals_test
+  residuals/camera_models_test.cc
+  residuals/rigid_test.cc
+  residuals/depth_model_test.cc)
+rigcal_test(io_test
+  test_util.cc
+  io/calibration_file_test.cc
+  io/dataset_test.cc)
+add_dependencies(io_test rigcal)

@@ -1,0 +1,210 @@
+// The dataset loader: what it finds, and a test for every kind of bad input it must name.
+#include "io/dataset.h"
+
+#include <filesystem>
+
+#include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
+
+#include "io/corners_file.h"
+#include "io/error.h"
+#include "tests/test_util.h"
+
+namespace rigcal {
+namespace {
+
+const char* const kRigYaml =
+    "%YAML:1.0\n---\n"
+    "board: { type: chessboard, cols: 9, rows: 6, square_mm: 40. }\n"
+    "cameras:\n   left:  { model: fisheye }\n   right: { model: fisheye }\n   ir:    { model: pinhole }\n"
+    "depth: { unit_mm: 1. }\n";
+
+void WriteImage(const std::string& path, int w, int h, int type) {
+  std::filesystem::create_directories(std::filesystem::path(path).parent_path());
+  cv::Mat m(h, w, type, cv::Scalar::all(100));
+  ASSERT_TRUE(cv::imwrite(path, m));
+}
+
+// A small valid dataset: 3 stems, stem 002 lacks its right image; one wall map.
+void MakeDataset(const test::TempDir& dir) {
+  test::WriteText(dir / "dataset.yaml", kRigYaml);
+  for (const char* stem : {"000", "001", "002"}) {
+    WriteImage(dir / ("left/" + std::string(stem) + ".png"), 128, 80, CV_8UC1);
+    if (std::string(stem) != "002") WriteImage(dir / ("right/" + std::string(stem) + ".png"), 128, 80, CV_8UC3);
+    WriteImage(dir / ("ir/" + std::string(stem) + ".png"), 64, 48, CV_16UC1);
+    WriteImage(dir / ("depth/" + std::string(stem) + ".png"), 64, 48, CV_16UC1);
+  }
+  WriteImage(dir / "wall/w000.png", 64, 48, CV_16UC1);
+}
+
+std::string LoadError(const std::string& root) {
+  try {
+    LoadDataset(root);
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+bool HasProblem(const Dataset& ds, const std::string& a, const std::string& b) {
+  for (const auto& p : ds.problems)
+    if (p.find(a) != std::string::npos && p.find(b) != std::string::npos) return true;
+  return false;
+}
+
+TEST(Dataset, FindsSensorsAndMatchesStems) {
+  test::TempDir dir;
+  MakeDataset(dir);
+  const Dataset ds = LoadDataset(dir.path());
+  EXPECT_TRUE(ds.problems.empty()) << ds.Summary();
+  EXPECT_EQ(ds.board_stems, (std::vector<std::string>{"000", "001", "002"}));
+  EXPECT_EQ(ds.Sensor("left")->files.size(), 3u);
+  EXPECT_EQ(ds.Sensor("right")->files.size(), 2u);
+  EXPECT_EQ(ds.Sensor("right")->files.count("002"), 0u);
+  EXPECT_EQ(ds.Sensor("wall")->files.size(), 1u);
+  EXPECT_EQ(ds.ImageSize("left"), cv::Size(128, 80));
+  EXPECT_EQ(ds.ImageSize("ir"), cv::Size(64, 48));
+  EXPECT_EQ(ds.spec.cameras.at("ir").model, CameraModelType::kPinhole);
+  EXPECT_TRUE(ds.spec.has_depth);
+  const std::string summary = ds.Summary();
+  EXPECT_NE(summary.find("left: fisheye, 128x80, 3 images"), std::string::npos) << summary;
+  EXPECT_NE(summary.find("right: fisheye, 128x80, 2 images"), std::string::npos) << summary;
+  EXPECT_NE(summary.find("3 board maps (64x48), 1 wall maps"), std::string::npos) << summary;
+}
+
+TEST(Dataset, MissingFolderOrDatasetYaml) {
+  test::TempDir dir;
+  EXPECT_NE(LoadError(dir / "nope").find("no such directory"), std::string::npos);
+  EXPECT_NE(LoadError(dir.path()).find("dataset.yaml: missing"), std::string::npos) << LoadError(dir.path());
+}
+
+void ExpectSpecError(const std::string& yaml, const std::string& fragment) {
+  test::TempDir dir;
+  test::WriteText(dir / "dataset.yaml", yaml);
+  const std::string err = LoadError(dir.path());
+  EXPECT_NE(err.find("dataset.yaml"), std::string::npos) << err;
+  EXPECT_NE(err.find(fragment), std::string::npos) << "expected '" << fragment << "' in: " << err;
+}
+
+TEST(Dataset, RejectsBadDatasetYamlNamingTheProblem) {
+  const std::string base = kRigYaml;
+  ExpectSpecError(base + "extra_key: 1\n", "unknown key 'extra_key'");
+  ExpectSpecError("%YAML:1.0\n---\nboard: { type: chessboard, cols: 9, rows: 6, square_mm: 40., colour: red }\n"
+                  "cameras: { left: { model: fisheye, width: 10, height: 10 } }\n", "unknown key 'board.colour'");
+  ExpectSpecError("%YAML:1.0\n---\nboard: { cols: 9, rows: 6, square_mm: 40. }\n"
+                  "cameras: { left: { model: fisheye, widht: 10 } }\n", "unknown key 'cameras.left.widht'");
+  ExpectSpecError("%YAML:1.0\n---\nboard: { cols: 9, rows: 6, square_mm: 40. }\n"
+                  "cameras: { left: { model: omnidir } }\n", "'cameras.left.model' is 'omnidir': unknown camera model");
+  ExpectSpecError("%YAML:1.0\n---\nboard: { cols: 9, rows: 6, square_mm: 40. }\n"
+                  "cameras: { left: { model: fisheye }, center: { model: pinhole } }\n", "unknown key 'cameras.center'");
+  ExpectSpecError("%YAML:1.0\n---\nboard: { cols: 9, rows: 6, square_mm: 40. }\n"
+                  "cameras: { left: { model: fisheye, width: 10, height: 10 } }\ndepth: { unit_mm: 1. }\n",
+                  "'depth' needs an 'ir' camera");
+  ExpectSpecError("%YAML:1.0\n---\nboard: { cols: 1, rows: 6, square_mm: 40. }\ncameras: { left: { model: fisheye } }\n",
+                  "at least 2x2");
+  ExpectSpecError("%YAML:1.0\n---\nboard: { cols: 9, rows: 6 }\ncameras: { left: { model: fisheye } }\n",
+                  "missing key 'board.square_mm'");
+  ExpectSpecError("%YAML:1.0\n---\nboard: { cols: 9, rows: 6, square_mm: 40. }\ncameras: { right: { model: fisheye } }\n",
+                  "needs a 'left' camera");
+  ExpectSpecError("%YAML:1.0\n---\nboard: { cols: 9, rows: 6, square_mm: 40. }\ncameras: { left: { model: fisheye } }\n",
+                  "camera 'left' has no images, so dataset.yaml must give its width and height");
+  ExpectSpecError("board: [ unclosed", "dataset.yaml");
+}
+
+TEST(Dataset, SkipsUnreadableAndEmptyImagesNamingTheFile) {
+  test::TempDir dir;
+  MakeDataset(dir);
+  test::WriteText(dir / "left/003.png", "not a png at all");
+  test::WriteText(dir / "right/003.png", "");
+  const Dataset ds = LoadDataset(dir.path());
+  EXPECT_TRUE(HasProblem(ds, "left/003.png", "cannot read image")) << ds.Summary();
+  EXPECT_TRUE(HasProblem(ds, "right/003.png", "cannot read image")) << ds.Summary();
+  EXPECT_EQ(ds.Sensor("left")->files.count("003"), 0u);
+  EXPECT_EQ(ds.Sensor("left")->files.size(), 3u);  // the others still load
+}
+
+TEST(Dataset, SkipsImagesOfTheWrongSize) {
+  test::TempDir dir;
+  MakeDataset(dir);
+  WriteImage(dir / "left/003.png", 100, 80, CV_8UC1);
+  const Dataset ds = LoadDataset(dir.path());
+  EXPECT_TRUE(HasProblem(ds, "left/003.png", "image is 100x80 but left images are 128x80")) << ds.Summary();
+  EXPECT_EQ(ds.ImageSize("left"), cv::Size(128, 80));
+}
+
+TEST(Dataset, DepthMapsMustBe16BitSingleChannelAndNotEmpty) {
+  test::TempDir dir;
+  MakeDataset(dir);
+  WriteImage(dir / "depth/003.png", 64, 48, CV_8UC1);
+  WriteImage(dir / "depth/004.png", 64, 48, CV_16UC3);
+  std::filesystem::create_directories(dir / "depth");
+  ASSERT_TRUE(cv::imwrite(dir / "depth/005.png", cv::Mat(48, 64, CV_16UC1, cv::Scalar(0))));
+  const Dataset ds = LoadDataset(dir.path());
+  EXPECT_TRUE(HasProblem(ds, "depth/003.png", "depth map is 8-bit grey, must be 16-bit single channel")) << ds.Summary();
+  EXPECT_TRUE(HasProblem(ds, "depth/004.png", "must be 16-bit single channel")) << ds.Summary();
+  EXPECT_TRUE(HasProblem(ds, "depth/005.png", "no measurement")) << ds.Summary();
+  EXPECT_EQ(ds.Sensor("depth")->files.size(), 3u);
+  EXPECT_THROW(ReadDepthMap(dir / "depth/003.png"), Error);
+  EXPECT_EQ(ReadDepthMap(dir / "depth/000.png").rows, 48);
+}
+
+TEST(Dataset, CornersOnlyDatasetWithStringStems) {
+  test::TempDir dir;
+  test::WriteText(dir / "dataset.yaml",
+                  "%YAML:1.0\n---\nboard: { cols: 3, rows: 2, square_mm: 25. }\n"
+                  "cameras: { left: { model: pinhole, width: 640, height: 480 }, right: { model: pinhole, width: 640, height: 480 } }\n");
+  BoardSpec board;
+  board.cols = 3;
+  board.rows = 2;
+  board.square_mm = 25;
+  std::vector<CornerObservation> obs;
+  CornerObservation full{"left", "000001", {0, 1, 2, 3, 4, 5}, {}};
+  for (int i = 0; i < 6; ++i) full.points.emplace_back(100 + 10 * i, 200.5 - i);
+  obs.push_back(full);
+  CornerObservation partial{"right", "000001", {5, 0, 2}, {{1, 2}, {3, 4}, {5, 6}}};
+  obs.push_back(partial);
+  WriteCorners(dir / "corners.yaml", board, obs);
+  const Dataset ds = LoadDataset(dir.path());
+  EXPECT_TRUE(ds.problems.empty()) << ds.Summary();
+  ASSERT_EQ(ds.corners.size(), 2u);
+  EXPECT_EQ(ds.corners[0].stem, "000001");  // leading zeros survive the YAML round trip
+  EXPECT_EQ(ds.corners[0].points[5], Eigen::Vector2d(150, 195.5));
+  EXPECT_EQ(ds.corners[1].ids, (std::vector<int>{5, 0, 2}));
+  EXPECT_EQ(ds.board_stems, (std::vector<std::string>{"000001"}));
+  EXPECT_EQ(ds.ImageSize("right"), cv::Size(640, 480));
+}
+
+TEST(Dataset, BadCornerObservationsAreSkippedAndNamed) {
+  test::TempDir dir;
+  test::WriteText(dir / "dataset.yaml",
+                  "%YAML:1.0\n---\nboard: { cols: 3, rows: 2, square_mm: 25. }\n"
+                  "cameras: { left: { model: pinhole, width: 640, height: 480 } }\n");
+  test::WriteText(dir / "corners.yaml",
+                  "%YAML:1.0\n---\nobservations:\n"
+                  "  - { camera: left, stem: \"a\", points: !!opencv-matrix { rows: 2, cols: 2, dt: d, data: [1, 2, 3, 4] } }\n"
+                  "  - { camera: ir, stem: \"b\", ids: [0], points: !!opencv-matrix { rows: 1, cols: 2, dt: d, data: [1, 2] } }\n"
+                  "  - { camera: left, stem: \"c\", ids: [0, 9], points: !!opencv-matrix { rows: 2, cols: 2, dt: d, data: [1, 2, 3, 4] } }\n"
+                  "  - { camera: left, stem: \"d\", ids: [0, 1], points: !!opencv-matrix { rows: 2, cols: 2, dt: d, data: [1, .nan, 3, 4] } }\n"
+                  "  - { camera: left, stem: \"e\", ids: [0, 1], points: !!opencv-matrix { rows: 2, cols: 2, dt: d, data: [1, 2, 3, 4] } }\n");
+  const Dataset ds = LoadDataset(dir.path());
+  ASSERT_EQ(ds.corners.size(), 1u) << ds.Summary();
+  EXPECT_EQ(ds.corners[0].stem, "e");
+  EXPECT_TRUE(HasProblem(ds, "corners.yaml", "2 points for 6 corner ids")) << ds.Summary();
+  EXPECT_TRUE(HasProblem(ds, "corners.yaml", "camera 'ir' is not part of the rig"));
+  EXPECT_TRUE(HasProblem(ds, "corners.yaml", "out of range or repeated"));
+  EXPECT_TRUE(HasProblem(ds, "corners.yaml", "non-finite"));
+}
+
+TEST(Dataset, FoldersOfSensorsOutsideTheRigAreReported) {
+  test::TempDir dir;
+  test::WriteText(dir / "dataset.yaml",
+                  "%YAML:1.0\n---\nboard: { cols: 9, rows: 6, square_mm: 40. }\ncameras: { left: { model: fisheye } }\n");
+  WriteImage(dir / "left/000.png", 64, 48, CV_8UC1);
+  WriteImage(dir / "depth/000.png", 64, 48, CV_16UC1);
+  const Dataset ds = LoadDataset(dir.path());
+  EXPECT_TRUE(HasProblem(ds, "depth", "not part of the rig"));
+  EXPECT_EQ(ds.Sensor("depth"), nullptr);
+}
+
+}  // namespace
+}  // namespace rigcal

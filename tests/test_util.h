@@ -1,0 +1,34 @@
+// Shared test helpers: temporary folders, small files, running the rigcal binary.
+#pragma once
+
+#include <string>
+
+namespace rigcal::test {
+
+// A fresh directory under /tmp, removed with its contents when the object goes.
+class TempDir {
+ public:
+  TempDir();
+  ~TempDir();
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+  const std::string& path() const { return path_; }
+  std::string operator/(const std::string& name) const { return path_ + "/" + name; }
+
+ private:
+  std::string path_;
+};
+
+void WriteText(const std::string& path, const std::string& text);
+std::string ReadText(const std::string& path);
+
+struct CommandResult {
+  int exit_code = -1;
+  std::string output;  // stdout and stderr together
+};
+// Runs a shell command line and captures its output.
+CommandResult Run(const std::string& command_line);
+// Path of the rigcal binary under test.
+std::string RigcalBinary();
+
+}  // namespace rigcal::test

@@ -1,0 +1,26 @@
+// The subcommand registry of the `rigcal` program. Each subcommand file registers one Command with
+// its usage text and the flags it reads; main() dispatches, prints help and rejects foreign flags.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace rigcal {
+
+struct Command {
+  std::string name;
+  std::string summary;  // one line for `rigcal help`
+  std::string usage;    // full usage text for `rigcal NAME --help`
+  std::vector<std::string> flags;  // gflags names this command reads
+  int (*run)(const std::vector<std::string>& args) = nullptr;  // positional arguments
+};
+
+std::vector<Command>& Commands();
+struct CommandRegistrar {
+  explicit CommandRegistrar(Command c) { Commands().push_back(std::move(c)); }
+};
+
+// Prints "rigcal NAME: message" to stderr and returns the exit code for bad usage (2).
+int UsageError(const std::string& command, const std::string& message);
+
+}  // namespace rigcal
