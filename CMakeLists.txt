@@ -25,7 +25,11 @@ add_library(rigcal_core
   io/calibration_file.cc
   io/corners_file.cc
   io/dataset.cc
+  io/detect.cc
   io/parallel.cc
+  io/yaml_util.cc
+  io/scenario.cc
+  io/simulate.cc
 )
 target_include_directories(rigcal_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_include_directories(rigcal_core SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
@@ -37,9 +41,15 @@ add_executable(rigcal
   tools/command.cc
   tools/cmd_info.cc
   tools/cmd_show.cc
+  tools/cmd_simulate.cc
 )
 target_link_libraries(rigcal PRIVATE rigcal_core gflags)
 target_compile_options(rigcal PRIVATE ${RIGCAL_WARNINGS})
 
 enable_testing()
 add_subdirectory(tests)
+
+# Benchmarks: print figures, never run as tests.
+add_executable(bench_detect tools/bench_detect.cc)
+target_link_libraries(bench_detect PRIVATE rigcal_core)
+target_compile_options(bench_detect PRIVATE ${RIGCAL_WARNINGS})

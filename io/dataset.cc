@@ -11,29 +11,13 @@
 
 #include "io/error.h"
 #include "io/parallel.h"
+#include "io/yaml_util.h"
 
 namespace fs = std::filesystem;
 
 namespace rigcal {
 
 namespace {
-
-void CheckKeys(const cv::FileNode& node, const std::set<std::string>& allowed, const std::string& file,
-               const std::string& where) {
-  for (const std::string& key : node.keys()) {
-    if (!allowed.count(key)) {
-      std::string list;
-      for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
-      throw Error(file, "unknown key '" + where + key + "' (known here: " + list + ")");
-    }
-  }
-}
-
-double ReadNumber(const cv::FileNode& node, const std::string& file, const std::string& key) {
-  if (node.empty()) throw Error(file, "missing key '" + key + "'");
-  if (!node.isInt() && !node.isReal()) throw Error(file, "'" + key + "' is not a number");
-  return static_cast<double>(node);
-}
 
 std::string TypeName(const cv::Mat& m) {
   const std::string bits = m.depth() == CV_8U ? "8-bit" : m.depth() == CV_16U ? "16-bit" : "other-depth";
@@ -44,13 +28,7 @@ std::string TypeName(const cv::Mat& m) {
 }  // namespace
 
 DatasetSpec ReadDatasetSpec(const std::string& path) {
-  if (!fs::exists(path)) throw Error(path, "missing (a dataset folder needs dataset.yaml)");
-  cv::FileStorage store;
-  try {
-    if (!store.open(path, cv::FileStorage::READ)) throw Error(path, "cannot open");
-  } catch (const cv::Exception& e) {
-    throw Error(path, "not a readable OpenCV FileStorage YAML file");
-  }
+  cv::FileStorage store = OpenForReading(path, "a dataset folder needs dataset.yaml");
   const cv::FileNode root = store.root();
   if (!root.isMap()) throw Error(path, "top level is not a map");
   CheckKeys(root, {"board", "cameras", "depth"}, path, "");

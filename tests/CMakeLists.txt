@@ -20,5 +20,6 @@ rigcal_test(residuals_test
 rigcal_test(io_test
   test_util.cc
   io/calibration_file_test.cc
-  io/dataset_test.cc)
+  io/dataset_test.cc
+  io/simulate_test.cc)
 add_dependencies(io_test rigcal)

@@ -1,0 +1,125 @@
+#include "io/detect.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
+
+namespace rigcal {
+
+bool ParseDetector(const std::string& name, Detector* d) {
+  if (name == "sb") *d = Detector::kSectorBased;
+  else if (name == "classic") *d = Detector::kClassic;
+  else return false;
+  return true;
+}
+
+const char* DetectorName(Detector d) { return d == Detector::kSectorBased ? "sb" : "classic"; }
+
+namespace {
+
+// Mean grey level in a small disc around p (radius r px); NaN if outside the image.
+double MeanAround(const cv::Mat& grey, const Eigen::Vector2d& p, double r) {
+  const int x0 = static_cast<int>(std::floor(p.x() - r)), x1 = static_cast<int>(std::ceil(p.x() + r));
+  const int y0 = static_cast<int>(std::floor(p.y() - r)), y1 = static_cast<int>(std::ceil(p.y() + r));
+  if (x0 < 0 || y0 < 0 || x1 >= grey.cols || y1 >= grey.rows) return NAN;
+  double sum = 0;
+  int n = 0;
+  for (int y = y0; y <= y1; ++y)
+    for (int x = x0; x <= x1; ++x)
+      if ((x - p.x()) * (x - p.x()) + (y - p.y()) * (y - p.y()) <= r * r) sum += grey.at<uchar>(y, x), ++n;
+  return n > 0 ? sum / n : NAN;
+}
+
+}  // namespace
+
+bool NormalizeCornerOrder(const cv::Mat& grey, const BoardSpec& board, std::vector<Eigen::Vector2d>* points,
+                          bool* ambiguous) {
+  const int C = board.cols, R = board.rows;
+  const std::vector<Eigen::Vector2d> in = *points;
+  // Candidate maps from board index (i, j) to the detector's list index. The detector lists rows of
+  // C points (or, for square boards, possibly columns).
+  struct Candidate {
+    std::vector<Eigen::Vector2d> pts;
+    double score_top_left;
+  };
+  std::vector<Candidate> good;
+  const int symmetries = C == R ? 8 : 4;
+  for (int s = 0; s < symmetries; ++s) {
+    std::vector<Eigen::Vector2d> pts(C * R);
+    for (int j = 0; j < R; ++j) {
+      for (int i = 0; i < C; ++i) {
+        int a = (s & 1) ? C - 1 - i : i;
+        int b = (s & 2) ? R - 1 - j : j;
+        if (s & 4) std::swap(a, b);  // transposed (square boards only)
+        pts[i + j * C] = in[a + b * C];
+      }
+    }
+    auto P = [&](int i, int j) { return pts[i + j * C]; };
+    const Eigen::Vector2d dx = P(1, 0) - P(0, 0), dy = P(0, 1) - P(0, 0);
+    if (dx.x() * dy.y() - dx.y() * dy.x() <= 0) continue;  // left-handed: board seen from behind
+    // Square (0, 0) is black, square (1, 0) white (CONTRACT.md: (a + b) even is black).
+    const double r = 0.2 * std::min(dx.norm(), dy.norm());
+    const double black = MeanAround(grey, 0.5 * (P(0, 0) + P(1, 1)), r);
+    const double white = MeanAround(grey, 0.5 * (P(1, 0) + P(2, 1)), r);
+    if (!(black < white)) continue;
+    good.push_back({pts, P(0, 0).x() + P(0, 0).y()});
+  }
+  if (good.empty()) return false;
+  std::sort(good.begin(), good.end(), [](const Candidate& a, const Candidate& b) { return a.score_top_left < b.score_top_left; });
+  *ambiguous = good.size() > 1;
+  *points = good.front().pts;
+  return true;
+}
+
+Detection DetectChessboard(const cv::Mat& grey_in, const BoardSpec& board, const DetectOptions& options) {
+  Detection d;
+  if (grey_in.empty()) {
+    d.problem = "empty image";
+    return d;
+  }
+  cv::Mat grey = grey_in;
+  if (grey.channels() != 1) cv::cvtColor(grey, grey, cv::COLOR_BGR2GRAY);
+  if (grey.depth() != CV_8U) grey.convertTo(grey, CV_8U, grey.depth() == CV_16U ? 1.0 / 257 : 1.0);
+  const cv::Size pattern(board.cols, board.rows);
+  std::vector<cv::Point2f> corners;
+  bool found = false;
+  try {
+    if (options.detector == Detector::kSectorBased) {
+      const int flags = cv::CALIB_CB_NORMALIZE_IMAGE;
+      found = cv::findChessboardCornersSB(grey, pattern, corners, flags);
+      if (!found) found = cv::findChessboardCornersSB(grey, pattern, corners, flags | cv::CALIB_CB_EXHAUSTIVE);
+    } else {
+      found = cv::findChessboardCorners(grey, pattern, corners, cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE);
+    }
+    if (found && options.refine && static_cast<int>(corners.size()) == board.NumCorners()) {
+      // The window follows the board's size in the image: a third of the smallest corner spacing,
+      // at most 7 (a 15x15 window); larger windows reach the neighbouring corners on small boards.
+      double spacing = 1e9;
+      for (int j = 0; j < board.rows; ++j)
+        for (int i = 0; i + 1 < board.cols; ++i)
+          spacing = std::min<double>(spacing, cv::norm(corners[i + 1 + j * board.cols] - corners[i + j * board.cols]));
+      const int win = std::max(2, std::min(7, static_cast<int>(std::lround(spacing / 3))));
+      cv::cornerSubPix(grey, corners, cv::Size(win, win), cv::Size(-1, -1),
+                       cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 50, 1e-3));
+    }
+  } catch (const cv::Exception& e) {
+    d.problem = std::string("OpenCV detector failed: ") + e.what();
+    return d;
+  }
+  if (!found || static_cast<int>(corners.size()) != board.NumCorners()) {
+    d.problem = "no complete " + std::to_string(board.cols) + "x" + std::to_string(board.rows) + " board found";
+    return d;
+  }
+  for (const auto& c : corners) d.points.emplace_back(c.x, c.y);
+  if (!NormalizeCornerOrder(grey, board, &d.points, &d.order_ambiguous)) {
+    d.points.clear();
+    d.problem = "corners found but their order cannot be matched to the board's colours";
+    return d;
+  }
+  d.found = true;
+  return d;
+}
+
+}  // namespace rigcal

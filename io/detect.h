@@ -1,0 +1,49 @@
+// Chessboard corner detection with OpenCV, brought into the board frame's corner order of
+// CONTRACT.md (corner 0 has the black outer square; index i + j * cols), whatever order the detector
+// returned.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+
+#include "residuals/board.h"
+
+namespace rigcal {
+
+enum class Detector {
+  kSectorBased,  // cv::findChessboardCornersSB (CALIB_CB_EXHAUSTIVE on a retry)
+  kClassic,      // cv::findChessboardCorners
+};
+bool ParseDetector(const std::string& name, Detector* d);
+const char* DetectorName(Detector d);
+
+// Defaults chosen by measurement on the default scenario's rendered images (docs/detection.md):
+// SB then cornerSubPix with a window of a third of the corner spacing (at most 7) was the most
+// accurate and as fast as SB alone.
+struct DetectOptions {
+  Detector detector = Detector::kSectorBased;
+  bool refine = true;  // cv::cornerSubPix after the detector
+};
+
+struct Detection {
+  bool found = false;
+  std::string problem;                   // why not found
+  std::vector<Eigen::Vector2d> points;   // all cols*rows corners in index order when found
+  bool order_ambiguous = false;          // board symmetric under 180 deg (cols + rows even)
+};
+
+Detection DetectChessboard(const cv::Mat& grey, const BoardSpec& board, const DetectOptions& options = {});
+
+// Reorders corners given in OpenCV's row-major order (cols per row, any start) into the board
+// frame's order: keeps right-handed orderings (the board's front faces the camera), then picks the
+// one whose corner 0 has the black square (CONTRACT.md). When colour cannot decide (cols + rows
+// even) the ordering whose corner 0 lies nearest the image's top-left is chosen, which agrees
+// across cameras of a rig that are not rolled against each other. Returns false when no ordering
+// is consistent.
+bool NormalizeCornerOrder(const cv::Mat& grey, const BoardSpec& board, std::vector<Eigen::Vector2d>* points,
+                          bool* ambiguous);
+
+}  // namespace rigcal

@@ -1,0 +1,192 @@
+#include "io/scenario.h"
+
+#include <cmath>
+
+#include "io/error.h"
+#include "io/yaml_util.h"
+#include "residuals/rigid.h"
+
+namespace rigcal {
+
+namespace {
+
+Camera ReadScenarioCamera(const cv::FileNode& n, const std::string& file, const std::string& where) {
+  CheckKeys(n, {"model", "width", "height", "fx", "fy", "cx", "cy", "distortion"}, file, where + ".");
+  CameraModelType model;
+  const std::string name = ReadStringOr(n["model"], "", file, where + ".model");
+  if (!ParseCameraModel(name, &model))
+    throw Error(file, "'" + where + ".model' is '" + name + "': unknown camera model (fisheye or pinhole)");
+  const std::vector<double> dist =
+      ReadNumbers(n["distortion"], NumDistortion(model), file, where + ".distortion");
+  Camera cam = Camera::Make(model, static_cast<int>(ReadNumber(n["width"], file, where + ".width")),
+                            static_cast<int>(ReadNumber(n["height"], file, where + ".height")),
+                            ReadNumber(n["fx"], file, where + ".fx"), ReadNumber(n["fy"], file, where + ".fy"),
+                            ReadNumber(n["cx"], file, where + ".cx"), ReadNumber(n["cy"], file, where + ".cy"), dist);
+  const std::string problem = cam.Validate();
+  if (!problem.empty()) throw Error(file, "'" + where + "': " + problem);
+  if (cam.width <= 0 || cam.height <= 0) throw Error(file, "'" + where + "' needs a positive width and height");
+  return cam;
+}
+
+Eigen::Matrix4d ReadScenarioTransform(const cv::FileNode& n, const std::string& file, const std::string& key) {
+  if (n.empty() || !n.isMap()) throw Error(file, "missing map '" + key + "'");
+  CheckKeys(n, {"axis_angle_deg", "translation_mm"}, file, key + ".");
+  const std::vector<double> aa = ReadNumbers(n["axis_angle_deg"], 3, file, key + ".axis_angle_deg");
+  const std::vector<double> t = ReadNumbers(n["translation_mm"], 3, file, key + ".translation_mm");
+  return MakeTransform(RotationFromAxisAngle(Eigen::Vector3d(aa[0], aa[1], aa[2]) * M_PI / 180.0),
+                       Eigen::Vector3d(t[0], t[1], t[2]));
+}
+
+void ReadRange(const cv::FileNode& n, const std::string& file, const std::string& key, double* lo, double* hi) {
+  if (n.empty()) return;
+  const std::vector<double> r = ReadNumbers(n, 2, file, key);
+  if (!(r[0] > 0) || !(r[1] >= r[0])) throw Error(file, "'" + key + "' must be [low, high] with 0 < low <= high");
+  *lo = r[0];
+  *hi = r[1];
+}
+
+}  // namespace
+
+Scenario ReadScenario(const std::string& path) {
+  cv::FileStorage fs = OpenForReading(path, "scenario file");
+  const cv::FileNode root = fs.root();
+  CheckKeys(root, {"name", "level", "board", "cameras", "T_left_right", "T_left_ir", "depth", "board_frames",
+                   "wall_frames", "image", "observations"},
+            path, "");
+  Scenario sc;
+  sc.path = path;
+  sc.name = ReadStringOr(root["name"], "unnamed", path, "name");
+  const std::string level = ReadStringOr(root["level"], "image", path, "level");
+  if (level == "image") {
+    sc.level = SimulationLevel::kImage;
+  } else if (level == "observations") {
+    sc.level = SimulationLevel::kObservations;
+  } else {
+    throw Error(path, "'level' is '" + level + "', expected image or observations");
+  }
+
+  const cv::FileNode b = root["board"];
+  if (b.empty() || !b.isMap()) throw Error(path, "missing map 'board'");
+  CheckKeys(b, {"cols", "rows", "square_mm", "margin_mm"}, path, "board.");
+  sc.board.cols = static_cast<int>(ReadNumber(b["cols"], path, "board.cols"));
+  sc.board.rows = static_cast<int>(ReadNumber(b["rows"], path, "board.rows"));
+  sc.board.square_mm = ReadNumber(b["square_mm"], path, "board.square_mm");
+  sc.board.margin_mm = ReadNumberOr(b["margin_mm"], sc.board.square_mm, path, "board.margin_mm");
+  const std::string bp = sc.board.Validate();
+  if (!bp.empty()) throw Error(path, bp);
+
+  const cv::FileNode c = root["cameras"];
+  if (c.empty() || !c.isMap()) throw Error(path, "missing map 'cameras'");
+  CheckKeys(c, {"left", "right", "ir"}, path, "cameras.");
+  for (const std::string& name : c.keys()) sc.rig.cameras[name] = ReadScenarioCamera(c[name], path, "cameras." + name);
+  if (!sc.rig.Has("left")) throw Error(path, "the rig needs a 'left' camera");
+  if (sc.rig.Has("right")) sc.rig.T_left_right = ReadScenarioTransform(root["T_left_right"], path, "T_left_right");
+  if (sc.rig.Has("ir")) sc.rig.T_left_ir = ReadScenarioTransform(root["T_left_ir"], path, "T_left_ir");
+
+  const cv::FileNode d = root["depth"];
+  if (!d.empty()) {
+    if (!sc.rig.Has("ir")) throw Error(path, "'depth' needs an 'ir' camera");
+    CheckKeys(d, {"unit_mm", "shift_u", "shift_v", "W", "pattern", "range_mm", "noise_mm", "noise_mm_at_1m",
+                  "hole_fraction", "edge_dropout_px", "background_mm"},
+              path, "depth.");
+    DepthCalibration dc;
+    dc.unit_mm = ReadNumberOr(d["unit_mm"], 1.0, path, "depth.unit_mm");
+    if (!(dc.unit_mm > 0)) throw Error(path, "'depth.unit_mm' must be positive");
+    dc.shift_u_px = ReadNumberOr(d["shift_u"], 0.0, path, "depth.shift_u");
+    dc.shift_v_px = ReadNumberOr(d["shift_v"], 0.0, path, "depth.shift_v");
+    const std::vector<double> W = d["W"].empty() ? std::vector<double>{0, 0, 0} : ReadNumbers(d["W"], 3, path, "depth.W");
+    for (int i = 0; i < 3; ++i) dc.W[i] = W[i];
+    DepthSimulation& ds = sc.depth;
+    const cv::FileNode p = d["pattern"];
+    if (!p.empty()) {
+      CheckKeys(p, {"radial", "saddle", "waves", "wave_period_px"}, path, "depth.pattern.");
+      ds.pattern.radial = ReadNumberOr(p["radial"], 0.0, path, "depth.pattern.radial");
+      ds.pattern.saddle = ReadNumberOr(p["saddle"], 0.0, path, "depth.pattern.saddle");
+      ds.pattern.waves = ReadNumberOr(p["waves"], 0.0, path, "depth.pattern.waves");
+      ds.pattern.wave_period_px = ReadNumberOr(p["wave_period_px"], 160.0, path, "depth.pattern.wave_period_px");
+      if (!(ds.pattern.wave_period_px > 0)) throw Error(path, "'depth.pattern.wave_period_px' must be positive");
+    }
+    ReadRange(d["range_mm"], path, "depth.range_mm", &ds.min_mm, &ds.max_mm);
+    ds.noise_mm = ReadNumberOr(d["noise_mm"], 0.0, path, "depth.noise_mm");
+    ds.noise_mm_at_1m = ReadNumberOr(d["noise_mm_at_1m"], 0.0, path, "depth.noise_mm_at_1m");
+    ds.hole_fraction = ReadNumberOr(d["hole_fraction"], 0.0, path, "depth.hole_fraction");
+    ds.edge_dropout_px = static_cast<int>(ReadNumberOr(d["edge_dropout_px"], 0, path, "depth.edge_dropout_px"));
+    ds.background_mm = ReadNumberOr(d["background_mm"], 3500.0, path, "depth.background_mm");
+    if (ds.noise_mm < 0 || ds.noise_mm_at_1m < 0) throw Error(path, "depth noise must not be negative");
+    if (ds.hole_fraction < 0 || ds.hole_fraction >= 1) throw Error(path, "'depth.hole_fraction' must be in [0, 1)");
+    if (ds.edge_dropout_px < 0) throw Error(path, "'depth.edge_dropout_px' must not be negative");
+    const Camera& ir = sc.rig.cameras.at("ir");
+    const bool any_pattern = ds.pattern.radial != 0 || ds.pattern.saddle != 0 || ds.pattern.waves != 0;
+    if (any_pattern) dc.distortion_map = MakeDepthPattern(ds.pattern, ir.width, ir.height);
+    else dc.distortion_map = cv::Mat1f::zeros(ir.height, ir.width);
+    sc.rig.depth = dc;
+  }
+
+  const cv::FileNode f = root["board_frames"];
+  if (!f.empty()) {
+    CheckKeys(f, {"layout", "count", "distance_mm", "max_tilt_deg", "max_roll_deg", "ir_fraction", "planes",
+                  "viewpoints", "radius_mm", "spread_deg"},
+              path, "board_frames.");
+    BoardFrameSettings& bf = sc.board_frames;
+    bf.layout = ReadStringOr(f["layout"], "random", path, "board_frames.layout");
+    if (bf.layout != "random" && bf.layout != "hemisphere")
+      throw Error(path, "'board_frames.layout' is '" + bf.layout + "', expected random or hemisphere");
+    bf.count = static_cast<int>(ReadNumberOr(f["count"], bf.count, path, "board_frames.count"));
+    ReadRange(f["distance_mm"], path, "board_frames.distance_mm", &bf.min_mm, &bf.max_mm);
+    bf.max_tilt_deg = ReadNumberOr(f["max_tilt_deg"], bf.max_tilt_deg, path, "board_frames.max_tilt_deg");
+    bf.max_roll_deg = ReadNumberOr(f["max_roll_deg"], bf.max_roll_deg, path, "board_frames.max_roll_deg");
+    bf.ir_fraction = ReadNumberOr(f["ir_fraction"], bf.ir_fraction, path, "board_frames.ir_fraction");
+    bf.planes = static_cast<int>(ReadNumberOr(f["planes"], bf.planes, path, "board_frames.planes"));
+    bf.viewpoints = static_cast<int>(ReadNumberOr(f["viewpoints"], bf.viewpoints, path, "board_frames.viewpoints"));
+    bf.radius_mm = ReadNumberOr(f["radius_mm"], bf.radius_mm, path, "board_frames.radius_mm");
+    bf.spread_deg = ReadNumberOr(f["spread_deg"], bf.spread_deg, path, "board_frames.spread_deg");
+    if (bf.count < 0 || bf.planes < 1 || bf.viewpoints < 1) throw Error(path, "'board_frames' counts must be positive");
+  }
+  const cv::FileNode w = root["wall_frames"];
+  if (!w.empty()) {
+    CheckKeys(w, {"count", "distance_mm", "max_tilt_deg"}, path, "wall_frames.");
+    sc.wall_frames.count = static_cast<int>(ReadNumberOr(w["count"], 0, path, "wall_frames.count"));
+    ReadRange(w["distance_mm"], path, "wall_frames.distance_mm", &sc.wall_frames.min_mm, &sc.wall_frames.max_mm);
+    sc.wall_frames.max_tilt_deg = ReadNumberOr(w["max_tilt_deg"], 8.0, path, "wall_frames.max_tilt_deg");
+    if (sc.wall_frames.count > 0 && !sc.rig.depth) throw Error(path, "'wall_frames' needs 'depth'");
+  }
+  const cv::FileNode im = root["image"];
+  if (!im.empty()) {
+    CheckKeys(im, {"supersample", "blur_px", "noise_grey", "black", "white", "background"}, path, "image.");
+    ImageSettings& is = sc.image;
+    is.supersample = static_cast<int>(ReadNumberOr(im["supersample"], is.supersample, path, "image.supersample"));
+    is.blur_px = ReadNumberOr(im["blur_px"], is.blur_px, path, "image.blur_px");
+    is.noise_grey = ReadNumberOr(im["noise_grey"], is.noise_grey, path, "image.noise_grey");
+    is.black = ReadNumberOr(im["black"], is.black, path, "image.black");
+    is.white = ReadNumberOr(im["white"], is.white, path, "image.white");
+    is.background = ReadNumberOr(im["background"], is.background, path, "image.background");
+    if (is.supersample < 1 || is.supersample > 16) throw Error(path, "'image.supersample' must be 1..16");
+  }
+  const cv::FileNode ob = root["observations"];
+  if (!ob.empty()) {
+    CheckKeys(ob, {"pixel_noise_px"}, path, "observations.");
+    sc.pixel_noise_px = ReadNumberOr(ob["pixel_noise_px"], sc.pixel_noise_px, path, "observations.pixel_noise_px");
+    if (sc.pixel_noise_px < 0) throw Error(path, "'observations.pixel_noise_px' must not be negative");
+  }
+  return sc;
+}
+
+cv::Mat1f MakeDepthPattern(const DepthPattern& p, int width, int height) {
+  cv::Mat1f D(height, width);
+  const double half = 0.5 * width;
+  for (int v = 0; v < height; ++v) {
+    for (int u = 0; u < width; ++u) {
+      const double x = (u - 0.5 * (width - 1)) / half;
+      const double y = (v - 0.5 * (height - 1)) / half;
+      D(v, u) = static_cast<float>(p.radial * (x * x + y * y) + p.saddle * x * y +
+                                   p.waves * std::sin(2 * M_PI * u / p.wave_period_px) *
+                                       std::cos(2 * M_PI * v / p.wave_period_px));
+    }
+  }
+  const double rms = std::sqrt(cv::mean(D.mul(D))[0]);
+  if (rms > 0) D *= 1.0 / rms;
+  if (cv::mean(D)[0] < 0) D *= -1.0;
+  return D;
+}
+
+}  // namespace rigcal

@@ -1,0 +1,85 @@
+// A simulation scenario: the true rig, the board, how board and wall frames are placed, the depth
+// sensor's distortion and noise, and the rendering settings. Read from a FileStorage YAML file
+// (datasets/scenarios/*.yaml, documented in datasets/scenarios/README.md); nothing about the sensors
+// is fixed in code.
+#pragma once
+
+#include <string>
+
+#include "io/calibration.h"
+#include "residuals/board.h"
+
+namespace rigcal {
+
+enum class SimulationLevel { kImage, kObservations };
+
+// D(u, v) of the simulated depth sensor, before normalisation to RMS 1 over the map:
+// radial * r^2 + saddle * x y + waves * sin(2 pi u / period) cos(2 pi v / period), with x, y the
+// pixel coordinates relative to the map centre divided by half the map width, r^2 = x^2 + y^2.
+struct DepthPattern {
+  double radial = 1.0;
+  double saddle = 0.0;
+  double waves = 0.0;
+  double wave_period_px = 160.0;
+};
+
+struct DepthSimulation {
+  DepthPattern pattern;
+  double min_mm = 400.0;  // measurement range of the sensor: outside it the map holds 0
+  double max_mm = 4000.0;
+  double noise_mm = 0.0;        // sigma = noise_mm + noise_mm_at_1m (Z / 1000 mm)^2
+  double noise_mm_at_1m = 0.0;  // (structured light: error grows as Z^2)
+  double hole_fraction = 0.0;   // random pixels without a measurement
+  int edge_dropout_px = 0;      // no measurement within this many px of a depth discontinuity
+  double background_mm = 3500.0;  // fronto-parallel background (ir frame) behind the board
+};
+
+struct BoardFrameSettings {
+  std::string layout = "random";  // "random": rig-relative random poses; "hemisphere": planes on a hemisphere
+  int count = 30;                 // random: number of board frames
+  double min_mm = 500.0, max_mm = 2000.0;  // distance of the board centre from the left camera
+  double max_tilt_deg = 45.0;     // board normal against the viewing ray
+  double max_roll_deg = 20.0;     // in-plane rotation
+  double ir_fraction = 0.5;       // random: share of frames aimed into the ir camera's view
+  // hemisphere (the second paper's simulation): `planes` boards on a hemisphere of radius
+  // `radius_mm` facing its centre, seen from `viewpoints` rig poses near the centre.
+  int planes = 12;
+  int viewpoints = 9;
+  double radius_mm = 3000.0;
+  double spread_deg = 40.0;       // planes lie within this angle of the hemisphere's axis
+};
+
+struct WallFrameSettings {
+  int count = 0;
+  double min_mm = 1000.0, max_mm = 3000.0;
+  double max_tilt_deg = 8.0;
+};
+
+struct ImageSettings {
+  int supersample = 4;     // samples per pixel side at edges of the pattern
+  double blur_px = 0.6;    // Gaussian blur sigma
+  double noise_grey = 2.0; // sensor noise sigma in grey levels (8 bit)
+  double black = 25.0, white = 230.0, background = 120.0;
+};
+
+struct Scenario {
+  std::string name;
+  std::string path;  // file it was read from
+  SimulationLevel level = SimulationLevel::kImage;
+  BoardSpec board;
+  RigCalibration rig;  // the true rig; rig.depth holds shift, W and unit (D is made from `depth.pattern`)
+  DepthSimulation depth;
+  BoardFrameSettings board_frames;
+  WallFrameSettings wall_frames;
+  ImageSettings image;
+  double pixel_noise_px = 0.3;  // observation level: Gaussian noise of corner observations
+};
+
+// Throws rigcal::Error naming the file and the key for anything missing, unknown or inconsistent.
+Scenario ReadScenario(const std::string& path);
+
+// The simulated D map of the scenario, normalised as rigcal normalises D (RMS 1 over the map,
+// mean >= 0), of the depth image's size (the ir camera's).
+cv::Mat1f MakeDepthPattern(const DepthPattern& pattern, int width, int height);
+
+}  // namespace rigcal

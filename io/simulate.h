@@ -1,0 +1,82 @@
+// The simulator: from a scenario and a seed, board and wall frames with ground truth, rendered images
+// (image level) or noisy corner observations (observation level), and depth maps in both levels.
+// Everything projects through residuals/ (the same models the solver uses). Same scenario and seed
+// give identical data regardless of the number of threads.
+#pragma once
+
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+
+#include "io/corners_file.h"
+#include "io/dataset.h"
+#include "io/scenario.h"
+
+namespace rigcal {
+
+struct SimulatedDataset {
+  Scenario scenario;
+  uint64_t seed = 0;
+  DatasetSpec spec;     // what dataset.yaml says
+  RigCalibration truth; // the true calibration (D normalised as in MakeDepthPattern)
+  std::vector<std::string> board_stems;
+  std::vector<Eigen::Matrix4d> board_poses;  // T_left_board of each board stem
+  std::vector<std::string> wall_stems;
+  std::vector<Eigen::Vector4d> wall_planes;  // [n, d] with n.p = d in the ir frame, |n| = 1, mm
+  // sensor ("left", "right", "ir", "depth", "wall") -> stem -> image
+  std::map<std::string, std::map<std::string, cv::Mat>> images;
+  std::vector<CornerObservation> true_corners;  // exact projections of every fully visible board
+  std::vector<CornerObservation> corners;       // observation level: noisy observations (else empty)
+};
+
+struct SimulateOptions {
+  int threads = 0;  // 0 = all cores
+  // Called as frames are finished (done, total); may be empty.
+  std::function<void(int, int)> progress;
+};
+
+// Throws rigcal::Error when the scenario cannot produce data (e.g. no board pose fits the view).
+SimulatedDataset Simulate(const Scenario& scenario, uint64_t seed, const SimulateOptions& options = {});
+
+// Writes the dataset folder of CONTRACT.md: dataset.yaml, images, corners.yaml (observation level),
+// ground_truth.yaml. `dir` must not exist or be empty unless `overwrite`, which replaces the
+// dataset's own files and folders. Each file is written atomically.
+void WriteSimulatedDataset(const SimulatedDataset& sim, const std::string& dir, bool overwrite = false);
+
+// Writes ground_truth.yaml (the calibration plus board_stems, board_poses, wall_stems, wall_planes, noise).
+void WriteGroundTruth(const SimulatedDataset& sim, const std::string& path);
+
+// Ground truth as read back from a ground_truth.yaml (the calibration and the frame keys).
+struct GroundTruth {
+  RigCalibration calib;
+  std::vector<std::string> board_stems;
+  std::vector<Eigen::Matrix4d> board_poses;
+  std::vector<std::string> wall_stems;
+  std::vector<Eigen::Vector4d> wall_planes;
+};
+GroundTruth ReadGroundTruth(const std::string& path);
+
+// --- pieces, exposed for tests and for later steps ---
+
+// Renders the board as `cam` sees it with the board at T_cam_board (8-bit grey).
+cv::Mat RenderBoardImage(const Camera& cam, const Eigen::Matrix4d& T_cam_board, const BoardSpec& board,
+                         const ImageSettings& settings, uint64_t noise_seed);
+
+// The true depth (mm, z in the ir frame; 0 where nothing is in range) that each depth pixel sees:
+// board frames (T_ir_board given) hit the board's physical extent, else the background; wall frames
+// (plane given) hit the plane. `surface_id` (optional) gets 1 for board, 2 for background or wall.
+cv::Mat1d TrueDepthMap(const RigCalibration& rig, const DepthSimulation& sim, const BoardSpec& board,
+                       const Eigen::Matrix4d* T_ir_board, const Eigen::Vector4d* wall_plane,
+                       cv::Mat1b* surface_id = nullptr);
+
+// From true depth to a raw depth map: un-correction (so that the contract's correction gives back
+// the true depth), noise growing with Z^2, quantisation to the unit, holes and edge dropout.
+cv::Mat1w MeasureDepth(const cv::Mat1d& true_mm, const cv::Mat1b& surface_id, const DepthCalibration& model,
+                       const DepthSimulation& sim, uint64_t noise_seed);
+
+}  // namespace rigcal

@@ -1,0 +1,27 @@
+// Small checked readers for OpenCV FileStorage nodes, shared by dataset.yaml, scenario and study
+// files: unknown keys are errors, and every message names the file and the key.
+#pragma once
+
+#include <set>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+namespace rigcal {
+
+// Throws rigcal::Error if `node` (a map) has a key outside `allowed`; `where` prefixes key names.
+void CheckKeys(const cv::FileNode& node, const std::set<std::string>& allowed, const std::string& file,
+               const std::string& where);
+// A number; throws if missing or not numeric.
+double ReadNumber(const cv::FileNode& node, const std::string& file, const std::string& key);
+// A number, or `fallback` when the key is absent.
+double ReadNumberOr(const cv::FileNode& node, double fallback, const std::string& file, const std::string& key);
+std::string ReadStringOr(const cv::FileNode& node, const std::string& fallback, const std::string& file,
+                         const std::string& key);
+// A list of numbers of the given length (any length when n < 0).
+std::vector<double> ReadNumbers(const cv::FileNode& node, int n, const std::string& file, const std::string& key);
+// Opens a FileStorage for reading; throws rigcal::Error naming the file if it is missing or unparsable.
+cv::FileStorage OpenForReading(const std::string& path, const std::string& what);
+
+}  // namespace rigcal

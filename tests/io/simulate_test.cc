@@ -1,0 +1,239 @@
+// The simulator against its own ground truth: rendered corners where the true model projects them,
+// depth that the true correction turns back into the true depth, holes and dropout where the scenario
+// puts them, reproducible output.
+#include "io/simulate.h"
+
+#include <filesystem>
+#include <fstream>
+
+#include <gtest/gtest.h>
+
+#include "io/dataset.h"
+#include "io/detect.h"
+#include "io/error.h"
+#include "residuals/depth_model.h"
+#include "residuals/rigid.h"
+#include "tests/test_util.h"
+
+namespace rigcal {
+namespace {
+
+std::string ScenarioPath(const std::string& name) {
+  return std::string(RIGCAL_SOURCE_DIR) + "/datasets/scenarios/" + name + ".yaml";
+}
+
+// Rendered images: OpenCV's detector (rigcal's default settings) finds the corners within 0.1 px RMS
+// of the true projections, in the board frame's order, in every camera.
+TEST(Simulate, DetectedCornersAgreeWithTrueProjections) {
+  Scenario sc = ReadScenario(ScenarioPath("default"));
+  sc.board_frames.count = 8;
+  sc.wall_frames.count = 0;
+  const SimulatedDataset sim = Simulate(sc, 7);
+  double sq = 0;
+  int n = 0, boards = 0;
+  for (const CornerObservation& truth : sim.true_corners) {
+    const cv::Mat& img = sim.images.at(truth.camera).at(truth.stem);
+    const Detection d = DetectChessboard(img, sc.board);
+    if (!d.found) continue;
+    ++boards;
+    for (int i = 0; i < sc.board.NumCorners(); ++i) {
+      const double e = (d.points[i] - truth.points[i]).norm();
+      ASSERT_LT(e, 1.0) << truth.camera << " " << truth.stem << " corner " << i << " (wrong order?)";
+      sq += e * e;
+      ++n;
+    }
+  }
+  EXPECT_GE(boards, static_cast<int>(sim.true_corners.size()) * 9 / 10) << "detected boards of visible ones";
+  const double rms = std::sqrt(sq / n);
+  EXPECT_LT(rms, 0.1) << "detection RMS against true projections [px]";
+  RecordProperty("detection_rms_px", std::to_string(rms));
+}
+
+// Correcting simulated depth with the true model gives back the true depth to the noise level.
+TEST(Simulate, TrueCorrectionRecoversTrueDepthToNoiseLevel) {
+  Scenario sc = ReadScenario(ScenarioPath("default"));
+  const RigCalibration& rig = sc.rig;
+  const DepthCalibration& dm = *rig.depth;
+  ASSERT_GT(std::abs(dm.W[2]), 0.0);
+  for (double dist : {1200.0, 2600.0}) {
+    const Eigen::Vector4d wall(0.05, -0.03, std::sqrt(1 - 0.05 * 0.05 - 0.03 * 0.03), dist);
+    cv::Mat1b id;
+    const cv::Mat1d truth = TrueDepthMap(rig, sc.depth, sc.board, nullptr, &wall, &id);
+    const cv::Mat1w raw = MeasureDepth(truth, id, dm, sc.depth, 99);
+    double sum = 0, sum2 = 0, expected_var = 0, raw_err2 = 0;
+    int n = 0;
+    for (int v = 0; v < raw.rows; ++v) {
+      for (int u = 0; u < raw.cols; ++u) {
+        if (raw(v, u) == 0) continue;
+        const double z = raw(v, u) * dm.unit_mm;
+        const double e = CorrectDepth(dm.W, z, dm.D(u, v)) - truth(v, u);
+        const double sigma = sc.depth.noise_mm + sc.depth.noise_mm_at_1m * std::pow(truth(v, u) / 1000, 2);
+        sum += e;
+        sum2 += e * e;
+        raw_err2 += (z - truth(v, u)) * (z - truth(v, u));
+        expected_var += sigma * sigma + dm.unit_mm * dm.unit_mm / 12;  // noise plus quantisation
+        ++n;
+      }
+    }
+    ASSERT_GT(n, raw.total() / 2);
+    const double mean = sum / n, std_dev = std::sqrt(sum2 / n - mean * mean), expected = std::sqrt(expected_var / n);
+    EXPECT_NEAR(std_dev, expected, 0.1 * expected) << "at " << dist << " mm";
+    EXPECT_LT(std::abs(mean), 0.05 * expected + 0.02);
+    // And the uncorrected depth is clearly worse: the distortion is there to be calibrated.
+    EXPECT_GT(std::sqrt(raw_err2 / n), 1.5 * expected) << "at " << dist << " mm";
+  }
+}
+
+TEST(Simulate, HolesAndEdgeDropoutWhereTheScenarioSays) {
+  Scenario sc = ReadScenario(ScenarioPath("default"));
+  sc.depth.hole_fraction = 0.05;
+  sc.depth.edge_dropout_px = 3;
+  const RigCalibration& rig = sc.rig;
+  // A board 1 m in front of the ir camera, fronto-parallel.
+  const Eigen::Matrix4d T_ir_board = MakeTransform(Eigen::Matrix3d::Identity(), Eigen::Vector3d(-160, -100, 1000));
+  cv::Mat1b id;
+  const cv::Mat1d truth = TrueDepthMap(rig, sc.depth, sc.board, &T_ir_board, nullptr, &id);
+  const cv::Mat1w raw = MeasureDepth(truth, id, *rig.depth, sc.depth, 5);
+  int board = 0, interior = 0, interior_holes = 0, near_edge = 0, near_edge_measured = 0;
+  const int r = sc.depth.edge_dropout_px;
+  for (int v = r + 2; v < raw.rows - r - 2; ++v) {
+    for (int u = r + 2; u < raw.cols - r - 2; ++u) {
+      bool edge = false, far = true;
+      for (int dv = -r - 1; dv <= r + 1; ++dv)
+        for (int du = -r - 1; du <= r + 1; ++du) {
+          const bool differs = id(v + dv, u + du) != id(v, u);
+          if (differs && std::abs(dv) <= r && std::abs(du) <= r) edge = true;
+          if (differs) far = false;
+        }
+      board += id(v, u) == 1;
+      if (edge) {
+        ++near_edge;
+        near_edge_measured += raw(v, u) != 0;
+      } else if (far) {
+        ++interior;
+        interior_holes += raw(v, u) == 0;
+      }
+    }
+  }
+  ASSERT_GT(board, 10000);
+  ASSERT_GT(near_edge, 1000);
+  EXPECT_EQ(near_edge_measured, 0) << "pixels within " << r << " px of the board's edge must have no depth";
+  const double frac = static_cast<double>(interior_holes) / interior;
+  EXPECT_NEAR(frac, 0.05, 0.005) << "hole fraction away from edges";
+  // Depth pixel (u, v) sees IR pixel (u + 3, v): the board's left edge in the depth map lies 3 px left
+  // of where the unshifted IR ray would put it.
+  const Camera& ir = rig.cameras.at("ir");
+  Eigen::Vector2d edge_px;
+  ASSERT_TRUE(ir.Project(ApplyTransform(T_ir_board, Eigen::Vector3d(sc.board.MinX() - sc.board.margin_mm, 100, 0)), &edge_px));
+  const int row = static_cast<int>(std::lround(edge_px.y()));
+  int first_board_col = -1;
+  for (int u = 0; u < id.cols && first_board_col < 0; ++u)
+    if (id(row, u) == 1) first_board_col = u;
+  EXPECT_NEAR(first_board_col, edge_px.x() - rig.depth->shift_u_px, 1.0);
+}
+
+TEST(Simulate, ObservationLevelNoiseHasTheScenarioSigma) {
+  Scenario sc = ReadScenario(ScenarioPath("kinect-comparison"));
+  ASSERT_EQ(sc.level, SimulationLevel::kObservations);
+  const SimulatedDataset sim = Simulate(sc, 3);
+  ASSERT_EQ(sim.corners.size(), sim.true_corners.size());
+  EXPECT_GT(sim.board_stems.size(), 20u);
+  EXPECT_TRUE(sim.images.count("left") == 0 && sim.images.count("ir") == 0);
+  EXPECT_EQ(sim.images.at("depth").size(), sim.board_stems.size());
+  double sq = 0;
+  int n = 0;
+  for (size_t k = 0; k < sim.corners.size(); ++k)
+    for (size_t i = 0; i < sim.corners[k].points.size(); ++i) {
+      sq += (sim.corners[k].points[i] - sim.true_corners[k].points[i]).squaredNorm();
+      n += 2;
+    }
+  EXPECT_NEAR(std::sqrt(sq / n), sc.pixel_noise_px, 0.03 * sc.pixel_noise_px);
+}
+
+std::map<std::string, std::string> ReadTree(const std::string& root) {
+  std::map<std::string, std::string> files;
+  for (const auto& e : std::filesystem::recursive_directory_iterator(root))
+    if (e.is_regular_file()) files[std::filesystem::relative(e.path(), root).string()] = test::ReadText(e.path().string());
+  return files;
+}
+
+TEST(Simulate, SameScenarioAndSeedGiveIdenticalFilesWithAnyThreadCount) {
+  Scenario sc = ReadScenario(ScenarioPath("default"));
+  sc.board_frames.count = 3;
+  sc.wall_frames.count = 2;
+  test::TempDir dir;
+  SimulateOptions one, two;
+  one.threads = 1;
+  two.threads = 2;
+  WriteSimulatedDataset(Simulate(sc, 11, one), dir / "a");
+  WriteSimulatedDataset(Simulate(sc, 11, two), dir / "b");
+  WriteSimulatedDataset(Simulate(sc, 12, two), dir / "c");
+  const auto a = ReadTree(dir / "a"), b = ReadTree(dir / "b"), c = ReadTree(dir / "c");
+  ASSERT_EQ(a.size(), 1u + 1u + 3u * 4u + 2u);  // dataset.yaml, ground_truth.yaml, 3 x (left right ir depth), 2 walls
+  EXPECT_TRUE(a == b) << "same seed, different thread counts";
+  EXPECT_FALSE(a.at("left/000.png") == c.at("left/000.png")) << "another seed gives other data";
+  EXPECT_THROW(WriteSimulatedDataset(Simulate(sc, 11, two), dir / "a"), Error) << "non-empty folder without overwrite";
+}
+
+TEST(Simulate, GroundTruthHasTheContractKeysAndInfoReadsTheDataset) {
+  Scenario sc = ReadScenario(ScenarioPath("default"));
+  sc.board_frames.count = 4;
+  sc.wall_frames.count = 3;
+  sc.level = SimulationLevel::kObservations;
+  test::TempDir dir;
+  const SimulatedDataset sim = Simulate(sc, 2);
+  WriteSimulatedDataset(sim, dir / "ds");
+  const GroundTruth gt = ReadGroundTruth(dir / "ds/ground_truth.yaml");
+  EXPECT_EQ(gt.board_stems, sim.board_stems);
+  ASSERT_EQ(gt.board_poses.size(), 4u);
+  EXPECT_LT((gt.board_poses[2] - sim.board_poses[2]).cwiseAbs().maxCoeff(), 1e-9);
+  ASSERT_EQ(gt.wall_planes.size(), 3u);
+  for (const auto& p : gt.wall_planes) {
+    EXPECT_NEAR(p.head<3>().norm(), 1.0, 1e-12);
+    EXPECT_GT(p(3), sc.wall_frames.min_mm * 0.9);
+  }
+  ASSERT_TRUE(gt.calib.depth);
+  EXPECT_DOUBLE_EQ(gt.calib.depth->shift_u_px, 3.0);
+  const cv::Mat1f& D = gt.calib.depth->distortion_map;
+  ASSERT_EQ(D.size(), cv::Size(640, 480));
+  EXPECT_NEAR(std::sqrt(cv::mean(D.mul(D))[0]), 1.0, 1e-5) << "D is normalised to RMS 1";
+  const std::string text = test::ReadText(dir / "ds/ground_truth.yaml");
+  for (const char* key : {"board_stems:", "board_poses:", "wall_stems:", "wall_planes:", "noise:", "T_left_ir:"})
+    EXPECT_NE(text.find(key), std::string::npos) << key;
+
+  const Dataset ds = LoadDataset(dir / "ds");
+  EXPECT_TRUE(ds.problems.empty()) << ds.Summary();
+  EXPECT_EQ(ds.board_stems.size(), 4u);
+  EXPECT_EQ(ds.Sensor("wall")->files.size(), 3u);
+  const auto r = test::Run(test::RigcalBinary() + " info " + (dir / "ds"));
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("depth: unit 1 mm, 4 board maps (640x480), 3 wall maps"), std::string::npos) << r.output;
+}
+
+TEST(Simulate, ScenarioErrorsNameTheKey) {
+  test::TempDir dir;
+  std::string text = test::ReadText(ScenarioPath("pinhole-stereo"));
+  test::WriteText(dir / "a.yaml", text + "colour: red\n");
+  try {
+    ReadScenario(dir / "a.yaml");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("unknown key 'colour'"), std::string::npos) << e.what();
+  }
+  std::string no_t = text.substr(0, text.find("T_left_right")) + text.substr(text.find("board_frames"));
+  test::WriteText(dir / "b.yaml", no_t);
+  try {
+    ReadScenario(dir / "b.yaml");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("missing map 'T_left_right'"), std::string::npos) << e.what();
+  }
+  // A board too large for any view: a clear error, not an endless search.
+  Scenario sc = ReadScenario(ScenarioPath("pinhole-stereo"));
+  sc.board.square_mm = 400;
+  sc.board_frames.max_mm = 600;
+  EXPECT_THROW(Simulate(sc, 1), Error);
+}
+
+}  // namespace
+}  // namespace rigcal
