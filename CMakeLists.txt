@@ -21,13 +21,17 @@ set(RIGCAL_WARNINGS -Wall -Wextra -Wno-unused-parameter)
 add_library(rigcal_core
   residuals/camera.cc
   residuals/rigid.cc
+  residuals/geometry.cc
   io/atomic_file.cc
   io/calibration_file.cc
   io/corners_file.cc
   io/dataset.cc
   io/detect.cc
+  io/calibration_input.cc
   io/parallel.cc
   io/yaml_util.cc
+  solver/staged.cc
+  solver/staged_depth.cc
   io/scenario.cc
   io/simulate.cc
 )
@@ -42,6 +46,8 @@ add_executable(rigcal
   tools/cmd_info.cc
   tools/cmd_show.cc
   tools/cmd_simulate.cc
+  tools/cmd_detect.cc
+  tools/cmd_staged.cc
 )
 target_link_libraries(rigcal PRIVATE rigcal_core gflags)
 target_compile_options(rigcal PRIVATE ${RIGCAL_WARNINGS})

@@ -123,3 +123,47 @@ Detection DetectChessboard(const cv::Mat& grey_in, const BoardSpec& board, const
 }
 
 }  // namespace rigcal
+
+#include <atomic>
+
+#include "io/error.h"
+#include "io/parallel.h"
+
+namespace rigcal {
+
+DatasetDetection DetectDataset(const Dataset& ds, const DetectOptions& options, int threads,
+                               const std::function<void(int, int)>& progress) {
+  struct Job {
+    std::string camera, stem, path;
+  };
+  std::vector<Job> jobs;
+  for (const auto& [name, cam] : ds.spec.cameras)
+    if (const SensorFrames* s = ds.Sensor(name))
+      for (const auto& [stem, path] : s->files) jobs.push_back({name, stem, path});
+  std::vector<Detection> results(jobs.size());
+  std::atomic<int> done{0};
+  ParallelFor(static_cast<int>(jobs.size()), [&](int i) {
+    try {
+      results[i] = DetectChessboard(ReadGreyImage(jobs[i].path), ds.spec.board, options);
+    } catch (const Error& e) {
+      results[i].problem = e.what();
+    }
+    const int n = ++done;
+    if (progress) progress(n, static_cast<int>(jobs.size()));
+  }, threads);
+  DatasetDetection out;
+  out.images = static_cast<int>(jobs.size());
+  for (size_t i = 0; i < jobs.size(); ++i) {
+    if (!results[i].found) {
+      out.problems.push_back(jobs[i].path + ": " + results[i].problem + "; left out of the corner steps");
+      continue;
+    }
+    CornerObservation o{jobs[i].camera, jobs[i].stem, {}, results[i].points};
+    for (int k = 0; k < ds.spec.board.NumCorners(); ++k) o.ids.push_back(k);
+    out.ambiguous += results[i].order_ambiguous;
+    out.corners.push_back(std::move(o));
+  }
+  return out;
+}
+
+}  // namespace rigcal

@@ -47,3 +47,24 @@ bool NormalizeCornerOrder(const cv::Mat& grey, const BoardSpec& board, std::vect
                           bool* ambiguous);
 
 }  // namespace rigcal
+
+#include <functional>
+
+#include "io/corners_file.h"
+#include "io/dataset.h"
+
+namespace rigcal {
+
+struct DatasetDetection {
+  std::vector<CornerObservation> corners;  // complete boards only, in board-frame order
+  std::vector<std::string> problems;       // "<file>: <why>; left out of the corner steps"
+  int images = 0;
+  int ambiguous = 0;  // boards whose order was decided by position (cols + rows even)
+};
+
+// Detects the board in every image of every camera of the dataset, on all cores. A failing image is
+// reported and skipped; it never stops the run. `progress(done, total)` may be empty.
+DatasetDetection DetectDataset(const Dataset& ds, const DetectOptions& options, int threads = 0,
+                               const std::function<void(int, int)>& progress = {});
+
+}  // namespace rigcal

@@ -10,10 +10,10 @@
 
 DEFINE_string(scenario, "", "scenario file (see datasets/scenarios/README.md)");
 DEFINE_uint64(seed, 1, "random seed; the same scenario and seed give identical files");
-DEFINE_string(out, "", "output folder (created; must be empty unless --overwrite)");
 DEFINE_bool(overwrite, false, "replace the dataset files in a non-empty --out folder");
+DECLARE_string(out);
+DECLARE_int32(threads);
 DEFINE_string(level, "", "override the scenario's level: image or observations");
-DEFINE_int32(threads, 0, "worker threads (0 = all cores)");
 
 namespace rigcal {
 namespace {

@@ -1,0 +1,50 @@
+// What the solvers work on, independent of where it came from: the rig's description, corner
+// observations per camera and stem, and the depth maps of board and wall frames. Built from a
+// dataset folder (detecting corners when corners.yaml is absent) or straight from the simulator
+// (studies never touch the disk).
+#pragma once
+
+#include <map>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "io/corners_file.h"
+#include "io/dataset.h"
+#include "io/detect.h"
+
+namespace rigcal {
+
+struct SimulatedDataset;
+
+struct CalibrationInput {
+  DatasetSpec spec;
+  std::map<std::string, cv::Size> image_sizes;  // per camera
+  std::vector<CornerObservation> corners;       // complete boards (partial observations are dropped)
+  std::vector<std::pair<std::string, cv::Mat1w>> board_depth;  // (stem, raw depth map)
+  std::vector<std::pair<std::string, cv::Mat1w>> wall_depth;
+  std::vector<std::string> problems;             // frames left out, each naming its file and why
+  std::string source;                            // dataset folder or "simulation <scenario> seed N"
+
+  const CornerObservation* Find(const std::string& camera, const std::string& stem) const;
+  // Stems with complete boards in all the given cameras, sorted.
+  std::vector<std::string> StemsWith(const std::vector<std::string>& cameras) const;
+  bool HasCamera(const std::string& camera) const { return spec.cameras.count(camera) > 0; }
+};
+
+struct InputOptions {
+  DetectOptions detect;
+  bool use_corner_cache = true;  // read corners.yaml when present, else detect (and write it)
+  bool write_corner_cache = true;
+  int threads = 0;
+};
+
+// Throws rigcal::Error for dataset-level problems; frame-level ones end up in `problems`.
+CalibrationInput InputFromDataset(const Dataset& ds, const InputOptions& options = {});
+// From simulated data in memory: its noisy observations (observation level) or detections in its
+// rendered images (image level).
+CalibrationInput InputFromSimulation(const SimulatedDataset& sim, const InputOptions& options = {});
+
+}  // namespace rigcal

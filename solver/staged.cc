@@ -1,0 +1,447 @@
+#include "solver/staged.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <sstream>
+
+#include <glog/logging.h>
+#include <opencv2/calib3d.hpp>
+
+#include "io/error.h"
+#include "residuals/rigid.h"
+
+namespace rigcal {
+
+std::string StagedOptions::Validate() const {
+  if (!stereo_model.empty() && stereo_model != "fisheye" && stereo_model != "pinhole")
+    return "stereo model must be fisheye or pinhole";
+  if (min_views < 3) return "min_views must be at least 3";
+  if (!(outlier_view_factor > 1)) return "outlier_view_factor must be > 1";
+  if (!(shift_step_px > 0) || !(shift_search_px > 0)) return "shift search range and step must be positive";
+  if (wall_grid_px < 1) return "wall_grid_px must be >= 1";
+  if (rectify_balance < 0 || rectify_balance > 1) return "rectify balance must be in [0, 1]";
+  return "";
+}
+
+namespace {
+
+// A failure of an OpenCV routine on some set of views (an exception or a non-finite result).
+struct OpenCvFailure : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+std::string Short(const std::string& what) {
+  // OpenCV's messages carry the source path and line; keep the part after the last "error: ".
+  const size_t p = what.rfind("error: ");
+  std::string s = p == std::string::npos ? what : what.substr(p + 7);
+  while (!s.empty() && (s.back() == '\n' || s.back() == ' ')) s.pop_back();
+  return s;
+}
+
+std::vector<cv::Point3d> ObjectPoints(const BoardSpec& board) {
+  std::vector<cv::Point3d> pts;
+  for (const auto& p : board.Corners()) pts.emplace_back(p.x(), p.y(), p.z());
+  return pts;
+}
+
+std::vector<cv::Point2d> ToCv(const std::vector<Eigen::Vector2d>& pts) {
+  std::vector<cv::Point2d> out;
+  for (const auto& p : pts) out.emplace_back(p.x(), p.y());
+  return out;
+}
+
+Eigen::Matrix4d FromRt(const cv::Mat& R_in, const cv::Mat& t_in) {
+  cv::Mat R, t;
+  R_in.convertTo(R, CV_64F);
+  t_in.convertTo(t, CV_64F);
+  if (R.total() == 3) cv::Rodrigues(R.clone(), R);
+  Eigen::Matrix3d Re;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) Re(r, c) = R.at<double>(r, c);
+  return MakeTransform(Re, Eigen::Vector3d(t.at<double>(0), t.at<double>(1), t.at<double>(2)));
+}
+
+Camera FromCv(CameraModelType model, cv::Size size, const cv::Mat& K_in, const cv::Mat& D_in) {
+  cv::Mat K, D;
+  K_in.convertTo(K, CV_64F);
+  D_in.convertTo(D, CV_64F);
+  std::vector<double> dist(D.begin<double>(), D.end<double>());
+  dist.resize(NumDistortion(model), 0.0);
+  Camera c = Camera::Make(model, size.width, size.height, K.at<double>(0, 0), K.at<double>(1, 1), K.at<double>(0, 2),
+                          K.at<double>(1, 2), dist);
+  for (double p : c.params)
+    if (!std::isfinite(p)) throw OpenCvFailure("non-finite intrinsics");
+  if (!(c.fx() > 0) || !(c.fy() > 0)) throw OpenCvFailure("non-positive focal length");
+  return c;
+}
+
+cv::Mat CameraMatrix(const Camera& c) {
+  return (cv::Mat_<double>(3, 3) << c.fx(), 0, c.cx(), 0, c.fy(), c.cy(), 0, 0, 1);
+}
+
+cv::Mat DistortionVector(const Camera& c) { return cv::Mat(c.Distortion(), true).reshape(1, 1); }
+
+// RMS reprojection error of one view through the shared camera model.
+double ViewRms(const Camera& cam, const Eigen::Matrix4d& T_cam_board, const BoardSpec& board,
+               const std::vector<Eigen::Vector2d>& pts) {
+  double sq = 0;
+  for (int i = 0; i < board.NumCorners(); ++i) {
+    Eigen::Vector2d px;
+    if (!cam.Project(ApplyTransform(T_cam_board, board.Corner(i)), &px)) return 1e9;
+    sq += (px - pts[i]).squaredNorm();
+  }
+  return std::sqrt(sq / board.NumCorners());
+}
+
+// Runs `solve` (which returns per-view RMS, possibly empty) on `views`. A view that makes OpenCV
+// fail is found by leaving views out one at a time and dropped; a view whose RMS is an outlier is
+// dropped; the last call of `solve` is always on the returned views.
+template <typename Solve>
+std::vector<std::string> SolveDroppingBadViews(std::vector<std::string> views, Solve solve, const StagedOptions& o,
+                                               const std::string& what, std::vector<std::string>* log) {
+  for (int round = 0; round < 50; ++round) {
+    if (static_cast<int>(views.size()) < o.min_views)
+      throw Error(what + ": only " + std::to_string(views.size()) + " usable views, at least " +
+                  std::to_string(o.min_views) + " are needed");
+    std::vector<double> rms;
+    try {
+      rms = solve(views);
+    } catch (const std::exception& e) {
+      const std::string why = Short(e.what());
+      bool dropped = false;
+      for (size_t i = 0; i < views.size() && !dropped; ++i) {
+        std::vector<std::string> fewer = views;
+        fewer.erase(fewer.begin() + i);
+        if (static_cast<int>(fewer.size()) < o.min_views) break;
+        try {
+          solve(fewer);
+        } catch (const std::exception&) {
+          continue;
+        }
+        log->push_back(what + ": view " + views[i] + " makes OpenCV fail (" + why + "); dropped");
+        views = fewer;
+        dropped = true;
+      }
+      if (!dropped) throw Error(what + ": OpenCV fails on these views and no single view is to blame: " + why);
+      continue;
+    }
+    if (rms.empty()) return views;
+    std::vector<double> sorted = rms;
+    std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+    const double median = sorted[sorted.size() / 2];
+    const size_t worst = std::max_element(rms.begin(), rms.end()) - rms.begin();
+    if (rms[worst] > std::max(o.outlier_view_factor * median, 1.0)) {
+      std::ostringstream s;
+      s << what << ": view " << views[worst] << " has RMS " << rms[worst] << " px against a median of " << median
+        << " px; dropped";
+      log->push_back(s.str());
+      views.erase(views.begin() + worst);
+      continue;
+    }
+    return views;
+  }
+  throw Error(what + ": too many bad views");
+}
+
+struct MonoResult {
+  Camera cam;
+  double rms = 0;
+  std::vector<std::string> views;
+};
+
+MonoResult CalibrateMono(const CalibrationInput& in, const std::string& camera, CameraModelType model,
+                         const StagedOptions& o, std::vector<std::string>* log) {
+  const BoardSpec& board = in.spec.board;
+  const cv::Size size = in.image_sizes.at(camera);
+  const std::vector<cv::Point3d> obj = ObjectPoints(board);
+  MonoResult out;
+  auto solve = [&](const std::vector<std::string>& views) {
+    std::vector<std::vector<cv::Point3d>> objs(views.size(), obj);
+    std::vector<std::vector<cv::Point2d>> imgs;
+    for (const auto& s : views) imgs.push_back(ToCv(in.Find(camera, s)->points));
+    std::vector<cv::Mat> rvecs, tvecs;
+    cv::Mat K, D;
+    const cv::TermCriteria term(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 200, 1e-12);
+    if (model == CameraModelType::kFisheye) {
+      const int flags = cv::fisheye::CALIB_RECOMPUTE_EXTRINSIC | cv::fisheye::CALIB_FIX_SKEW;
+      out.rms = cv::fisheye::calibrate(objs, imgs, size, K, D, rvecs, tvecs, flags, term);
+    } else {
+      std::vector<std::vector<cv::Point3f>> objf(views.size());
+      std::vector<std::vector<cv::Point2f>> imgf(views.size());
+      for (size_t v = 0; v < views.size(); ++v) {
+        for (const auto& p : obj) objf[v].emplace_back(p.x, p.y, p.z);
+        for (const auto& p : imgs[v]) imgf[v].emplace_back(p.x, p.y);
+      }
+      out.rms = cv::calibrateCamera(objf, imgf, size, K, D, rvecs, tvecs, 0, term);
+    }
+    if (!std::isfinite(out.rms)) throw OpenCvFailure("non-finite RMS");
+    out.cam = FromCv(model, size, K, D);
+    std::vector<double> rms;
+    for (size_t v = 0; v < views.size(); ++v)
+      rms.push_back(ViewRms(out.cam, FromRt(rvecs[v], tvecs[v]), board, in.Find(camera, views[v])->points));
+    return rms;
+  };
+  out.views = SolveDroppingBadViews(in.StemsWith({camera}), solve, o,
+                                    camera + " (" + CameraModelName(model) + " calibrate)", log);
+  return out;
+}
+
+// Rectified pixel of a detected corner: the camera's own ray, rotated by R, projected with P.
+bool RectifyPoint(const Camera& cam, const cv::Mat& R, const cv::Mat& P, const Eigen::Vector2d& px, Eigen::Vector2d* out) {
+  Eigen::Vector3d ray;
+  if (!cam.Unproject(px, &ray)) return false;
+  const double x = R.at<double>(0, 0) * ray.x() + R.at<double>(0, 1) * ray.y() + R.at<double>(0, 2) * ray.z();
+  const double y = R.at<double>(1, 0) * ray.x() + R.at<double>(1, 1) * ray.y() + R.at<double>(1, 2) * ray.z();
+  const double z = R.at<double>(2, 0) * ray.x() + R.at<double>(2, 1) * ray.y() + R.at<double>(2, 2) * ray.z();
+  if (!(z > 0)) return false;
+  *out = Eigen::Vector2d(P.at<double>(0, 0) * x / z + P.at<double>(0, 2), P.at<double>(1, 1) * y / z + P.at<double>(1, 2));
+  return true;
+}
+
+struct RigResult {
+  RigCalibration calib;
+  Rectification rect;
+  Table1Row row;
+  std::map<std::string, double> mono_rms;
+  std::map<std::string, std::vector<std::string>> views;
+};
+
+RigResult CalibrateRig(const CalibrationInput& in, CameraModelType stereo_model, const StagedOptions& o,
+                       std::vector<std::string>* log) {
+  RigResult r;
+  r.row.model = CameraModelName(stereo_model);
+  const BoardSpec& board = in.spec.board;
+  const bool has_right = in.HasCamera("right"), has_ir = in.HasCamera("ir");
+  const CameraModelType left_model = has_right ? stereo_model : (in.spec.cameras.at("left").model);
+
+  MonoResult left = CalibrateMono(in, "left", left_model, o, log);
+  r.calib.cameras["left"] = left.cam;
+  r.mono_rms["left"] = left.rms;
+  r.views["left"] = left.views;
+  cv::Mat R1 = cv::Mat::eye(3, 3, CV_64F), P1;
+  if (has_right) {
+    MonoResult right = CalibrateMono(in, "right", stereo_model, o, log);
+    r.calib.cameras["right"] = right.cam;
+    r.mono_rms["right"] = right.rms;
+    r.views["right"] = right.views;
+    std::vector<std::string> both;
+    std::set_intersection(left.views.begin(), left.views.end(), right.views.begin(), right.views.end(), std::back_inserter(both));
+    const cv::Mat K1 = CameraMatrix(left.cam), D1 = DistortionVector(left.cam);
+    const cv::Mat K2 = CameraMatrix(right.cam), D2 = DistortionVector(right.cam);
+    const cv::Size size = in.image_sizes.at("left");
+    cv::Mat R, T;
+    auto solve = [&](const std::vector<std::string>& views) {
+      const std::vector<cv::Point3d> obj = ObjectPoints(board);
+      std::vector<std::vector<cv::Point3d>> objs(views.size(), obj);
+      std::vector<std::vector<cv::Point2d>> a, b;
+      for (const auto& s : views) a.push_back(ToCv(in.Find("left", s)->points)), b.push_back(ToCv(in.Find("right", s)->points));
+      const cv::TermCriteria term(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 200, 1e-12);
+      if (stereo_model == CameraModelType::kFisheye) {
+        cv::Mat k1 = K1.clone(), d1 = D1.clone(), k2 = K2.clone(), d2 = D2.clone();
+        r.row.delta_lr = cv::fisheye::stereoCalibrate(objs, a, b, k1, d1, k2, d2, size, R, T,
+                                                      cv::fisheye::CALIB_FIX_INTRINSIC, term);
+      } else {
+        std::vector<std::vector<cv::Point3f>> objf(views.size());
+        std::vector<std::vector<cv::Point2f>> af(views.size()), bf(views.size());
+        for (size_t v = 0; v < views.size(); ++v) {
+          for (const auto& p : obj) objf[v].emplace_back(p.x, p.y, p.z);
+          for (const auto& p : a[v]) af[v].emplace_back(p.x, p.y);
+          for (const auto& p : b[v]) bf[v].emplace_back(p.x, p.y);
+        }
+        cv::Mat k1 = K1.clone(), d1 = D1.clone(), k2 = K2.clone(), d2 = D2.clone(), E, F;
+        r.row.delta_lr = cv::stereoCalibrate(objf, af, bf, k1, d1, k2, d2, size, R, T, E, F, cv::CALIB_FIX_INTRINSIC, term);
+      }
+      if (!std::isfinite(r.row.delta_lr) || !cv::checkRange(R) || !cv::checkRange(T)) throw OpenCvFailure("non-finite stereo result");
+      return std::vector<double>();
+    };
+    r.views["left-right"] = SolveDroppingBadViews(both, solve, o, "left-right (stereoCalibrate)", log);
+    r.row.stereo_views = static_cast<int>(r.views["left-right"].size());
+    r.calib.T_left_right = InverseTransform(FromRt(R, T));  // OpenCV: p_right = R p_left + T
+
+    Rectification& rect = r.rect;
+    rect.size = size;
+    try {
+      if (stereo_model == CameraModelType::kFisheye) {
+        cv::fisheye::stereoRectify(K1, D1, K2, D2, size, R, T, rect.R1, rect.R2, rect.P1, rect.P2, rect.Q,
+                                   cv::CALIB_ZERO_DISPARITY, size, o.rectify_balance, o.rectify_fov_scale);
+      } else {
+        cv::stereoRectify(K1, D1, K2, D2, size, R, T, rect.R1, rect.R2, rect.P1, rect.P2, rect.Q, cv::CALIB_ZERO_DISPARITY, 0, size);
+      }
+    } catch (const cv::Exception& e) {
+      throw Error("left-right: stereoRectify failed: " + Short(e.what()));
+    }
+    for (cv::Mat* m : {&rect.R1, &rect.R2, &rect.P1, &rect.P2, &rect.Q}) m->convertTo(*m, CV_64F);
+    R1 = rect.R1;
+    P1 = rect.P1;
+    // Eq. 6: mean |y_L - y_R| of corners after rectification.
+    double sum = 0;
+    int n = 0;
+    for (const auto& s : r.views["left-right"]) {
+      const auto& a = in.Find("left", s)->points;
+      const auto& b = in.Find("right", s)->points;
+      for (size_t i = 0; i < a.size(); ++i) {
+        Eigen::Vector2d pa, pb;
+        if (!RectifyPoint(left.cam, rect.R1, rect.P1, a[i], &pa) || !RectifyPoint(right.cam, rect.R2, rect.P2, b[i], &pb)) continue;
+        sum += std::abs(pa.y() - pb.y());
+        ++n;
+      }
+    }
+    r.row.delta_y = n ? sum / n : NAN;
+  } else {
+    // No stereo pair: the IR step runs against the left camera itself (rectification = identity).
+    const Camera& c = left.cam;
+    P1 = (cv::Mat_<double>(3, 4) << c.fx(), 0, c.cx(), 0, 0, c.fy(), c.cy(), 0, 0, 0, 1, 0);
+  }
+
+  if (has_ir) {
+    MonoResult ir = CalibrateMono(in, "ir", CameraModelType::kPinhole, o, log);
+    r.calib.cameras["ir"] = ir.cam;
+    r.mono_rms["ir"] = ir.rms;
+    r.views["ir"] = ir.views;
+    std::vector<std::string> both;
+    std::set_intersection(left.views.begin(), left.views.end(), ir.views.begin(), ir.views.end(), std::back_inserter(both));
+    const cv::Mat K_rect = P1(cv::Rect(0, 0, 3, 3)).clone();
+    const cv::Mat K_ir = CameraMatrix(ir.cam), D_ir = DistortionVector(ir.cam);
+    cv::Mat R, T;
+    auto solve = [&](const std::vector<std::string>& views) {
+      std::vector<std::vector<cv::Point3f>> objf;
+      std::vector<std::vector<cv::Point2f>> a, b;
+      for (const auto& s : views) {
+        std::vector<cv::Point3f> o3;
+        std::vector<cv::Point2f> pa, pb;
+        const auto& lp = in.Find("left", s)->points;
+        const auto& ip = in.Find("ir", s)->points;
+        for (int i = 0; i < board.NumCorners(); ++i) {
+          Eigen::Vector2d q;
+          if (!RectifyPoint(left.cam, R1, P1, lp[i], &q)) continue;
+          const Eigen::Vector3d X = board.Corner(i);
+          o3.emplace_back(X.x(), X.y(), X.z());
+          pa.emplace_back(q.x(), q.y());
+          pb.emplace_back(ip[i].x(), ip[i].y());
+        }
+        if (o3.size() < 6) throw OpenCvFailure("view " + s + " has too few rectifiable left corners");
+        objf.push_back(o3), a.push_back(pa), b.push_back(pb);
+      }
+      cv::Mat k1 = K_rect.clone(), d1 = cv::Mat::zeros(1, 5, CV_64F), k2 = K_ir.clone(), d2 = D_ir.clone(), E, F;
+      const cv::TermCriteria term(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 200, 1e-12);
+      r.row.delta_li = cv::stereoCalibrate(objf, a, b, k1, d1, k2, d2, in.image_sizes.at("ir"), R, T, E, F,
+                                           cv::CALIB_FIX_INTRINSIC, term);
+      if (!std::isfinite(r.row.delta_li) || !cv::checkRange(R) || !cv::checkRange(T)) throw OpenCvFailure("non-finite IR result");
+      return std::vector<double>();
+    };
+    r.views["left-ir"] = SolveDroppingBadViews(both, solve, o, "rectified left-ir (stereoCalibrate)", log);
+    r.row.ir_views = static_cast<int>(r.views["left-ir"].size());
+    // OpenCV: p_ir = R p_rect + T, and X_rect = R1 X_left (Eq. 4), so T_left_ir = T_left_rect T_rect_ir.
+    Eigen::Matrix3d R1e;
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) R1e(i, j) = R1.at<double>(i, j);
+    const Eigen::Matrix4d T_rect_left = MakeTransform(R1e, Eigen::Vector3d::Zero());
+    const Eigen::Matrix4d T_ir_rect = FromRt(R, T);
+    r.calib.T_left_ir = InverseTransform(T_rect_left) * InverseTransform(T_ir_rect);
+
+    // Eq. 7: corners triangulated by the rectified stereo pair, reprojected into IR.
+    if (has_right) {
+      const Rectification& rect = r.rect;
+      const double f = rect.P1.at<double>(0, 0), cx = rect.P1.at<double>(0, 2), cy = rect.P1.at<double>(1, 2);
+      const double fB = -rect.P2.at<double>(0, 3);  // P2(0,3) = -f B
+      double sum = 0;
+      int n = 0;
+      const Camera& right = r.calib.cameras.at("right");
+      for (const auto& s : in.StemsWith({"left", "right", "ir"})) {
+        const auto& a = in.Find("left", s)->points;
+        const auto& b = in.Find("right", s)->points;
+        const auto& c = in.Find("ir", s)->points;
+        for (size_t i = 0; i < a.size(); ++i) {
+          Eigen::Vector2d pa, pb, pi;
+          if (!RectifyPoint(left.cam, rect.R1, rect.P1, a[i], &pa) || !RectifyPoint(right, rect.R2, rect.P2, b[i], &pb)) continue;
+          const double disparity = pa.x() - pb.x();
+          if (!(disparity > 0)) continue;
+          const double Z = fB / disparity;
+          const Eigen::Vector3d X_rect(Z * (pa.x() - cx) / f, Z * (pa.y() - cy) / rect.P1.at<double>(1, 1), Z);
+          if (!ir.cam.Project(ApplyTransform(T_ir_rect, X_rect), &pi)) continue;
+          sum += (pi - c[i]).norm();
+          ++n;
+        }
+      }
+      r.row.delta_lri = n ? sum / n : NAN;
+    }
+  }
+  r.row.ok = true;
+  return r;
+}
+
+}  // namespace
+
+bool BoardPoseFromCorners(const Camera& cam, const BoardSpec& board, const std::vector<Eigen::Vector2d>& pts,
+                          Eigen::Matrix4d* T_cam_board) {
+  std::vector<cv::Point3d> obj;
+  std::vector<cv::Point2d> norm;
+  for (size_t i = 0; i < pts.size(); ++i) {
+    Eigen::Vector3d ray;
+    if (!cam.Unproject(pts[i], &ray)) continue;
+    const Eigen::Vector3d X = board.Corner(static_cast<int>(i));
+    obj.emplace_back(X.x(), X.y(), X.z());
+    norm.emplace_back(ray.x(), ray.y());
+  }
+  if (obj.size() < 6) return false;
+  cv::Mat rvec, tvec;
+  try {
+    if (!cv::solvePnP(obj, norm, cv::Mat::eye(3, 3, CV_64F), cv::Mat(), rvec, tvec, false, cv::SOLVEPNP_ITERATIVE)) return false;
+  } catch (const cv::Exception&) {
+    return false;
+  }
+  if (!cv::checkRange(rvec) || !cv::checkRange(tvec)) return false;
+  *T_cam_board = FromRt(rvec, tvec);
+  return (*T_cam_board)(2, 3) > 0;
+}
+
+StagedResult RunStaged(const CalibrationInput& in, const StagedOptions& o) {
+  const std::string problem = o.Validate();
+  if (!problem.empty()) throw Error("staged options: " + problem);
+  if (!in.HasCamera("left")) throw Error("the rig has no left camera");
+  StagedResult res;
+  const bool has_right = in.HasCamera("right");
+  CameraModelType stereo_model = in.spec.cameras.at("left").model;
+  if (!o.stereo_model.empty()) ParseCameraModel(o.stereo_model, &stereo_model);
+  if (has_right && in.spec.cameras.at("right").model != in.spec.cameras.at("left").model && o.stereo_model.empty())
+    throw Error("left and right use different models; choose one with the stereo model option");
+
+  RigResult main = CalibrateRig(in, stereo_model, o, &res.log);
+  res.calib = main.calib;
+  if (has_right) res.rect = main.rect;
+  res.table1.push_back(main.row);
+  res.mono_rms_px = main.mono_rms;
+  res.views = main.views;
+  if (has_right && o.compare_models) {
+    const CameraModelType other = stereo_model == CameraModelType::kFisheye ? CameraModelType::kPinhole : CameraModelType::kFisheye;
+    std::vector<std::string> other_log;
+    try {
+      res.table1.push_back(CalibrateRig(in, other, o, &other_log).row);
+    } catch (const std::exception& e) {
+      Table1Row row;
+      row.model = CameraModelName(other);
+      row.problem = e.what();
+      res.table1.push_back(row);
+    }
+    for (const auto& l : other_log) res.log.push_back("(Table 1 comparison, " + std::string(CameraModelName(other)) + ") " + l);
+  }
+  const Camera& left = res.calib.cameras.at("left");
+  for (const auto& o2 : in.corners) {
+    if (o2.camera != "left") continue;
+    Eigen::Matrix4d T;
+    if (BoardPoseFromCorners(left, in.spec.board, o2.points, &T)) res.T_left_board[o2.stem] = T;
+    else res.log.push_back("left " + o2.stem + ": no board pose from its corners");
+  }
+  if (in.spec.has_depth) {
+    DepthCalibration depth;
+    depth.unit_mm = in.spec.depth_unit_mm;
+    res.depth = EstimateDepthModel(in, res.calib, res.T_left_board, o, &depth, &res.log);
+    res.calib.depth = depth;
+  }
+  res.calib.provenance["method"] = "staged (OpenCV, Rzeszotarski & Strumillo)";
+  res.calib.provenance["source"] = in.source;
+  return res;
+}
+
+}  // namespace rigcal
