@@ -30,6 +30,7 @@ add_library(rigcal_core
   io/calibration_input.cc
   io/parallel.cc
   io/yaml_util.cc
+  solver/compare.cc
   solver/staged.cc
   solver/staged_depth.cc
   io/scenario.cc
@@ -48,6 +49,7 @@ add_executable(rigcal
   tools/cmd_simulate.cc
   tools/cmd_detect.cc
   tools/cmd_staged.cc
+  tools/cmd_compare.cc
 )
 target_link_libraries(rigcal PRIVATE rigcal_core gflags)
 target_compile_options(rigcal PRIVATE ${RIGCAL_WARNINGS})

@@ -23,3 +23,7 @@ rigcal_test(io_test
   io/dataset_test.cc
   io/simulate_test.cc)
 add_dependencies(io_test rigcal)
+rigcal_test(solver_test
+  test_util.cc
+  solver/staged_test.cc)
+add_dependencies(solver_test rigcal)

@@ -1,0 +1,44 @@
+// Errors of an estimated calibration against ground truth, in the units people think in: px for
+// intrinsics (and as projection difference over the image, which captures distortion whatever the
+// coefficients), degrees and mm for transforms, mm for the depth correction f(Z) D.
+#pragma once
+
+#include <string>
+
+#include <Eigen/Core>
+
+#include "io/calibration.h"
+
+namespace rigcal {
+
+struct CameraError {
+  double fx_px = NAN, fy_px = NAN, cx_px = NAN, cy_px = NAN;  // absolute differences
+  double projection_rms_px = NAN;  // |est(ray) - truth(ray)| over the true camera's image
+  double projection_max_px = NAN;
+  // The same after the rotation of the camera frame that best aligns the two (as mrcal's diff
+  // does for far points): a principal point error that a rotation absorbs is not a distortion error.
+  double aligned_rms_px = NAN;
+  double aligned_max_px = NAN;
+  double aligned_rotation_deg = NAN;
+  int samples = 0;
+};
+// Rays of a pixel grid (step px) of the true camera, projected by both.
+CameraError CompareCamera(const Camera& truth, const Camera& est, int step_px = 16);
+
+struct TransformError {
+  double rotation_deg = NAN;
+  double translation_mm = NAN;
+  Eigen::Vector3d rpy_deg = Eigen::Vector3d::Constant(NAN);  // |roll|, |pitch|, |yaw| differences
+};
+TransformError CompareTransform(const Eigen::Matrix4d& truth, const Eigen::Matrix4d& est);
+
+// RMS over the depth map of the difference between the true and estimated corrections f(Z) D(u, v)
+// at depth z_mm (the product is what data determine; the split into W and D is a gauge).
+double DepthCorrectionRms(const DepthCalibration& truth, const DepthCalibration& est, double z_mm);
+
+}  // namespace rigcal
+
+namespace rigcal {
+// Every error group of `est` against `truth`, as text (what `rigcal compare` prints).
+std::string DescribeErrors(const RigCalibration& truth, const RigCalibration& est);
+}  // namespace rigcal
