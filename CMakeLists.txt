@@ -32,6 +32,8 @@ add_library(rigcal_core
   io/yaml_util.cc
   solver/compare.cc
   solver/staged.cc
+  solver/joint.cc
+  solver/depth_ray_cache.cc
   solver/staged_depth.cc
   io/scenario.cc
   io/simulate.cc
@@ -50,6 +52,7 @@ add_executable(rigcal
   tools/cmd_detect.cc
   tools/cmd_staged.cc
   tools/cmd_compare.cc
+  tools/cmd_calibrate.cc
 )
 target_link_libraries(rigcal PRIVATE rigcal_core gflags)
 target_compile_options(rigcal PRIVATE ${RIGCAL_WARNINGS})

@@ -124,7 +124,7 @@ void WriteCalibrationKeys(cv::FileStorage& fs, const RigCalibration& calib) {
       fs << "names" << "[";
       for (const auto& n : u.names) fs << n;
       fs << "]";
-      fs << "stddev" << cv::Mat(u.stddev, true).reshape(1, 1);
+      if (!u.stddev.empty()) fs << "stddev" << cv::Mat(u.stddev, true).reshape(1, 1);
       fs << "determined" << (u.determined ? 1 : 0);
       fs << "note" << u.note;
       fs << "}";

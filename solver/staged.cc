@@ -10,6 +10,7 @@
 
 #include "io/error.h"
 #include "residuals/rigid.h"
+#include "solver/joint.h"
 
 namespace rigcal {
 
@@ -259,35 +260,10 @@ RigResult CalibrateRig(const CalibrationInput& in, CameraModelType stereo_model,
     r.row.stereo_views = static_cast<int>(r.views["left-right"].size());
     r.calib.T_left_right = InverseTransform(FromRt(R, T));  // OpenCV: p_right = R p_left + T
 
-    Rectification& rect = r.rect;
-    rect.size = size;
-    try {
-      if (stereo_model == CameraModelType::kFisheye) {
-        cv::fisheye::stereoRectify(K1, D1, K2, D2, size, R, T, rect.R1, rect.R2, rect.P1, rect.P2, rect.Q,
-                                   cv::CALIB_ZERO_DISPARITY, size, o.rectify_balance, o.rectify_fov_scale);
-      } else {
-        cv::stereoRectify(K1, D1, K2, D2, size, R, T, rect.R1, rect.R2, rect.P1, rect.P2, rect.Q, cv::CALIB_ZERO_DISPARITY, 0, size);
-      }
-    } catch (const cv::Exception& e) {
-      throw Error("left-right: stereoRectify failed: " + Short(e.what()));
-    }
-    for (cv::Mat* m : {&rect.R1, &rect.R2, &rect.P1, &rect.P2, &rect.Q}) m->convertTo(*m, CV_64F);
+    r.rect = ComputeRectification(r.calib, o.rectify_balance, o.rectify_fov_scale);
+    const Rectification& rect = r.rect;
     R1 = rect.R1;
     P1 = rect.P1;
-    // Eq. 6: mean |y_L - y_R| of corners after rectification.
-    double sum = 0;
-    int n = 0;
-    for (const auto& s : r.views["left-right"]) {
-      const auto& a = in.Find("left", s)->points;
-      const auto& b = in.Find("right", s)->points;
-      for (size_t i = 0; i < a.size(); ++i) {
-        Eigen::Vector2d pa, pb;
-        if (!RectifyPoint(left.cam, rect.R1, rect.P1, a[i], &pa) || !RectifyPoint(right.cam, rect.R2, rect.P2, b[i], &pb)) continue;
-        sum += std::abs(pa.y() - pb.y());
-        ++n;
-      }
-    }
-    r.row.delta_y = n ? sum / n : NAN;
   } else {
     // No stereo pair: the IR step runs against the left camera itself (rectification = identity).
     const Camera& c = left.cam;
@@ -340,38 +316,91 @@ RigResult CalibrateRig(const CalibrationInput& in, CameraModelType stereo_model,
     const Eigen::Matrix4d T_ir_rect = FromRt(R, T);
     r.calib.T_left_ir = InverseTransform(T_rect_left) * InverseTransform(T_ir_rect);
 
-    // Eq. 7: corners triangulated by the rectified stereo pair, reprojected into IR.
-    if (has_right) {
-      const Rectification& rect = r.rect;
-      const double f = rect.P1.at<double>(0, 0), cx = rect.P1.at<double>(0, 2), cy = rect.P1.at<double>(1, 2);
-      const double fB = -rect.P2.at<double>(0, 3);  // P2(0,3) = -f B
-      double sum = 0;
-      int n = 0;
-      const Camera& right = r.calib.cameras.at("right");
-      for (const auto& s : in.StemsWith({"left", "right", "ir"})) {
-        const auto& a = in.Find("left", s)->points;
-        const auto& b = in.Find("right", s)->points;
-        const auto& c = in.Find("ir", s)->points;
-        for (size_t i = 0; i < a.size(); ++i) {
-          Eigen::Vector2d pa, pb, pi;
-          if (!RectifyPoint(left.cam, rect.R1, rect.P1, a[i], &pa) || !RectifyPoint(right, rect.R2, rect.P2, b[i], &pb)) continue;
-          const double disparity = pa.x() - pb.x();
-          if (!(disparity > 0)) continue;
-          const double Z = fB / disparity;
-          const Eigen::Vector3d X_rect(Z * (pa.x() - cx) / f, Z * (pa.y() - cy) / rect.P1.at<double>(1, 1), Z);
-          if (!ir.cam.Project(ApplyTransform(T_ir_rect, X_rect), &pi)) continue;
-          sum += (pi - c[i]).norm();
-          ++n;
-        }
-      }
-      r.row.delta_lri = n ? sum / n : NAN;
-    }
   }
+  Table1Geometry(r.calib, in, &r.row);
   r.row.ok = true;
   return r;
 }
 
 }  // namespace
+
+Rectification ComputeRectification(const RigCalibration& calib, double balance, double fov_scale) {
+  const Camera& a = calib.cameras.at("left");
+  const Camera& b = calib.cameras.at("right");
+  const Eigen::Matrix4d T_right_left = InverseTransform(*calib.T_left_right);
+  cv::Mat R(3, 3, CV_64F), T(3, 1, CV_64F);
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) R.at<double>(i, j) = T_right_left(i, j);
+    T.at<double>(i) = T_right_left(i, 3);
+  }
+  Rectification rect;
+  rect.size = cv::Size(a.width, a.height);
+  try {
+    if (a.model == CameraModelType::kFisheye && b.model == CameraModelType::kFisheye) {
+      cv::fisheye::stereoRectify(CameraMatrix(a), DistortionVector(a), CameraMatrix(b), DistortionVector(b), rect.size, R, T,
+                                 rect.R1, rect.R2, rect.P1, rect.P2, rect.Q, cv::CALIB_ZERO_DISPARITY, rect.size, balance,
+                                 fov_scale);
+    } else if (a.model == CameraModelType::kPinhole && b.model == CameraModelType::kPinhole) {
+      cv::stereoRectify(CameraMatrix(a), DistortionVector(a), CameraMatrix(b), DistortionVector(b), rect.size, R, T, rect.R1,
+                        rect.R2, rect.P1, rect.P2, rect.Q, cv::CALIB_ZERO_DISPARITY, 0, rect.size);
+    } else {
+      throw Error("stereo rectification needs left and right of the same model");
+    }
+  } catch (const cv::Exception& e) {
+    throw Error("left-right: stereoRectify failed: " + Short(e.what()));
+  }
+  for (cv::Mat* m : {&rect.R1, &rect.R2, &rect.P1, &rect.P2, &rect.Q}) m->convertTo(*m, CV_64F);
+  return rect;
+}
+
+void Table1Geometry(const RigCalibration& calib, const CalibrationInput& in, Table1Row* row) {
+  if (!calib.Has("right")) return;
+  const Rectification rect = ComputeRectification(calib);
+  const Camera& left = calib.cameras.at("left");
+  const Camera& right = calib.cameras.at("right");
+  // Eq. 6: mean |y_L - y_R| of corners after rectification.
+  double sum = 0;
+  int n = 0;
+  for (const auto& s : in.StemsWith({"left", "right"})) {
+    const auto& a = in.Find("left", s)->points;
+    const auto& b = in.Find("right", s)->points;
+    for (size_t i = 0; i < a.size(); ++i) {
+      Eigen::Vector2d pa, pb;
+      if (!RectifyPoint(left, rect.R1, rect.P1, a[i], &pa) || !RectifyPoint(right, rect.R2, rect.P2, b[i], &pb)) continue;
+      sum += std::abs(pa.y() - pb.y());
+      ++n;
+    }
+  }
+  row->delta_y = n ? sum / n : NAN;
+  if (!calib.Has("ir")) return;
+  // Eq. 7: corners triangulated by the rectified stereo pair (Eq. 1), reprojected into IR.
+  const Camera& ir = calib.cameras.at("ir");
+  Eigen::Matrix3d R1;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) R1(i, j) = rect.R1.at<double>(i, j);
+  const Eigen::Matrix4d T_ir_rect = InverseTransform(*calib.T_left_ir) * MakeTransform(R1.transpose(), Eigen::Vector3d::Zero());
+  const double f = rect.P1.at<double>(0, 0), fy = rect.P1.at<double>(1, 1), cx = rect.P1.at<double>(0, 2), cy = rect.P1.at<double>(1, 2);
+  const double fB = -rect.P2.at<double>(0, 3);  // P2(0, 3) = -f B
+  sum = 0;
+  n = 0;
+  for (const auto& s : in.StemsWith({"left", "right", "ir"})) {
+    const auto& a = in.Find("left", s)->points;
+    const auto& b = in.Find("right", s)->points;
+    const auto& c = in.Find("ir", s)->points;
+    for (size_t i = 0; i < a.size(); ++i) {
+      Eigen::Vector2d pa, pb, pi;
+      if (!RectifyPoint(left, rect.R1, rect.P1, a[i], &pa) || !RectifyPoint(right, rect.R2, rect.P2, b[i], &pb)) continue;
+      const double disparity = pa.x() - pb.x();
+      if (!(disparity > 0)) continue;
+      const double Z = fB / disparity;
+      const Eigen::Vector3d X_rect(Z * (pa.x() - cx) / f, Z * (pa.y() - cy) / fy, Z);
+      if (!ir.Project(ApplyTransform(T_ir_rect, X_rect), &pi)) continue;
+      sum += (pi - c[i]).norm();
+      ++n;
+    }
+  }
+  row->delta_lri = n ? sum / n : NAN;
+}
 
 bool BoardPoseFromCorners(const Camera& cam, const BoardSpec& board, const std::vector<Eigen::Vector2d>& pts,
                           Eigen::Matrix4d* T_cam_board) {

@@ -106,6 +106,9 @@ StagedDepth EstimateDepthModel(const CalibrationInput& in, const RigCalibration&
 // Human-readable report of every figure (Table 1, intrinsics, extrinsics, depth tables).
 std::string StagedReport(const StagedResult& result, const CalibrationInput& in);
 
+// The stereo pair's rectification (cv::fisheye::stereoRectify or cv::stereoRectify) of a calibration.
+Rectification ComputeRectification(const RigCalibration& calib, double balance = 0.0, double fov_scale = 1.0);
+
 // Board pose in a camera from its corners (unprojected through the camera's model, then solvePnP).
 bool BoardPoseFromCorners(const Camera& cam, const BoardSpec& board, const std::vector<Eigen::Vector2d>& pts,
                           Eigen::Matrix4d* T_cam_board);

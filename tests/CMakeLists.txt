@@ -25,5 +25,6 @@ rigcal_test(io_test
 add_dependencies(io_test rigcal)
 rigcal_test(solver_test
   test_util.cc
-  solver/staged_test.cc)
+  solver/staged_test.cc
+  solver/joint_test.cc)
 add_dependencies(solver_test rigcal)

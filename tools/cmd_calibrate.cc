@@ -1,0 +1,100 @@
+// rigcal calibrate DATASET --out CALIB: detection (cached), the staged procedure, then the joint
+// Ceres refinement of the whole rig.
+#include <iostream>
+
+#include <gflags/gflags.h>
+#include <glog/logging.h>
+
+#include "io/atomic_file.h"
+#include "io/calibration_file.h"
+#include "io/calibration_input.h"
+#include "solver/joint.h"
+#include "solver/staged.h"
+#include "tools/command.h"
+
+DEFINE_string(corner_loss, "huber", "robust loss of corner residuals: none, huber or cauchy");
+DEFINE_double(corner_loss_scale_px, 1.0, "corner loss scale, px");
+DEFINE_string(depth_loss, "huber", "robust loss of depth residuals (board and wall): none, huber or cauchy");
+DEFINE_double(depth_loss_scale_mm, 15.0, "depth loss scale, mm");
+DEFINE_double(corner_sigma_px, 0.1, "corner noise sigma (weights corners against depth), px");
+DEFINE_double(depth_sigma_mm, 0.3, "depth noise: sigma = depth_sigma_mm + depth_sigma_mm_at_1m (Z / 1 m)^2");
+DEFINE_double(depth_sigma_mm_at_1m, 1.0, "depth noise growing with Z^2, mm at 1 m");
+DEFINE_int32(depth_step_px, 2, "use every n-th depth pixel in rows and columns (1 = all)");
+DEFINE_int32(d_cell_px, 16, "resolution of D: 1 = one value per depth pixel (use with --depth_step_px 1), n = grid nodes every n px, bilinear");
+DEFINE_string(hold, "shift_v", "comma-separated blocks held constant: left,right,ir,T_left_right,T_left_ir,shift,shift_v,W,D,board_poses,wall_planes");
+DEFINE_int32(max_iterations, 50, "Ceres iterations at most");
+DEFINE_bool(covariance, true, "compute uncertainties with ceres::Covariance");
+DEFINE_bool(full_report, false, "log Ceres' full report");
+DECLARE_string(out);
+DECLARE_string(report);
+DECLARE_string(detector);
+DECLARE_bool(redetect);
+DECLARE_int32(threads);
+
+namespace rigcal {
+namespace {
+
+int RunCalibrate(const std::vector<std::string>& args) {
+  if (args.size() != 1) return UsageError("calibrate", "expects exactly one DATASET folder");
+  if (FLAGS_out.empty()) return UsageError("calibrate", "--out CALIB is required");
+  JointOptions jo;
+  if (!ParseLoss(FLAGS_corner_loss, &jo.corner_loss.type) || !ParseLoss(FLAGS_depth_loss, &jo.board_depth_loss.type))
+    return UsageError("calibrate", "losses must be none, huber or cauchy");
+  jo.corner_loss.scale = FLAGS_corner_loss_scale_px;
+  jo.board_depth_loss.scale = FLAGS_depth_loss_scale_mm;
+  jo.wall_depth_loss = jo.board_depth_loss;
+  jo.corner_sigma_px = FLAGS_corner_sigma_px;
+  jo.depth_sigma_mm = FLAGS_depth_sigma_mm;
+  jo.depth_sigma_mm_at_1m = FLAGS_depth_sigma_mm_at_1m;
+  jo.depth_step_px = FLAGS_depth_step_px;
+  jo.d_cell_px = FLAGS_d_cell_px;
+  jo.max_iterations = FLAGS_max_iterations;
+  jo.covariance = FLAGS_covariance;
+  jo.threads = FLAGS_threads;
+  jo.hold.clear();
+  std::string h = FLAGS_hold;
+  for (size_t p = 0; !h.empty();) {
+    p = h.find(',');
+    if (!h.substr(0, p).empty()) jo.hold.insert(h.substr(0, p));
+    h = p == std::string::npos ? "" : h.substr(p + 1);
+  }
+  const std::string problem = jo.Validate();
+  if (!problem.empty()) return UsageError("calibrate", problem);
+
+  InputOptions io;
+  io.threads = FLAGS_threads;
+  io.use_corner_cache = !FLAGS_redetect;
+  if (!ParseDetector(FLAGS_detector, &io.detect.detector)) return UsageError("calibrate", "--detector must be sb or classic");
+  const Dataset ds = LoadDataset(args[0]);
+  const CalibrationInput in = InputFromDataset(ds, io);
+  for (const auto& p : in.problems) LOG(WARNING) << p;
+  StagedOptions so;
+  so.threads = FLAGS_threads;
+  LOG(INFO) << "calibrate: staged procedure";
+  const StagedResult staged = RunStaged(in, so);
+  for (const auto& l : staged.log) LOG(WARNING) << l;
+  LOG(INFO) << "calibrate: joint refinement";
+  const JointResult joint = RunJoint(in, staged, jo);
+  for (const auto& l : joint.log) LOG(WARNING) << l;
+  if (FLAGS_full_report) LOG(INFO) << joint.full_report;
+  WriteCalibration(FLAGS_out, joint.calib);
+  const std::string report_path = FLAGS_report.empty() ? FLAGS_out + ".report.md" : FLAGS_report;
+  const std::string report = JointReport(joint, staged, in) + "\n---\n\n" + StagedReport(staged, in);
+  WriteFileAtomically(report_path, report);
+  std::cout << JointReport(joint, staged, in) << "\nwrote " << FLAGS_out << " and " << report_path << "\n";
+  return 0;
+}
+
+const CommandRegistrar kRegister({"calibrate", "detect, run the staged procedure, then the joint Ceres refinement",
+                                  "usage: rigcal calibrate DATASET --out CALIB\n\n"
+                                  "One Ceres problem refines both fisheye (or pinhole) stereo cameras, the IR camera,\n"
+                                  "T_left_right, T_left_ir, every board pose and wall plane, the depth shift, W and the\n"
+                                  "per-pixel D, from corner and depth residuals with robust losses. Writes CALIB with\n"
+                                  "uncertainties and a report (CALIB.report.md) with the staged result beside it.",
+                                  {"corner_loss", "corner_loss_scale_px", "depth_loss", "depth_loss_scale_mm", "corner_sigma_px",
+                                   "depth_sigma_mm", "depth_sigma_mm_at_1m", "depth_step_px", "d_cell_px", "hold", "max_iterations",
+                                   "covariance", "full_report", "out", "report", "detector", "redetect", "threads"},
+                                  RunCalibrate});
+
+}  // namespace
+}  // namespace rigcal
