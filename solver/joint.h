@@ -26,14 +26,17 @@ bool ParseLoss(const std::string& name, LossType* type);
 const char* LossName(LossType type);
 
 struct LossOptions {
-  LossType type = LossType::kHuber;
+  LossType type = LossType::kCauchy;
   double scale = 1.0;  // in the residual's own unit: px for corners, mm for depth
 };
 
 struct JointOptions {
-  LossOptions corner_loss{LossType::kHuber, 1.0};        // px
-  LossOptions board_depth_loss{LossType::kHuber, 15.0};  // mm
-  LossOptions wall_depth_loss{LossType::kHuber, 15.0};   // mm
+  // Cauchy by default: with 5% of corners off by 5-20 px and 1% flying depth pixels, Huber's
+  // constant influence still moved every group (T_left_ir 2x, f D 140x of its clean error) while
+  // Cauchy stayed within 1.35x (tests/solver/joint_test.cc, RobustLossesResistOutliers).
+  LossOptions corner_loss{LossType::kCauchy, 1.0};        // px
+  LossOptions board_depth_loss{LossType::kCauchy, 15.0};  // mm
+  LossOptions wall_depth_loss{LossType::kCauchy, 15.0};   // mm
   double corner_sigma_px = 0.1;         // noise model: weights of the residual types
   double depth_sigma_mm = 0.3;          // sigma(Z) = depth_sigma_mm + depth_sigma_mm_at_1m (Z / 1 m)^2
   double depth_sigma_mm_at_1m = 1.0;

@@ -12,9 +12,9 @@
 #include "solver/staged.h"
 #include "tools/command.h"
 
-DEFINE_string(corner_loss, "huber", "robust loss of corner residuals: none, huber or cauchy");
+DEFINE_string(corner_loss, "cauchy", "robust loss of corner residuals: none, huber or cauchy");
 DEFINE_double(corner_loss_scale_px, 1.0, "corner loss scale, px");
-DEFINE_string(depth_loss, "huber", "robust loss of depth residuals (board and wall): none, huber or cauchy");
+DEFINE_string(depth_loss, "cauchy", "robust loss of depth residuals (board and wall): none, huber or cauchy");
 DEFINE_double(depth_loss_scale_mm, 15.0, "depth loss scale, mm");
 DEFINE_double(corner_sigma_px, 0.1, "corner noise sigma (weights corners against depth), px");
 DEFINE_double(depth_sigma_mm, 0.3, "depth noise: sigma = depth_sigma_mm + depth_sigma_mm_at_1m (Z / 1 m)^2");
