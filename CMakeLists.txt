@@ -30,6 +30,7 @@ add_library(rigcal_core
   io/calibration_input.cc
   io/parallel.cc
   io/yaml_util.cc
+  io/report_images.cc
   solver/compare.cc
   solver/staged.cc
   solver/joint.cc

@@ -101,6 +101,7 @@ struct ResidualInfo {
   ResidualKind kind;
   int stem;       // index into stems
   double sigma;   // to turn the weighted residual back into px or mm
+  Eigen::Vector2d observed = Eigen::Vector2d::Zero();  // corners: the observed pixel
 };
 
 ceres::LossFunction* MakeLoss(const LossOptions& o, double sigma) {
@@ -320,7 +321,7 @@ JointResult RunJoint(const CalibrationInput& in, const StagedResult& init, const
       else
         id = problem.AddResidualBlock(cf, corner_losses.Get(o.corner_sigma_px), intr, rig->q_wxyz, rig->t_mm,
                                       pose->second.q_wxyz, pose->second.t_mm);
-      infos.push_back({id, kind, stem_index(ob.stem), o.corner_sigma_px});
+      infos.push_back({id, kind, stem_index(ob.stem), o.corner_sigma_px, ob.points[i]});
     }
   }
   // Depth.
@@ -398,6 +399,7 @@ JointResult RunJoint(const CalibrationInput& in, const StagedResult& init, const
     std::map<ResidualKind, std::vector<double>> by_kind;
     std::map<ResidualKind, std::map<int, std::pair<double, int>>> by_frame;
     std::map<ResidualKind, std::map<int, double>> sum_frame;
+    res.corner_residuals.clear();
     size_t k = 0;
     for (const auto& info : infos) {
       const int dim = info.kind == ResidualKind::kBoardDepth || info.kind == ResidualKind::kWallDepth ? 1 : 2;
@@ -408,6 +410,10 @@ JointResult RunJoint(const CalibrationInput& in, const StagedResult& init, const
       auto& f = by_frame[info.kind][info.stem];
       f.first += sq, f.second += 1;
       if (dim == 1) sum_frame[info.kind][info.stem] += r[k - 1] * info.sigma;
+      if (dim == 2) {
+        const char* cam = info.kind == ResidualKind::kLeft ? "left" : info.kind == ResidualKind::kRight ? "right" : "ir";
+        res.corner_residuals[cam].emplace_back(info.observed, Eigen::Vector2d(r[k - 2], r[k - 1]) * info.sigma);
+      }
     }
     std::vector<ResidualStats> out;
     res.frame_rms.clear();

@@ -68,6 +68,8 @@ struct JointResult {
   std::vector<ResidualStats> before, after;
   std::map<std::string, std::map<std::string, double>> frame_rms;   // residual type -> stem -> RMS (px or mm)
   std::map<std::string, std::map<std::string, double>> frame_mean;  // depth types: stem -> mean residual (mm)
+  // After the solve, per camera: each corner's observed pixel and its residual (projection - observed, px).
+  std::map<std::string, std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>>> corner_residuals;
   std::vector<Table1Row> table1;
   std::string brief_report, full_report;
   std::string linear_solver;  // what Ceres actually used, with the Schur structure

@@ -8,6 +8,7 @@
 #include "io/atomic_file.h"
 #include "io/calibration_file.h"
 #include "io/calibration_input.h"
+#include "io/report_images.h"
 #include "solver/joint.h"
 #include "solver/staged.h"
 #include "tools/command.h"
@@ -78,10 +79,23 @@ int RunCalibrate(const std::vector<std::string>& args) {
   for (const auto& l : joint.log) LOG(WARNING) << l;
   if (FLAGS_full_report) LOG(INFO) << joint.full_report;
   WriteCalibration(FLAGS_out, joint.calib);
+  std::vector<std::string> images;
+  if (joint.calib.depth && !joint.calib.depth->distortion_map.empty()) {
+    images.push_back(FLAGS_out + ".D.png");
+    WriteMapImage(images.back(), joint.calib.depth->distortion_map, "D (RMS 1; f(Z) D is the correction in mm)");
+  }
+  for (const auto& [cam, res] : joint.corner_residuals) {
+    images.push_back(FLAGS_out + ".residuals_" + cam + ".png");
+    WriteResidualVectors(images.back(), in.image_sizes.at(cam), res, cam + " corners");
+  }
+  images.push_back(FLAGS_out + ".frames.png");
+  WriteFrameBars(images.back(), joint.frame_rms);
   const std::string report_path = FLAGS_report.empty() ? FLAGS_out + ".report.md" : FLAGS_report;
   const std::string report = JointReport(joint, staged, in) + "\n---\n\n" + StagedReport(staged, in);
   WriteFileAtomically(report_path, report);
-  std::cout << JointReport(joint, staged, in) << "\nwrote " << FLAGS_out << " and " << report_path << "\n";
+  std::cout << JointReport(joint, staged, in) << "\nwrote " << FLAGS_out << ", " << report_path;
+  for (const auto& i : images) std::cout << ", " << i;
+  std::cout << "\n";
   return 0;
 }
 

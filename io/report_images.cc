@@ -1,0 +1,94 @@
+#include "io/report_images.h"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include <opencv2/imgproc.hpp>
+
+#include "io/atomic_file.h"
+
+namespace rigcal {
+
+namespace {
+
+std::string Fmt(double v, int prec = 3) {
+  std::ostringstream s;
+  s.precision(prec);
+  s << v;
+  return s.str();
+}
+
+void Title(cv::Mat& img, const std::string& text, int y = 22) {
+  cv::putText(img, text, cv::Point(10, y), cv::FONT_HERSHEY_SIMPLEX, 0.6, cv::Scalar(0, 0, 0), 3, cv::LINE_AA);
+  cv::putText(img, text, cv::Point(10, y), cv::FONT_HERSHEY_SIMPLEX, 0.6, cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
+}
+
+}  // namespace
+
+void WriteMapImage(const std::string& path, const cv::Mat1f& map, const std::string& title) {
+  double lo, hi;
+  cv::minMaxLoc(map, &lo, &hi);
+  cv::Mat u8;
+  map.convertTo(u8, CV_8U, hi > lo ? 255.0 / (hi - lo) : 1.0, hi > lo ? -lo * 255.0 / (hi - lo) : 0.0);
+  cv::Mat colour;
+  cv::applyColorMap(u8, colour, cv::COLORMAP_TURBO);
+  // A colour bar along the bottom with its ends labelled.
+  cv::Mat bar(30, colour.cols, CV_8U);
+  for (int x = 0; x < bar.cols; ++x) bar.col(x).setTo(255 * x / std::max(1, bar.cols - 1));
+  cv::Mat bar_colour;
+  cv::applyColorMap(bar, bar_colour, cv::COLORMAP_TURBO);
+  cv::Mat out;
+  cv::vconcat(colour, bar_colour, out);
+  Title(out, title);
+  Title(out, Fmt(lo), out.rows - 8);
+  cv::putText(out, Fmt(hi), cv::Point(out.cols - 80, out.rows - 8), cv::FONT_HERSHEY_SIMPLEX, 0.6, cv::Scalar(0, 0, 0), 2);
+  WriteImageAtomically(path, out);
+}
+
+void WriteResidualVectors(const std::string& path, cv::Size size,
+                          const std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>>& residuals, const std::string& title) {
+  const double shrink = size.width > 1000 ? 0.5 : 1.0;
+  cv::Mat img(cv::Size(static_cast<int>(size.width * shrink), static_cast<int>(size.height * shrink)), CV_8UC3, cv::Scalar(255, 255, 255));
+  std::vector<double> len;
+  for (const auto& [p, r] : residuals) len.push_back(r.norm());
+  double p99 = 1e-9;
+  if (!len.empty()) {
+    std::sort(len.begin(), len.end());
+    p99 = std::max(1e-9, len[std::min(len.size() - 1, len.size() * 99 / 100)]);
+  }
+  const double scale = 20.0 / p99;
+  for (const auto& [p, r] : residuals) {
+    const cv::Point2d a(p.x() * shrink, p.y() * shrink), b = a + cv::Point2d(r.x() * scale, r.y() * scale);
+    cv::line(img, a, b, r.norm() > 3 * p99 ? cv::Scalar(0, 0, 255) : cv::Scalar(200, 80, 0), 1, cv::LINE_AA);
+    cv::circle(img, a, 1, cv::Scalar(0, 0, 0), -1);
+  }
+  Title(img, title + ": residual x" + Fmt(scale, 3) + " (20 px = " + Fmt(p99) + " px, 99th percentile)");
+  WriteImageAtomically(path, img);
+}
+
+void WriteFrameBars(const std::string& path, const std::map<std::string, std::map<std::string, double>>& frame_rms) {
+  const int row_h = 180, bar_w = 14;
+  size_t most = 1;
+  for (const auto& [k, f] : frame_rms) most = std::max(most, f.size());
+  cv::Mat img(static_cast<int>(frame_rms.size()) * row_h + 10, static_cast<int>(most) * (bar_w + 2) + 120, CV_8UC3, cv::Scalar(255, 255, 255));
+  int row = 0;
+  for (const auto& [kind, frames] : frame_rms) {
+    double hi = 1e-9;
+    for (const auto& [stem, v] : frames) hi = std::max(hi, v);
+    const int base = (row + 1) * row_h - 20;
+    int x = 100;
+    for (const auto& [stem, v] : frames) {
+      const int h = static_cast<int>((row_h - 50) * v / hi);
+      cv::rectangle(img, cv::Point(x, base - h), cv::Point(x + bar_w, base), cv::Scalar(180, 120, 40), -1);
+      x += bar_w + 2;
+    }
+    cv::line(img, cv::Point(95, base), cv::Point(x, base), cv::Scalar(0, 0, 0));
+    cv::putText(img, kind + " RMS per frame (max " + Fmt(hi) + (kind.find("depth") != std::string::npos ? " mm)" : " px)"),
+                cv::Point(10, row * row_h + 22), cv::FONT_HERSHEY_SIMPLEX, 0.55, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+    ++row;
+  }
+  WriteImageAtomically(path, img);
+}
+
+}  // namespace rigcal
