@@ -26,6 +26,7 @@ add_library(rigcal_core
   io/calibration_file.cc
   io/corners_file.cc
   io/dataset.cc
+  io/depth_rays.cc
   io/detect.cc
   io/calibration_input.cc
   io/parallel.cc

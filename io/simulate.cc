@@ -12,6 +12,7 @@
 
 #include "io/atomic_file.h"
 #include "io/calibration_file.h"
+#include "io/depth_rays.h"
 #include "io/error.h"
 #include "io/parallel.h"
 #include "io/yaml_util.h"
@@ -210,17 +211,7 @@ cv::Mat3d PixelCornerRays(const Camera& cam) {
 // Rays (z = 1, ir frame) of every depth pixel through the shift and the ir model.
 cv::Mat3d DepthPixelRays(const RigCalibration& rig) {
   const Camera& ir = rig.cameras.at("ir");
-  const double shift[2] = {rig.depth->shift_u_px, rig.depth->shift_v_px};
-  cv::Mat3d rays(ir.height, ir.width);
-  ParallelFor(ir.height, [&](int v) {
-    for (int u = 0; u < ir.width; ++u) {
-      double r[3];
-      const double uu = u, vv = v;
-      if (DepthPixelRay<PinholeModel>(ir.params.data(), shift, uu, vv, r)) rays(v, u) = cv::Vec3d(r[0], r[1], r[2]);
-      else rays(v, u) = cv::Vec3d(NAN, NAN, NAN);
-    }
-  }, 1);
-  return rays;
+  return DepthRayMap(ir, cv::Size(ir.width, ir.height), rig.depth->shift_u_px, rig.depth->shift_v_px);
 }
 
 cv::Mat RenderWithRays(const cv::Mat3d& corner_rays, const Eigen::Matrix4d& T_cam_board, const BoardSpec& board,

@@ -17,26 +17,12 @@
 #include "residuals/geometry.h"
 #include "residuals/rigid.h"
 #include "io/calibration_file.h"
+#include "io/depth_rays.h"
 #include "solver/staged.h"
 
 namespace rigcal {
 
 namespace {
-
-// Rays (z = 1, ir frame) of every depth pixel for a given shift.
-cv::Mat3d DepthRays(const Camera& ir, cv::Size size, double shift_u, double shift_v) {
-  cv::Mat3d rays(size);
-  const double shift[2] = {shift_u, shift_v};
-  ParallelFor(size.height, [&](int v) {
-    for (int u = 0; u < size.width; ++u) {
-      double r[3];
-      const double uu = u, vv = v;
-      if (DepthPixelRay<PinholeModel>(ir.params.data(), shift, uu, vv, r)) rays(v, u) = cv::Vec3d(r[0], r[1], r[2]);
-      else rays(v, u) = cv::Vec3d(NAN, NAN, NAN);
-    }
-  });
-  return rays;
-}
 
 Eigen::Vector3d Ray(const cv::Mat3d& rays, int u, int v) {
   const cv::Vec3d& r = rays(v, u);
@@ -134,7 +120,7 @@ StagedDepth EstimateDepthModel(const CalibrationInput& in, const RigCalibration&
   // neither side, so equally good shifts form a plateau; its middle is taken. The board's white
   // margin is not part of the contract's board description, so unless given it is found the same
   // way (a margin grows the outline on all sides, a shift moves it), alternating the two searches.
-  const cv::Mat3d rays0 = DepthRays(ir, size, 0.0, 0.0);
+  const cv::Mat3d rays0 = DepthRayMap(ir, size, 0.0, 0.0);
   struct ShiftFrame {
     Eigen::Matrix4d T_ir_board;
     cv::Rect roi;   // where the board can be in the depth image, with room for the search
@@ -223,7 +209,7 @@ StagedDepth EstimateDepthModel(const CalibrationInput& in, const RigCalibration&
   }
   depth->shift_u_px = out.shift_u_px;
   depth->shift_v_px = 0.0;
-  const cv::Mat3d rays = DepthRays(ir, size, depth->shift_u_px, depth->shift_v_px);
+  const cv::Mat3d rays = DepthRayMap(ir, size, depth->shift_u_px, depth->shift_v_px);
 
   // 2. Walls: plane fits on the grid, residual std per distance, then W (Eq. 10).
   std::vector<WallFit> fits;

@@ -301,3 +301,32 @@ TEST(Joint, RobustLossesResistOutliers) {
 
 }  // namespace
 }  // namespace rigcal
+
+namespace rigcal {
+namespace {
+
+// Walls facing the IR camera squarely and no board depth: nothing fixes the shift (a fronto-parallel
+// plane has the same depth along every ray) nor the planar part of D. The result must say so
+// instead of giving confident numbers.
+TEST(Joint, UndeterminedParametersAreReportedAsSuch) {
+  Scenario sc = ReadScenario(ScenarioPath("default"));
+  sc.level = SimulationLevel::kObservations;
+  sc.pixel_noise_px = 0.06;
+  sc.board_frames.count = 12;
+  sc.wall_frames.max_tilt_deg = 0.0;
+  const SimulatedDataset sim = Simulate(sc, 4);
+  CalibrationInput in = InputFromSimulation(sim);
+  in.board_depth.clear();
+  StagedOptions so;
+  so.compare_models = false;
+  const StagedResult staged = RunStaged(in, so);
+  JointOptions o;
+  o.depth_step_px = 4;
+  const JointResult r = RunJoint(in, staged, o);
+  ASSERT_TRUE(r.calib.uncertainty.count("depth"));
+  EXPECT_FALSE(r.calib.uncertainty.at("depth").determined) << r.calib.uncertainty.at("depth").note;
+  EXPECT_NE(DescribeCalibration(r.calib).find("warning: depth is not determined by the data"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace rigcal

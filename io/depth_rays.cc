@@ -1,0 +1,24 @@
+#include "io/depth_rays.h"
+
+#include <cmath>
+
+#include "io/parallel.h"
+#include "residuals/depth_model.h"
+
+namespace rigcal {
+
+cv::Mat3d DepthRayMap(const Camera& ir, cv::Size size, double shift_u_px, double shift_v_px, int threads) {
+  cv::Mat3d rays(size);
+  const double shift[2] = {shift_u_px, shift_v_px};
+  ParallelFor(size.height, [&](int v) {
+    for (int u = 0; u < size.width; ++u) {
+      double r[3];
+      const double uu = u, vv = v;
+      if (DepthPixelRay<PinholeModel>(ir.params.data(), shift, uu, vv, r)) rays(v, u) = cv::Vec3d(r[0], r[1], r[2]);
+      else rays(v, u) = cv::Vec3d(NAN, NAN, NAN);
+    }
+  }, threads);
+  return rays;
+}
+
+}  // namespace rigcal

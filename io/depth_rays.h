@@ -1,0 +1,15 @@
+// The ray of every depth pixel as an image: depth pixel (u, v) sees IR pixel (u + shift_u,
+// v + shift_v) through the IR model (residuals/depth_model.h). Used by the simulator and the
+// staged depth steps.
+#pragma once
+
+#include <opencv2/core.hpp>
+
+#include "residuals/camera.h"
+
+namespace rigcal {
+
+// Rays with z = 1 (x, y, 1) per depth pixel of `size`; NaN where the IR model has no ray.
+cv::Mat3d DepthRayMap(const Camera& ir, cv::Size size, double shift_u_px, double shift_v_px, int threads = 0);
+
+}  // namespace rigcal
