@@ -5,6 +5,7 @@
 // into a camera, `q_left_board, t_left_board` maps board points into left (quaternions [w,x,y,z]).
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <vector>
 
@@ -22,8 +23,8 @@ namespace rigcal {
 // Corner reprojection in the left camera: board point -> left -> pixel, divided by sigma (px).
 template <typename Model>
 struct LeftCornerResidual {
-  LeftCornerResidual(const Eigen::Vector3d& X_board, const Eigen::Vector2d& px, double sigma_px)
-      : X(X_board), obs(px), inv_sigma(1.0 / sigma_px) {}
+  LeftCornerResidual(const Eigen::Vector3d& X_board, const Eigen::Vector2d& px, double sigma_px, const double* inv_scale)
+      : X(X_board), obs(px), inv_sigma(1.0 / sigma_px), inv_scale(inv_scale) {}
 
   template <typename T>
   bool operator()(const T* intr, const T* q_left_board, const T* t_left_board, T* r) const {
@@ -31,26 +32,28 @@ struct LeftCornerResidual {
     T p[3], px[2];
     TransformPoint(q_left_board, t_left_board, Xb, p);
     if (!Model::Project(intr, p, px)) return false;
-    r[0] = (px[0] - T(obs.x())) * T(inv_sigma);
-    r[1] = (px[1] - T(obs.y())) * T(inv_sigma);
+    r[0] = (px[0] - T(obs.x())) * T(inv_sigma * *inv_scale);
+    r[1] = (px[1] - T(obs.y())) * T(inv_sigma * *inv_scale);
     return true;
   }
 
-  static ceres::CostFunction* Create(const Eigen::Vector3d& X_board, const Eigen::Vector2d& px, double sigma_px) {
+  static ceres::CostFunction* Create(const Eigen::Vector3d& X_board, const Eigen::Vector2d& px, double sigma_px,
+                                     const double* inv_scale) {
     return new ceres::AutoDiffCostFunction<LeftCornerResidual, 2, Model::kNumParams, 4, 3>(
-        new LeftCornerResidual(X_board, px, sigma_px));
+        new LeftCornerResidual(X_board, px, sigma_px, inv_scale));
   }
 
   Eigen::Vector3d X;
   Eigen::Vector2d obs;
   double inv_sigma;
+  const double* inv_scale;  // 1 / the noise scale of this residual type, estimated by the solver
 };
 
 // Corner reprojection in another camera of the rig: board -> left -> camera -> pixel.
 template <typename Model>
 struct RigCornerResidual {
-  RigCornerResidual(const Eigen::Vector3d& X_board, const Eigen::Vector2d& px, double sigma_px)
-      : X(X_board), obs(px), inv_sigma(1.0 / sigma_px) {}
+  RigCornerResidual(const Eigen::Vector3d& X_board, const Eigen::Vector2d& px, double sigma_px, const double* inv_scale)
+      : X(X_board), obs(px), inv_sigma(1.0 / sigma_px), inv_scale(inv_scale) {}
 
   template <typename T>
   bool operator()(const T* intr, const T* q_cam_left, const T* t_cam_left, const T* q_left_board,
@@ -60,19 +63,21 @@ struct RigCornerResidual {
     TransformPoint(q_left_board, t_left_board, Xb, pl);
     TransformPoint(q_cam_left, t_cam_left, pl, pc);
     if (!Model::Project(intr, pc, px)) return false;
-    r[0] = (px[0] - T(obs.x())) * T(inv_sigma);
-    r[1] = (px[1] - T(obs.y())) * T(inv_sigma);
+    r[0] = (px[0] - T(obs.x())) * T(inv_sigma * *inv_scale);
+    r[1] = (px[1] - T(obs.y())) * T(inv_sigma * *inv_scale);
     return true;
   }
 
-  static ceres::CostFunction* Create(const Eigen::Vector3d& X_board, const Eigen::Vector2d& px, double sigma_px) {
+  static ceres::CostFunction* Create(const Eigen::Vector3d& X_board, const Eigen::Vector2d& px, double sigma_px,
+                                     const double* inv_scale) {
     return new ceres::AutoDiffCostFunction<RigCornerResidual, 2, Model::kNumParams, 4, 3, 4, 3>(
-        new RigCornerResidual(X_board, px, sigma_px));
+        new RigCornerResidual(X_board, px, sigma_px, inv_scale));
   }
 
   Eigen::Vector3d X;
   Eigen::Vector2d obs;
   double inv_sigma;
+  const double* inv_scale;  // 1 / the noise scale of this residual type, estimated by the solver
 };
 
 // Rays of depth pixels, shared by all depth residuals: the ray of a depth pixel depends only on the
@@ -156,6 +161,16 @@ T DepthResidual(const DepthGauge& gauge, const T* w, const T& d, double z_meas, 
   return (T(z_meas) - gauge.Measured(w, d, z_plane)) * T(inv_sigma);
 }
 
+// What the depth functors share: the observation, its sigma and the type's noise scale.
+struct DepthObservation {
+  const DepthRays* cache;
+  int index;
+  double z, inv_sigma;
+  DepthGauge gauge;
+  const double* inv_scale;
+  double InvSigma() const { return inv_sigma * *inv_scale; }
+};
+
 // The planes' depth along a ray (z = 1): a board plane from its pose, a wall plane m . p = 1.
 template <typename T>
 T BoardPlaneDepth(const T& x, const T& y, const T* q_ir_left, const T* t_ir_left, const T* q_left_board,
@@ -178,51 +193,37 @@ T WallPlaneDepth(const T& x, const T& y, const T* m) {
 // Depth of a board frame pixel: the measured depth against what the sensor reports where the pixel's
 // ray meets the board plane given by the board pose and T_ir_left, divided by sigma(Z) (mm).
 struct BoardDepthResidual {
-  BoardDepthResidual(const DepthRays* cache, int index, double z_mm, double sigma_mm, DepthGauge gauge)
-      : cache(cache), index(index), z(z_mm), inv_sigma(1.0 / sigma_mm), gauge(gauge) {}
-
+  explicit BoardDepthResidual(DepthObservation o) : obs(o) {}
   template <typename T>
   bool operator()(const T* ir, const T* shift, const T* w, const T* d, const T* q_ir_left, const T* t_ir_left,
                   const T* q_left_board, const T* t_left_board, T* r) const {
     T x, y;
-    CachedRay(*cache, index, ir, shift, &x, &y);
-    r[0] = DepthResidual(gauge, w, d[0], z, BoardPlaneDepth(x, y, q_ir_left, t_ir_left, q_left_board, t_left_board), inv_sigma);
+    CachedRay(*obs.cache, obs.index, ir, shift, &x, &y);
+    r[0] = DepthResidual(obs.gauge, w, d[0], obs.z, BoardPlaneDepth(x, y, q_ir_left, t_ir_left, q_left_board, t_left_board),
+                         obs.InvSigma());
     return true;
   }
-
-  static ceres::CostFunction* Create(const DepthRays* cache, int index, double z_mm, double sigma_mm, DepthGauge g) {
+  static ceres::CostFunction* Create(DepthObservation o) {
     return new ceres::AutoDiffCostFunction<BoardDepthResidual, 1, PinholeModel::kNumParams, 2, 2, 1, 4, 3, 4, 3>(
-        new BoardDepthResidual(cache, index, z_mm, sigma_mm, g));
+        new BoardDepthResidual(o));
   }
-
-  const DepthRays* cache;
-  int index;
-  double z, inv_sigma;
-  DepthGauge gauge;
+  DepthObservation obs;
 };
 
 // Depth of a wall frame pixel against the wall's own plane m . p = 1 (m = n / d, ir frame).
 struct WallDepthResidual {
-  WallDepthResidual(const DepthRays* cache, int index, double z_mm, double sigma_mm, DepthGauge gauge)
-      : cache(cache), index(index), z(z_mm), inv_sigma(1.0 / sigma_mm), gauge(gauge) {}
-
+  explicit WallDepthResidual(DepthObservation o) : obs(o) {}
   template <typename T>
   bool operator()(const T* ir, const T* shift, const T* w, const T* d, const T* m, T* r) const {
     T x, y;
-    CachedRay(*cache, index, ir, shift, &x, &y);
-    r[0] = DepthResidual(gauge, w, d[0], z, WallPlaneDepth(x, y, m), inv_sigma);
+    CachedRay(*obs.cache, obs.index, ir, shift, &x, &y);
+    r[0] = DepthResidual(obs.gauge, w, d[0], obs.z, WallPlaneDepth(x, y, m), obs.InvSigma());
     return true;
   }
-
-  static ceres::CostFunction* Create(const DepthRays* cache, int index, double z_mm, double sigma_mm, DepthGauge g) {
-    return new ceres::AutoDiffCostFunction<WallDepthResidual, 1, PinholeModel::kNumParams, 2, 2, 1, 3>(
-        new WallDepthResidual(cache, index, z_mm, sigma_mm, g));
+  static ceres::CostFunction* Create(DepthObservation o) {
+    return new ceres::AutoDiffCostFunction<WallDepthResidual, 1, PinholeModel::kNumParams, 2, 2, 1, 3>(new WallDepthResidual(o));
   }
-
-  const DepthRays* cache;
-  int index;
-  double z, inv_sigma;
-  DepthGauge gauge;
+  DepthObservation obs;
 };
 
 // D on a grid: the pixel's D is bilinear in the four surrounding nodes (weights given).
@@ -235,54 +236,58 @@ struct GridWeights {
 };
 
 struct BoardDepthGridResidual {
-  BoardDepthGridResidual(const DepthRays* cache, int index, double z_mm, double sigma_mm, DepthGauge gauge, GridWeights g)
-      : cache(cache), index(index), z(z_mm), inv_sigma(1.0 / sigma_mm), gauge(gauge), grid(g) {}
-
+  BoardDepthGridResidual(DepthObservation o, GridWeights g) : obs(o), grid(g) {}
   template <typename T>
   bool operator()(const T* ir, const T* shift, const T* w, const T* d0, const T* d1, const T* d2, const T* d3,
                   const T* q_ir_left, const T* t_ir_left, const T* q_left_board, const T* t_left_board, T* r) const {
     T x, y;
-    CachedRay(*cache, index, ir, shift, &x, &y);
-    r[0] = DepthResidual(gauge, w, grid.Interpolate(d0, d1, d2, d3), z,
-                         BoardPlaneDepth(x, y, q_ir_left, t_ir_left, q_left_board, t_left_board), inv_sigma);
+    CachedRay(*obs.cache, obs.index, ir, shift, &x, &y);
+    r[0] = DepthResidual(obs.gauge, w, grid.Interpolate(d0, d1, d2, d3), obs.z,
+                         BoardPlaneDepth(x, y, q_ir_left, t_ir_left, q_left_board, t_left_board), obs.InvSigma());
     return true;
   }
-
-  static ceres::CostFunction* Create(const DepthRays* cache, int index, double z_mm, double sigma_mm, DepthGauge g, GridWeights gw) {
+  static ceres::CostFunction* Create(DepthObservation o, GridWeights g) {
     return new ceres::AutoDiffCostFunction<BoardDepthGridResidual, 1, PinholeModel::kNumParams, 2, 2, 1, 1, 1, 1, 4, 3, 4, 3>(
-        new BoardDepthGridResidual(cache, index, z_mm, sigma_mm, g, gw));
+        new BoardDepthGridResidual(o, g));
   }
-
-  const DepthRays* cache;
-  int index;
-  double z, inv_sigma;
-  DepthGauge gauge;
+  DepthObservation obs;
   GridWeights grid;
 };
 
 struct WallDepthGridResidual {
-  WallDepthGridResidual(const DepthRays* cache, int index, double z_mm, double sigma_mm, DepthGauge gauge, GridWeights g)
-      : cache(cache), index(index), z(z_mm), inv_sigma(1.0 / sigma_mm), gauge(gauge), grid(g) {}
-
+  WallDepthGridResidual(DepthObservation o, GridWeights g) : obs(o), grid(g) {}
   template <typename T>
   bool operator()(const T* ir, const T* shift, const T* w, const T* d0, const T* d1, const T* d2, const T* d3, const T* m,
                   T* r) const {
     T x, y;
-    CachedRay(*cache, index, ir, shift, &x, &y);
-    r[0] = DepthResidual(gauge, w, grid.Interpolate(d0, d1, d2, d3), z, WallPlaneDepth(x, y, m), inv_sigma);
+    CachedRay(*obs.cache, obs.index, ir, shift, &x, &y);
+    r[0] = DepthResidual(obs.gauge, w, grid.Interpolate(d0, d1, d2, d3), obs.z, WallPlaneDepth(x, y, m), obs.InvSigma());
     return true;
   }
-
-  static ceres::CostFunction* Create(const DepthRays* cache, int index, double z_mm, double sigma_mm, DepthGauge g, GridWeights gw) {
+  static ceres::CostFunction* Create(DepthObservation o, GridWeights g) {
     return new ceres::AutoDiffCostFunction<WallDepthGridResidual, 1, PinholeModel::kNumParams, 2, 2, 1, 1, 1, 1, 3>(
-        new WallDepthGridResidual(cache, index, z_mm, sigma_mm, g, gw));
+        new WallDepthGridResidual(o, g));
   }
-
-  const DepthRays* cache;
-  int index;
-  double z, inv_sigma;
-  DepthGauge gauge;
+  DepthObservation obs;
   GridWeights grid;
+};
+
+// A weak Gaussian prior on a block, (x - x0) / sigma: it decides only along directions the data
+// leave free (D's mean against board distances and focal lengths when boards face the camera
+// squarely; the shape of f(Z) when all depth lies at one distance).
+template <int N>
+struct PriorResidual {
+  PriorResidual(const double* x0, double sigma) : inv_sigma(1.0 / sigma) { std::copy(x0, x0 + N, prior); }
+  template <typename T>
+  bool operator()(const T* x, T* r) const {
+    for (int i = 0; i < N; ++i) r[i] = (x[i] - T(prior[i])) * T(inv_sigma);
+    return true;
+  }
+  static ceres::CostFunction* Create(const double* x0, double sigma) {
+    return new ceres::AutoDiffCostFunction<PriorResidual, N, N>(new PriorResidual(x0, sigma));
+  }
+  double prior[N];
+  double inv_sigma;
 };
 
 }  // namespace rigcal

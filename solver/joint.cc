@@ -46,6 +46,7 @@ std::string JointOptions::Validate() const {
   if (depth_step_px < 1) return "depth_step_px must be >= 1";
   if (d_cell_px < 1) return "d_cell_px must be >= 1";
   if (max_iterations < 0) return "max_iterations must be >= 0";
+  if (d_prior_mm < 0 || w_prior < 0) return "prior sigmas must be >= 0 (0 = off)";
   for (const auto& h : hold)
     if (!kHoldable.count(h)) return "unknown block to hold: '" + h + "'";
   return "";
@@ -115,7 +116,8 @@ ceres::LossFunction* MakeLoss(const LossOptions& o, double sigma) {
   return nullptr;
 }
 
-// Losses shared between residuals of (about) the same sigma: one object per 1% sigma bin.
+// Losses shared between residuals of (about) the same sigma: one object per 1% sigma bin. They are
+// wrappers, so that a new noise scale of the type can reset them without touching the residuals.
 class LossBank {
  public:
   explicit LossBank(LossOptions o) : o_(o) {}
@@ -124,14 +126,20 @@ class LossBank {
     const int bin = static_cast<int>(std::lround(std::log(sigma) * 100));
     auto it = bank_.find(bin);
     if (it != bank_.end()) return it->second.get();
-    ceres::LossFunction* l = MakeLoss(o_, std::exp(bin / 100.0));
+    auto* l = new ceres::LossFunctionWrapper(MakeLoss(o_, std::exp(bin / 100.0) * scale_), ceres::TAKE_OWNERSHIP);
     bank_[bin].reset(l);
     return l;
+  }
+  // The residuals of this type are now divided by sigma * scale: the loss scale (px or mm) follows.
+  void Rescale(double scale) {
+    scale_ = scale;
+    for (auto& [bin, l] : bank_) l->Reset(MakeLoss(o_, std::exp(bin / 100.0) * scale_), ceres::TAKE_OWNERSHIP);
   }
 
  private:
   LossOptions o_;
-  std::map<int, std::unique_ptr<ceres::LossFunction>> bank_;
+  double scale_ = 1.0;
+  std::map<int, std::unique_ptr<ceres::LossFunctionWrapper>> bank_;
 };
 
 double Median(std::vector<double> v) {
@@ -191,7 +199,12 @@ JointResult RunJoint(const CalibrationInput& in, const StagedResult& init, const
   DepthGauge gauge;
   std::vector<ResidualInfo> infos;
   std::vector<std::pair<ResidualKind, const double*>> unused;
-  LossBank corner_losses(o.corner_loss), board_losses(o.board_depth_loss), wall_losses(o.wall_depth_loss);
+  LossBank corner_losses[3] = {LossBank(o.corner_loss), LossBank(o.corner_loss), LossBank(o.corner_loss)};
+  LossBank board_losses(o.board_depth_loss), wall_losses(o.wall_depth_loss);
+  // Noise scale per residual type (left, right, ir corners, board depth, wall depth): residuals are
+  // divided by sigma * scale; the scales are estimated from the residuals after a first solve.
+  double noise_scale[5] = {1, 1, 1, 1, 1};
+  double inv_noise_scale[5] = {1, 1, 1, 1, 1};
   auto stem_index = [&](const std::string& s) { return static_cast<int>(std::lower_bound(stems.begin(), stems.end(), s) - stems.begin()); };
 
   // Depth: which pixels, with which measurement, for which frame.
@@ -312,14 +325,16 @@ JointResult RunJoint(const CalibrationInput& in, const StagedResult& init, const
     for (size_t i = 0; i < ob.points.size(); ++i) {
       ceres::CostFunction* cf = DispatchModel(model, [&](auto m) -> ceres::CostFunction* {
         using Model = decltype(m);
-        if (kind == ResidualKind::kLeft) return LeftCornerResidual<Model>::Create(X[ob.ids[i]], ob.points[i], o.corner_sigma_px);
-        return RigCornerResidual<Model>::Create(X[ob.ids[i]], ob.points[i], o.corner_sigma_px);
+        const double* inv = &inv_noise_scale[static_cast<int>(kind)];
+        if (kind == ResidualKind::kLeft) return LeftCornerResidual<Model>::Create(X[ob.ids[i]], ob.points[i], o.corner_sigma_px, inv);
+        return RigCornerResidual<Model>::Create(X[ob.ids[i]], ob.points[i], o.corner_sigma_px, inv);
       });
       ceres::ResidualBlockId id;
       if (kind == ResidualKind::kLeft)
-        id = problem.AddResidualBlock(cf, corner_losses.Get(o.corner_sigma_px), intr, pose->second.q_wxyz, pose->second.t_mm);
+        id = problem.AddResidualBlock(cf, corner_losses[static_cast<int>(kind)].Get(o.corner_sigma_px), intr, pose->second.q_wxyz,
+                                      pose->second.t_mm);
       else
-        id = problem.AddResidualBlock(cf, corner_losses.Get(o.corner_sigma_px), intr, rig->q_wxyz, rig->t_mm,
+        id = problem.AddResidualBlock(cf, corner_losses[static_cast<int>(kind)].Get(o.corner_sigma_px), intr, rig->q_wxyz, rig->t_mm,
                                       pose->second.q_wxyz, pose->second.t_mm);
       infos.push_back({id, kind, stem_index(ob.stem), o.corner_sigma_px, ob.points[i]});
     }
@@ -334,25 +349,31 @@ JointResult RunJoint(const CalibrationInput& in, const StagedResult& init, const
     double* ir = b.intr.at("ir").data();
     const DepthRays* rays = &cache->rays();
     ceres::ResidualBlockId id;
+    const ResidualKind kind = s.wall ? ResidualKind::kWallDepth : ResidualKind::kBoardDepth;
+    const DepthObservation obs{rays, s.pixel, s.z_mm, 1.0 / sigma, gauge, &inv_noise_scale[static_cast<int>(kind)]};
     if (s.wall) {
       double* m = b.wall_m[wall_stems[s.frame]].data();
       ceres::LossFunction* loss = wall_losses.Get(sigma);
-      id = grid ? problem.AddResidualBlock(WallDepthGridResidual::Create(rays, s.pixel, s.z_mm, sigma, gauge, gw), loss, ir,
-                                           b.shift, b.w, d[0], d[1], d[2], d[3], m)
-                : problem.AddResidualBlock(WallDepthResidual::Create(rays, s.pixel, s.z_mm, sigma, gauge), loss, ir, b.shift,
-                                           b.w, d[0], m);
+      id = grid ? problem.AddResidualBlock(WallDepthGridResidual::Create(obs, gw), loss, ir, b.shift, b.w, d[0], d[1], d[2], d[3], m)
+                : problem.AddResidualBlock(WallDepthResidual::Create(obs), loss, ir, b.shift, b.w, d[0], m);
     } else {
       PoseBlocks& pose = b.left_board.at(stems[s.frame]);
       ceres::LossFunction* loss = board_losses.Get(sigma);
-      id = grid ? problem.AddResidualBlock(BoardDepthGridResidual::Create(rays, s.pixel, s.z_mm, sigma, gauge, gw), loss, ir,
-                                           b.shift, b.w, d[0], d[1], d[2], d[3], b.ir_left.q_wxyz, b.ir_left.t_mm,
-                                           pose.q_wxyz, pose.t_mm)
-                : problem.AddResidualBlock(BoardDepthResidual::Create(rays, s.pixel, s.z_mm, sigma, gauge), loss, ir, b.shift,
-                                           b.w, d[0], b.ir_left.q_wxyz, b.ir_left.t_mm, pose.q_wxyz, pose.t_mm);
+      id = grid ? problem.AddResidualBlock(BoardDepthGridResidual::Create(obs, gw), loss, ir, b.shift, b.w, d[0], d[1], d[2], d[3],
+                                           b.ir_left.q_wxyz, b.ir_left.t_mm, pose.q_wxyz, pose.t_mm)
+                : problem.AddResidualBlock(BoardDepthResidual::Create(obs), loss, ir, b.shift, b.w, d[0], b.ir_left.q_wxyz,
+                                           b.ir_left.t_mm, pose.q_wxyz, pose.t_mm);
     }
-    infos.push_back({id, s.wall ? ResidualKind::kWallDepth : ResidualKind::kBoardDepth, s.frame, sigma});
+    infos.push_back({id, kind, s.frame, sigma});
   }
   res.depth_residuals = static_cast<int>(samples.size());
+  if (has_depth && o.d_prior_mm > 0)
+    for (double& d : b.D)
+      if (problem.HasParameterBlock(&d)) problem.AddResidualBlock(PriorResidual<1>::Create(&d, o.d_prior_mm), nullptr, &d);
+  if (has_depth && o.w_prior > 0 && problem.HasParameterBlock(b.w)) {
+    const double zero[2] = {0.0, 0.0};
+    problem.AddResidualBlock(PriorResidual<2>::Create(zero, o.w_prior), nullptr, b.w);
+  }
 
   // Manifolds and held blocks.
   auto quat = [&](double* q) {
@@ -404,15 +425,16 @@ JointResult RunJoint(const CalibrationInput& in, const StagedResult& init, const
     for (const auto& info : infos) {
       const int dim = info.kind == ResidualKind::kBoardDepth || info.kind == ResidualKind::kWallDepth ? 1 : 2;
       double sq = 0;
-      for (int j = 0; j < dim; ++j) sq += std::pow(r[k + j] * info.sigma, 2);
+      const double unit = info.sigma * noise_scale[static_cast<int>(info.kind)];  // back to px or mm
+      for (int j = 0; j < dim; ++j) sq += std::pow(r[k + j] * unit, 2);
       k += dim;
       by_kind[info.kind].push_back(std::sqrt(sq));
       auto& f = by_frame[info.kind][info.stem];
       f.first += sq, f.second += 1;
-      if (dim == 1) sum_frame[info.kind][info.stem] += r[k - 1] * info.sigma;
+      if (dim == 1) sum_frame[info.kind][info.stem] += r[k - 1] * unit;
       if (dim == 2) {
         const char* cam = info.kind == ResidualKind::kLeft ? "left" : info.kind == ResidualKind::kRight ? "right" : "ir";
-        res.corner_residuals[cam].emplace_back(info.observed, Eigen::Vector2d(r[k - 2], r[k - 1]) * info.sigma);
+        res.corner_residuals[cam].emplace_back(info.observed, Eigen::Vector2d(r[k - 2], r[k - 1]) * unit);
       }
     }
     std::vector<ResidualStats> out;
@@ -481,9 +503,52 @@ JointResult RunJoint(const CalibrationInput& in, const StagedResult& init, const
   ceres::Solver::Summary summary;
   const auto ts = std::chrono::steady_clock::now();
   ceres::Solve(so, &problem, &summary);
+  if (o.estimate_noise && summary.IsSolutionUsable()) {
+    // The noise of each residual type from the residuals themselves (1.4826 MAD of the normalised
+    // residuals, robust to outliers), then a second solve with those weights: the weights, and with
+    // them the covariance, follow the data rather than a guessed sigma.
+    if (cache) cache->Update();
+    ceres::Problem::EvaluateOptions eo;
+    eo.apply_loss_function = false;
+    eo.num_threads = WorkerThreads(o.threads);
+    for (const auto& info : infos) eo.residual_blocks.push_back(info.id);
+    std::vector<double> r;
+    problem.Evaluate(eo, nullptr, &r, nullptr, nullptr);
+    std::vector<std::vector<double>> by_kind(5);
+    size_t k = 0;
+    for (const auto& info : infos) {
+      const int dim = info.kind == ResidualKind::kBoardDepth || info.kind == ResidualKind::kWallDepth ? 1 : 2;
+      for (int j = 0; j < dim; ++j) by_kind[static_cast<int>(info.kind)].push_back(std::abs(r[k + j]));
+      k += dim;
+    }
+    for (int kind = 0; kind < 5; ++kind) {
+      if (by_kind[kind].size() < 20) continue;
+      const double factor = 1.4826 * Median(by_kind[kind]);
+      if (!(factor > 0) || !std::isfinite(factor)) continue;
+      noise_scale[kind] *= factor;
+      inv_noise_scale[kind] = 1.0 / noise_scale[kind];
+      if (kind < 3) corner_losses[kind].Rescale(noise_scale[kind]);
+      if (kind == 3) board_losses.Rescale(noise_scale[kind]);
+      if (kind == 4) wall_losses.Rescale(noise_scale[kind]);
+      const double base = kind < 3 ? o.corner_sigma_px : 1.0;
+      std::ostringstream msg;
+      msg << "noise of " << KindName(static_cast<ResidualKind>(kind)) << ": " << std::setprecision(3)
+          << (kind < 3 ? base * noise_scale[kind] : noise_scale[kind])
+          << (kind < 3 ? " px (estimated)" : " x the depth noise model (estimated)");
+      res.noise.push_back(msg.str());
+      LOG(INFO) << "joint: " << msg.str();
+    }
+    ceres::Solver::Summary second;
+    ceres::Solve(so, &problem, &second);
+    summary.iterations.insert(summary.iterations.end(), second.iterations.begin() + 1, second.iterations.end());
+    summary.termination_type = second.termination_type;
+    summary.message = second.message;
+    summary.final_cost = second.final_cost;
+    res.full_report = summary.FullReport() + "\n--- second solve, weights from the estimated noise ---\n" + second.FullReport();
+  }
   res.solve_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - ts).count();
   res.brief_report = summary.BriefReport();
-  res.full_report = summary.FullReport();
+  if (res.full_report.empty()) res.full_report = summary.FullReport();
   res.iterations = static_cast<int>(summary.iterations.size()) - 1;
   res.converged = summary.termination_type == ceres::CONVERGENCE;
   std::ostringstream ls;
@@ -493,7 +558,8 @@ JointResult RunJoint(const CalibrationInput& in, const StagedResult& init, const
   res.linear_solver = ls.str();
   LOG(INFO) << "joint: " << res.brief_report;
   LOG(INFO) << "joint: linear solver " << res.linear_solver;
-  if (!summary.IsSolutionUsable()) throw Error("joint refinement failed: " + summary.message);
+  if (summary.termination_type == ceres::FAILURE || summary.termination_type == ceres::USER_FAILURE)
+    throw Error("joint refinement failed: " + summary.message);
   res.after = stats();
 
   // Back into a calibration.
@@ -633,9 +699,14 @@ std::string JointReport(const JointResult& j, const StagedResult& staged, const 
   s << std::fixed << std::setprecision(3);
   s << "# rigcal joint calibration\n\nsource: " << in.source << "\n\n";
   s << "## Solver\n\n" << j.brief_report << "\n\nlinear solver: " << j.linear_solver << "\n\n"
-    << j.iterations << " iterations, setup " << j.setup_seconds << " s, solve " << j.solve_seconds << " s, covariance "
+    << j.iterations << " iterations (two solves: the second with weights from the estimated noise), setup " << j.setup_seconds << " s, solve " << j.solve_seconds << " s, covariance "
     << j.covariance_seconds << " s; " << j.depth_residuals << " depth residuals, " << j.d_parameters << " D values ("
     << (j.d_cell_px == 1 ? std::string("one per depth pixel") : "grid of " + std::to_string(j.d_cell_px) + " px cells, bilinear") << ")\n\n";
+  if (!j.noise.empty()) {
+    s << "Estimated noise (sets the weights and the uncertainties):\n\n";
+    for (const auto& n : j.noise) s << "- " << n << "\n";
+    s << "\n";
+  }
   s << "## Residuals (px for corners, mm for depth; without the robust loss)\n\n"
     << "| residuals | count | RMS before | RMS after | median after | max after |\n|---|---|---|---|---|---|\n";
   for (const auto& a : j.after) {

@@ -40,12 +40,19 @@ struct JointOptions {
   double corner_sigma_px = 0.1;         // noise model: weights of the residual types
   double depth_sigma_mm = 0.3;          // sigma(Z) = depth_sigma_mm + depth_sigma_mm_at_1m (Z / 1 m)^2
   double depth_sigma_mm_at_1m = 1.0;
+  // Estimate each residual type's noise scale from the first solution and solve again with it.
+  bool estimate_noise = true;
   int depth_step_px = 2;                // every n-th depth pixel in rows and columns (1 = all)
   // Resolution of D: 1 = a value per depth pixel; n > 1 = nodes every n px, bilinear in between.
   // A per-pixel D has few observations per value, which biases the shared parameters through the
   // noise (incidental parameters; docs/joint.md has the measurement); a grid avoids it.
   int d_cell_px = 16;
   double board_edge_inset_px = 4.0;     // board depth pixels keep this far inside the board's outline
+  // Weak priors that decide only where the data leave a direction free (docs/joint.md): D nodes
+  // towards their start (mm of f(2 m) D), and f(Z)'s shape towards a depth-independent f (per metre).
+  // 0 switches a prior off.
+  double d_prior_mm = 20.0;
+  double w_prior = 1.0;
   // Blocks held constant: left, right, ir, T_left_right, T_left_ir, shift, shift_v, W, D, board_poses, wall_planes.
   std::set<std::string> hold = {"shift_v"};
   int max_iterations = 50;
@@ -77,6 +84,7 @@ struct JointResult {
   double solve_seconds = 0, setup_seconds = 0, covariance_seconds = 0;
   bool converged = false;
   int depth_residuals = 0, d_parameters = 0, d_cell_px = 1;
+  std::vector<std::string> noise;  // estimated noise per residual type (when estimate_noise)
   std::vector<std::string> log;
 };
 

@@ -2,6 +2,10 @@ find_package(GTest REQUIRED)
 include(GoogleTest)
 
 # One gtest binary per library folder, mirroring the source tree.
+# Suites whose fixture builds a whole calibration (SetUpTestSuite) run as one ctest entry, so that
+# the fixture is built once instead of once per test process.
+set(RIGCAL_SHARED_FIXTURES StagedDefault JointDefault)
+
 function(rigcal_test name)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE rigcal_core GTest::gtest GTest::gtest_main)
@@ -10,7 +14,18 @@ function(rigcal_test name)
   target_compile_definitions(${name} PRIVATE
     RIGCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     RIGCAL_BINARY="$<TARGET_FILE:rigcal>")
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  set(exclude "")
+  foreach(fixture ${RIGCAL_SHARED_FIXTURES})
+    set(exclude "${exclude}:${fixture}.*")
+  endforeach()
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 TEST_FILTER "-${exclude}" PROPERTIES TIMEOUT 600)
+endfunction()
+
+function(rigcal_fixture_tests target)
+  foreach(fixture ${ARGN})
+    add_test(NAME ${fixture} COMMAND ${target} --gtest_filter=${fixture}.*)
+    set_tests_properties(${fixture} PROPERTIES TIMEOUT 900)
+  endforeach()
 endfunction()
 
 rigcal_test(residuals_test
@@ -28,3 +43,4 @@ rigcal_test(solver_test
   solver/staged_test.cc
   solver/joint_test.cc)
 add_dependencies(solver_test rigcal)
+rigcal_fixture_tests(solver_test StagedDefault JointDefault)
