@@ -44,3 +44,7 @@ rigcal_test(solver_test
   solver/joint_test.cc)
 add_dependencies(solver_test rigcal)
 rigcal_fixture_tests(solver_test StagedDefault JointDefault)
+rigcal_test(tools_test
+  test_util.cc
+  tools/cli_test.cc)
+add_dependencies(tools_test rigcal)

@@ -32,8 +32,9 @@ void PrintHelp(const rigcal::Command& c) {
   for (const auto& f : c.flags) {
     gflags::CommandLineFlagInfo info;
     if (!gflags::GetCommandLineFlagInfo(f.c_str(), &info)) continue;
-    std::cout << "  --" << info.name << " (" << info.type << ", default " 
-              << (info.default_value.empty() ? "\"\"" : info.default_value) << ")\n      " << info.description << "\n";
+    std::string def = info.default_value.empty() ? "\"\"" : info.default_value;
+    if (info.type == "double") def = std::to_string(std::stod(def)), def.erase(def.find_last_not_of('0') + 1), def.erase(def.find_last_not_of('.') + 1);
+    std::cout << "  --" << info.name << " (" << info.type << ", default " << def << ")\n      " << info.description << "\n";
   }
 }
 
