@@ -408,8 +408,8 @@ JointResult RunJoint(const CalibrationInput& in, const StagedResult& init, const
   res.d_cell_px = b.cell;
   if (problem.NumResidualBlocks() == 0) throw Error("the joint problem has no residuals (no corners with a board pose)");
 
-  // Residual statistics in px / mm (weighted residuals times sigma, without the loss).
-  auto stats = [&]() {
+  // The weighted residuals of every block in `infos` order, without the loss (rays refreshed first).
+  auto evaluate = [&]() {
     if (cache) cache->Update();
     ceres::Problem::EvaluateOptions eo;
     eo.apply_loss_function = false;
@@ -417,6 +417,11 @@ JointResult RunJoint(const CalibrationInput& in, const StagedResult& init, const
     for (const auto& info : infos) eo.residual_blocks.push_back(info.id);
     std::vector<double> r;
     problem.Evaluate(eo, nullptr, &r, nullptr, nullptr);
+    return r;
+  };
+  // Residual statistics in px / mm (weighted residuals times sigma, without the loss).
+  auto stats = [&]() {
+    const std::vector<double> r = evaluate();
     std::map<ResidualKind, std::vector<double>> by_kind;
     std::map<ResidualKind, std::map<int, std::pair<double, int>>> by_frame;
     std::map<ResidualKind, std::map<int, double>> sum_frame;
@@ -507,13 +512,7 @@ JointResult RunJoint(const CalibrationInput& in, const StagedResult& init, const
     // The noise of each residual type from the residuals themselves (1.4826 MAD of the normalised
     // residuals, robust to outliers), then a second solve with those weights: the weights, and with
     // them the covariance, follow the data rather than a guessed sigma.
-    if (cache) cache->Update();
-    ceres::Problem::EvaluateOptions eo;
-    eo.apply_loss_function = false;
-    eo.num_threads = WorkerThreads(o.threads);
-    for (const auto& info : infos) eo.residual_blocks.push_back(info.id);
-    std::vector<double> r;
-    problem.Evaluate(eo, nullptr, &r, nullptr, nullptr);
+    const std::vector<double> r = evaluate();
     std::vector<std::vector<double>> by_kind(5);
     size_t k = 0;
     for (const auto& info : infos) {
