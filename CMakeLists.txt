@@ -33,6 +33,7 @@ add_library(rigcal_core
   io/yaml_util.cc
   io/report_images.cc
   solver/compare.cc
+  solver/apply.cc
   solver/staged.cc
   solver/joint.cc
   solver/depth_ray_cache.cc
@@ -55,6 +56,7 @@ add_executable(rigcal
   tools/cmd_staged.cc
   tools/cmd_compare.cc
   tools/cmd_calibrate.cc
+  tools/cmd_correct_depth.cc
 )
 target_link_libraries(rigcal PRIVATE rigcal_core gflags)
 target_compile_options(rigcal PRIVATE ${RIGCAL_WARNINGS})

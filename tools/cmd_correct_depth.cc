@@ -1,0 +1,61 @@
+// rigcal correct-depth CALIB DEPTH... --out DIR: Z' = Z + f(Z) D(u, v) for each depth map.
+#include <atomic>
+#include <filesystem>
+#include <iostream>
+#include <mutex>
+
+#include <gflags/gflags.h>
+#include <glog/logging.h>
+
+#include "io/atomic_file.h"
+#include "io/calibration_file.h"
+#include "io/dataset.h"
+#include "io/error.h"
+#include "io/parallel.h"
+#include "solver/apply.h"
+#include "tools/command.h"
+
+DECLARE_string(out);
+DECLARE_int32(threads);
+
+namespace rigcal {
+namespace {
+
+int RunCorrectDepth(const std::vector<std::string>& args) {
+  if (args.size() < 2) return UsageError("correct-depth", "expects CALIB and at least one DEPTH map");
+  if (FLAGS_out.empty()) return UsageError("correct-depth", "--out DIR is required");
+  const RigCalibration calib = ReadCalibration(args[0]);
+  if (!calib.depth) throw Error(args[0], "the calibration has no depth model");
+  MakeDirectories(FLAGS_out);
+  const std::vector<std::string> maps(args.begin() + 1, args.end());
+  std::atomic<int> done{0}, failed{0};
+  std::mutex out_mutex;
+  ParallelFor(static_cast<int>(maps.size()), [&](int i) {
+    const std::string out = (std::filesystem::path(FLAGS_out) / std::filesystem::path(maps[i]).filename()).replace_extension(".png").string();
+    try {
+      const CorrectedDepth c = CorrectDepthMap(*calib.depth, ReadDepthMap(maps[i]));
+      WriteImageAtomically(out, c.depth);
+      if (c.out_of_range > 0) {
+        std::lock_guard<std::mutex> lock(out_mutex);
+        std::cerr << maps[i] << ": " << c.out_of_range << " pixels left the 16-bit range after correction; written as 0\n";
+      }
+    } catch (const Error& e) {
+      ++failed;
+      std::lock_guard<std::mutex> lock(out_mutex);
+      std::cerr << maps[i] << ": " << e.what() << "; skipped\n";
+    }
+    const int n = ++done;
+    if (n % 50 == 0) LOG(INFO) << "correct-depth: " << n << "/" << maps.size();
+  }, FLAGS_threads);
+  std::cout << "corrected " << maps.size() - failed << " of " << maps.size() << " depth maps into " << FLAGS_out << "\n";
+  return failed > 0 ? 1 : 0;
+}
+
+const CommandRegistrar kRegister({"correct-depth", "apply the depth correction Z' = Z + f(Z) D(u, v) to depth maps",
+                                  "usage: rigcal correct-depth CALIB DEPTH... --out DIR\n\n"
+                                  "Writes DIR/<name>.png, 16-bit in the calibration's depth unit; 0 stays 0. A map that\n"
+                                  "cannot be read or has the wrong size is reported and skipped (exit status 1).",
+                                  {"out", "threads"}, RunCorrectDepth});
+
+}  // namespace
+}  // namespace rigcal
