@@ -46,6 +46,8 @@ struct RigCalibration {
   std::map<std::string, std::string> provenance;   // free-form key/value (optional key "provenance")
 
   bool Has(const std::string& camera) const { return cameras.count(camera) > 0; }
+  // T_camera_left of "left" (identity), "right" or "ir"; the camera must be in the rig.
+  Eigen::Matrix4d CameraFromLeft(const std::string& camera) const;
   // Empty when consistent (T_left_right iff left and right, T_left_ir iff left and ir, depth needs
   // ir, every camera valid), else the first problem found.
   std::string Validate() const;

@@ -87,6 +87,13 @@ Eigen::Matrix4d ReadTransformNode(const cv::FileNode& node, const std::string& f
   return T;
 }
 
+Eigen::Matrix4d RigCalibration::CameraFromLeft(const std::string& camera) const {
+  if (camera == "left") return Eigen::Matrix4d::Identity();
+  const std::optional<Eigen::Matrix4d>& T = camera == "right" ? T_left_right : T_left_ir;
+  if (!T) throw Error("the rig has no " + camera + " camera");
+  return InverseTransform(*T);
+}
+
 std::string RigCalibration::Validate() const {
   for (const auto& [name, cam] : cameras) {
     if (name != "left" && name != "right" && name != "ir") return "unknown camera '" + name + "'";

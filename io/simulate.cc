@@ -44,11 +44,6 @@ std::string Stem(const std::string& prefix, int i, int total) {
   return s.str();
 }
 
-Eigen::Matrix4d CameraFromLeft(const RigCalibration& rig, const std::string& cam) {
-  if (cam == "left") return Eigen::Matrix4d::Identity();
-  if (cam == "right") return InverseTransform(*rig.T_left_right);
-  return InverseTransform(*rig.T_left_ir);
-}
 
 // Is the whole printed board (outer squares plus a quiet zone of half the margin) inside the image,
 // with the board's front facing the camera?
@@ -105,7 +100,7 @@ std::vector<Eigen::Matrix4d> RandomBoardPoses(const Scenario& sc, std::mt19937_6
   const BoardFrameSettings& bf = sc.board_frames;
   const Camera& left = sc.rig.cameras.at("left");
   const Camera* ir = sc.rig.Has("ir") ? &sc.rig.cameras.at("ir") : nullptr;
-  const Eigen::Matrix4d T_ir_left = ir ? CameraFromLeft(sc.rig, "ir") : Eigen::Matrix4d::Identity();
+  const Eigen::Matrix4d T_ir_left = ir ? sc.rig.CameraFromLeft("ir") : Eigen::Matrix4d::Identity();
   std::uniform_real_distribution<double> uni(0, 1);
   const int gx = 5, gy = 4;  // left image cells visited in turn, corners included
   std::vector<Eigen::Matrix4d> poses;
@@ -413,7 +408,7 @@ SimulatedDataset Simulate(const Scenario& sc, uint64_t seed, const SimulateOptio
   const std::vector<Eigen::Vector3d> corners = sc.board.Corners();
   for (size_t f = 0; f < sim.board_poses.size(); ++f) {
     for (const auto& [name, cam] : sc.rig.cameras) {
-      const Eigen::Matrix4d T = CameraFromLeft(sc.rig, name) * sim.board_poses[f];
+      const Eigen::Matrix4d T = sc.rig.CameraFromLeft(name) * sim.board_poses[f];
       if (!FullyVisible(cam, T, sc.board)) continue;
       CornerObservation exact{name, sim.board_stems[f], {}, {}};
       for (int i = 0; i < sc.board.NumCorners(); ++i) {
@@ -465,14 +460,14 @@ SimulatedDataset Simulate(const Scenario& sc, uint64_t seed, const SimulateOptio
       cv::Mat1b id;
       cv::Mat1d z;
       if (job.sensor == "depth") {
-        const Eigen::Matrix4d T_ir_board = CameraFromLeft(sc.rig, "ir") * sim.board_poses[job.frame];
+        const Eigen::Matrix4d T_ir_board = sc.rig.CameraFromLeft("ir") * sim.board_poses[job.frame];
         z = TrueDepthWithRays(depth_rays, sc.depth, sc.board, &T_ir_board, nullptr, &id);
       } else {
         z = TrueDepthWithRays(depth_rays, sc.depth, sc.board, nullptr, &sim.wall_planes[job.frame], &id);
       }
       results[j] = MeasureDepth(z, id, *sc.rig.depth, sc.depth, noise_seed);
     } else {
-      const Eigen::Matrix4d T = CameraFromLeft(sc.rig, job.sensor) * sim.board_poses[job.frame];
+      const Eigen::Matrix4d T = sc.rig.CameraFromLeft(job.sensor) * sim.board_poses[job.frame];
       results[j] = RenderWithRays(corner_rays.at(job.sensor), T, sc.board, sc.image, noise_seed);
     }
     const int n = ++done;

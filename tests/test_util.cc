@@ -50,4 +50,8 @@ CommandResult Run(const std::string& command_line) {
 
 std::string RigcalBinary() { return RIGCAL_BINARY; }
 
+std::string ScenarioPath(const std::string& name) {
+  return std::string(RIGCAL_SOURCE_DIR) + "/datasets/scenarios/" + name + ".yaml";
+}
+
 }  // namespace rigcal::test

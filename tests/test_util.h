@@ -30,5 +30,7 @@ struct CommandResult {
 CommandResult Run(const std::string& command_line);
 // Path of the rigcal binary under test.
 std::string RigcalBinary();
+// Path of a shipped scenario, datasets/scenarios/<name>.yaml.
+std::string ScenarioPath(const std::string& name);
 
 }  // namespace rigcal::test

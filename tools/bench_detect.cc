@@ -27,9 +27,7 @@ int main(int argc, char** argv) {
     const SensorFrames* frames = ds.Sensor(cam_name);
     if (!frames) continue;
     const Camera& cam = gt.calib.cameras.at(cam_name);
-    Eigen::Matrix4d T_cam_left = Eigen::Matrix4d::Identity();
-    if (cam_name == "right") T_cam_left = InverseTransform(*gt.calib.T_left_right);
-    if (cam_name == "ir") T_cam_left = InverseTransform(*gt.calib.T_left_ir);
+    const Eigen::Matrix4d T_cam_left = gt.calib.CameraFromLeft(cam_name);
     for (int variant = 0; variant < 3; ++variant) {
       const Detector det = variant == 2 ? Detector::kClassic : Detector::kSectorBased;
       const bool refine = variant != 0;

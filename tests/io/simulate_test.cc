@@ -18,9 +18,7 @@
 namespace rigcal {
 namespace {
 
-std::string ScenarioPath(const std::string& name) {
-  return std::string(RIGCAL_SOURCE_DIR) + "/datasets/scenarios/" + name + ".yaml";
-}
+using test::ScenarioPath;
 
 // Rendered images: OpenCV's detector (rigcal's default settings) finds the corners within 0.1 px RMS
 // of the true projections, in the board frame's order, in every camera.

@@ -15,9 +15,7 @@
 namespace rigcal {
 namespace {
 
-std::string ScenarioPath(const std::string& name) {
-  return std::string(RIGCAL_SOURCE_DIR) + "/datasets/scenarios/" + name + ".yaml";
-}
+using test::ScenarioPath;
 
 // A start at the truth: the calibration, the board poses and the board margin of the simulation.
 StagedResult TruthAsStart(const SimulatedDataset& sim) {

@@ -18,9 +18,7 @@
 namespace rigcal {
 namespace {
 
-std::string ScenarioPath(const std::string& name) {
-  return std::string(RIGCAL_SOURCE_DIR) + "/datasets/scenarios/" + name + ".yaml";
-}
+using test::ScenarioPath;
 
 // The default scenario at image level: rendered, detected, calibrated once for all tests below.
 class StagedDefault : public ::testing::Test {
