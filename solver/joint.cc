@@ -11,6 +11,7 @@
 #include <glog/logging.h>
 
 #include "io/calibration_file.h"
+#include "io/depth_rays.h"
 #include "io/error.h"
 #include "io/parallel.h"
 #include "residuals/cost_functions.h"
@@ -243,7 +244,9 @@ JointResult RunJoint(const CalibrationInput& in, const StagedResult& init, const
     // Pixels: every step-th depth pixel with a measurement in some frame.
     std::vector<char> used(static_cast<size_t>(size.area()), 0);
     std::vector<Eigen::Vector2i> pixels;
-    const double shift0[2] = {b.shift[0], b.shift[1]};
+    // The starting rays of every depth pixel, once for all frames (selection and wall starts only;
+    // the solve's rays and Jacobians live in the DepthRayCache).
+    const cv::Mat3d rays0 = DepthRayMap(ir0, size, b.shift[0], b.shift[1], o.threads);
     // Board frames: pixels whose ray meets the board inside its outline (inset), from the staged pose.
     const double margin = init.depth && std::isfinite(init.depth->board_margin_mm) ? init.depth->board_margin_mm : 0.0;
     const Eigen::Matrix4d T_ir_left0 = b.ir_left.ToMatrix();
@@ -264,9 +267,8 @@ JointResult RunJoint(const CalibrationInput& in, const StagedResult& init, const
       const double inset_mm = o.board_edge_inset_px * z_mid / ir0.fx();
       for (int v = 0; v < size.height; v += o.depth_step_px) {
         for (int u = 0; u < size.width; u += o.depth_step_px) {
-          if (raw(v, u) == 0) continue;
-          double ray[2], jac[2 * DepthRays::kTheta];
-          if (!DepthRayWithJacobian(ir0.params.data(), shift0, u, v, ray, jac)) continue;
+          const cv::Vec3d& ray = rays0(v, u);
+          if (raw(v, u) == 0 || std::isnan(ray[0])) continue;
           const Eigen::Vector3d d = R * Eigen::Vector3d(ray[0], ray[1], 1.0);
           const double t = -org.z() / d.z();
           const double x = org.x() + t * d.x(), y = org.y() + t * d.y();
@@ -283,8 +285,8 @@ JointResult RunJoint(const CalibrationInput& in, const StagedResult& init, const
       std::vector<Eigen::Vector3d> pts;
       for (int v = 2; v < size.height; v += 5)
         for (int u = 2; u < size.width; u += 5) {
-          double ray[2], jac[2 * DepthRays::kTheta];
-          if (raw(v, u) == 0 || !DepthRayWithJacobian(ir0.params.data(), shift0, u, v, ray, jac)) continue;
+          const cv::Vec3d& ray = rays0(v, u);
+          if (raw(v, u) == 0 || std::isnan(ray[0])) continue;
           const double z = CorrectDepth(d0.W, raw(v, u) * in.spec.depth_unit_mm, d0.D(u, v));
           pts.push_back(z * Eigen::Vector3d(ray[0], ray[1], 1.0));
         }
