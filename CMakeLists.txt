@@ -10,7 +10,7 @@ endif()
 
 find_package(Ceres 2.1 REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
-find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d OPTIONAL_COMPONENTS rgbd)
 find_package(glog REQUIRED)
 find_package(gflags REQUIRED)
 find_package(Threads REQUIRED)
@@ -27,6 +27,7 @@ add_library(rigcal_core
   io/corners_file.cc
   io/dataset.cc
   io/depth_rays.cc
+  io/rectification.cc
   io/detect.cc
   io/calibration_input.cc
   io/parallel.cc
@@ -57,6 +58,8 @@ add_executable(rigcal
   tools/cmd_compare.cc
   tools/cmd_calibrate.cc
   tools/cmd_correct_depth.cc
+  tools/cmd_rectify.cc
+  tools/cmd_register.cc
 )
 target_link_libraries(rigcal PRIVATE rigcal_core gflags)
 target_compile_options(rigcal PRIVATE ${RIGCAL_WARNINGS})
@@ -68,3 +71,12 @@ add_subdirectory(tests)
 add_executable(bench_detect tools/bench_detect.cc)
 target_link_libraries(bench_detect PRIVATE rigcal_core)
 target_compile_options(bench_detect PRIVATE ${RIGCAL_WARNINGS})
+
+# The registration benchmark compares with cv::rgbd::registerDepth (libopencv-contrib-dev).
+if(TARGET opencv_rgbd)
+  add_executable(bench_register tools/bench_register.cc)
+  target_link_libraries(bench_register PRIVATE rigcal_core opencv_rgbd)
+  target_compile_options(bench_register PRIVATE ${RIGCAL_WARNINGS})
+else()
+  message(STATUS "opencv_rgbd not found: bench_register is not built (install libopencv-contrib-dev)")
+endif()

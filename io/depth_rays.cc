@@ -21,4 +21,16 @@ cv::Mat3d DepthRayMap(const Camera& ir, cv::Size size, double shift_u_px, double
   return rays;
 }
 
+cv::Mat3d CameraRayMap(const Camera& cam, int threads) {
+  cv::Mat3d rays(cam.height, cam.width);
+  ParallelFor(cam.height, [&](int v) {
+    for (int u = 0; u < cam.width; ++u) {
+      Eigen::Vector3d r;
+      if (cam.Unproject(Eigen::Vector2d(u, v), &r) && r.z() > 0) rays(v, u) = cv::Vec3d(r.x() / r.z(), r.y() / r.z(), 1.0);
+      else rays(v, u) = cv::Vec3d(NAN, NAN, NAN);
+    }
+  }, threads);
+  return rays;
+}
+
 }  // namespace rigcal

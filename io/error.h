@@ -14,4 +14,12 @@ class Error : public std::runtime_error {
   Error(const std::string& file, const std::string& problem) : std::runtime_error(file + ": " + problem) {}
 };
 
+// OpenCV's exception messages carry the source path and line; the part after the last "error: ".
+inline std::string ShortOpenCvMessage(const std::string& what) {
+  const size_t p = what.rfind("error: ");
+  std::string s = p == std::string::npos ? what : what.substr(p + 7);
+  while (!s.empty() && (s.back() == '\n' || s.back() == ' ')) s.pop_back();
+  return s;
+}
+
 }  // namespace rigcal

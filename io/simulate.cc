@@ -13,6 +13,7 @@
 #include "io/atomic_file.h"
 #include "io/calibration_file.h"
 #include "io/depth_rays.h"
+#include "io/rectification.h"
 #include "io/error.h"
 #include "io/parallel.h"
 #include "io/yaml_util.h"
@@ -294,16 +295,23 @@ cv::Mat RenderWithRays(const cv::Mat3d& corner_rays, const Eigen::Matrix4d& T_ca
   return out;
 }
 
-cv::Mat1d TrueDepthWithRays(const cv::Mat3d& rays, const DepthSimulation& sim, const BoardSpec& board,
-                            const Eigen::Matrix4d* T_ir_board, const Eigen::Vector4d* wall, cv::Mat1b* surface_id) {
+// Z (in the frame of `rays`, which have z = 1) of the surface each ray meets, for a camera at T_ir_cam:
+// board frames (T_ir_board) hit the board's physical extent, else the fronto-parallel background
+// z_ir = background_mm; wall frames hit the wall plane (ir frame). `range` applies the depth sensor's
+// measurement range to z in the ir frame.
+cv::Mat1d TrueDepthWithRays(const cv::Mat3d& rays, const Eigen::Matrix4d& T_ir_cam, const DepthSimulation& sim,
+                            const BoardSpec& board, const Eigen::Matrix4d* T_ir_board, const Eigen::Vector4d* wall,
+                            bool range, cv::Mat1b* surface_id) {
   cv::Mat1d z(rays.size(), 0.0);
   cv::Mat1b id(rays.size(), uchar(0));
-  Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
-  Eigen::Vector3d o = Eigen::Vector3d::Zero();
+  const Eigen::Matrix3d R_ir_cam = T_ir_cam.topLeftCorner<3, 3>();
+  const Eigen::Vector3d o_ir = T_ir_cam.topRightCorner<3, 1>();
+  Eigen::Matrix3d R = R_ir_cam;  // ray directions into the board frame (board frames)
+  Eigen::Vector3d o = o_ir;
   if (T_ir_board) {
-    const Eigen::Matrix4d T_board_ir = InverseTransform(*T_ir_board);
-    R = T_board_ir.topLeftCorner<3, 3>();
-    o = T_board_ir.topRightCorner<3, 1>();
+    const Eigen::Matrix4d T_board_cam = InverseTransform(*T_ir_board) * T_ir_cam;
+    R = T_board_cam.topLeftCorner<3, 3>();
+    o = T_board_cam.topRightCorner<3, 1>();
   }
   const double m = board.margin_mm;
   for (int v = 0; v < rays.rows; ++v) {
@@ -314,7 +322,7 @@ cv::Mat1d TrueDepthWithRays(const cv::Mat3d& rays, const DepthSimulation& sim, c
       double t = NAN;
       uchar which = 2;
       if (wall) {
-        t = (*wall)(3) / wall->head<3>().dot(r);
+        t = ((*wall)(3) - wall->head<3>().dot(o_ir)) / wall->head<3>().dot(R_ir_cam * r);
       } else {
         const Eigen::Vector3d d = R * r;
         const double tb = -o.z() / d.z();
@@ -323,17 +331,51 @@ cv::Mat1d TrueDepthWithRays(const cv::Mat3d& rays, const DepthSimulation& sim, c
           t = tb;
           which = 1;
         } else {
-          t = sim.background_mm;
+          t = (sim.background_mm - o_ir.z()) / (R_ir_cam * r).z();
         }
       }
-      // The ray has z = 1, so the ray parameter is Z itself.
-      if (!(t >= sim.min_mm && t <= sim.max_mm)) continue;
+      if (!(t > 0)) continue;
+      // The ray has z = 1, so the ray parameter is Z in the camera's frame.
+      if (range) {
+        const double z_ir = o_ir.z() + t * (R_ir_cam * r).z();
+        if (!(z_ir >= sim.min_mm && z_ir <= sim.max_mm)) continue;
+      }
       z(v, u) = t;
       id(v, u) = which;
     }
   }
   if (surface_id) *surface_id = id;
   return z;
+}
+
+ViewDepthTruth ViewTruthWithRays(const RigCalibration& rig, const DepthSimulation& sim, const BoardSpec& board,
+                                 const cv::Mat3d& rays, const Eigen::Matrix4d& T_ir_view, const Eigen::Matrix4d* T_ir_board,
+                                 const Eigen::Vector4d* wall, const cv::Mat3d& depth_rays, const cv::Mat1d& depth_truth) {
+  ViewDepthTruth out;
+  cv::Mat1d z = TrueDepthWithRays(rays, T_ir_view, sim, board, T_ir_board, wall, false, &out.surface_id);
+  z.convertTo(out.depth_mm, CV_32F);
+  out.seen_by_depth = cv::Mat1b(z.size(), uchar(0));
+  const Camera& ir = rig.cameras.at("ir");
+  const Eigen::Vector2d shift(rig.depth->shift_u_px, rig.depth->shift_v_px);
+  for (int v = 0; v < z.rows; ++v) {
+    for (int u = 0; u < z.cols; ++u) {
+      if (!(z(v, u) > 0)) continue;
+      const cv::Vec3d& r = rays(v, u);
+      const Eigen::Vector3d X = ApplyTransform(T_ir_view, z(v, u) * Eigen::Vector3d(r[0], r[1], r[2]));
+      Eigen::Vector2d p;
+      if (!(X.z() > 0) || !ir.Project(X, &p)) continue;
+      const Eigen::Vector2d q = p - shift;
+      const int qu = static_cast<int>(std::lround(q.x())), qv = static_cast<int>(std::lround(q.y()));
+      if (qu < 0 || qv < 0 || qu >= depth_truth.cols || qv >= depth_truth.rows) continue;
+      const double zd = depth_truth(qv, qu);
+      // Seen when the depth pixel's ray passes within 1.5 pixels of the point (a distorted pinhole model
+      // folds far-off points back into the image) and it sees this point (within 1%), not a nearer one.
+      const cv::Vec3d& dr = depth_rays(qv, qu);
+      const double off = std::hypot(dr[0] - X.x() / X.z(), dr[1] - X.y() / X.z()) * ir.fx();
+      if (zd > 0 && off < 1.5 && std::abs(zd - X.z()) <= 0.01 * X.z()) out.seen_by_depth(v, u) = 1;
+    }
+  }
+  return out;
 }
 
 }  // namespace
@@ -345,7 +387,7 @@ cv::Mat RenderBoardImage(const Camera& cam, const Eigen::Matrix4d& T_cam_board, 
 
 cv::Mat1d TrueDepthMap(const RigCalibration& rig, const DepthSimulation& sim, const BoardSpec& board,
                        const Eigen::Matrix4d* T_ir_board, const Eigen::Vector4d* wall_plane, cv::Mat1b* surface_id) {
-  return TrueDepthWithRays(DepthPixelRays(rig), sim, board, T_ir_board, wall_plane, surface_id);
+  return TrueDepthWithRays(DepthPixelRays(rig), Eigen::Matrix4d::Identity(), sim, board, T_ir_board, wall_plane, true, surface_id);
 }
 
 cv::Mat1w MeasureDepth(const cv::Mat1d& true_mm, const cv::Mat1b& surface_id, const DepthCalibration& model,
@@ -450,8 +492,23 @@ SimulatedDataset Simulate(const Scenario& sc, uint64_t seed, const SimulateOptio
     for (const auto& [name, cam] : sc.rig.cameras) corner_rays[name] = PixelCornerRays(cam);
   cv::Mat3d depth_rays;
   if (sc.rig.depth) depth_rays = DepthPixelRays(sc.rig);
+  const Eigen::Matrix4d I = Eigen::Matrix4d::Identity();
+  // The true depth seen by the left and the rectified left camera (rays, T_ir_view), on request.
+  std::map<std::string, std::pair<cv::Mat3d, Eigen::Matrix4d>> view_rays;
+  if (options.view_truth && sc.rig.depth && sc.rig.Has("left")) {
+    const Eigen::Matrix4d T_ir_left = sc.rig.CameraFromLeft("ir");
+    view_rays["left"] = {CameraRayMap(sc.rig.cameras.at("left"), options.threads), T_ir_left};
+    if (sc.rig.Has("right")) {
+      sim.truth_rectification = ComputeRectification(sc.rig);
+      const Rectification& rect = *sim.truth_rectification;
+      const Camera rectified = Camera::Make(CameraModelType::kPinhole, rect.size.width, rect.size.height, rect.P1.at<double>(0, 0),
+                                            rect.P1.at<double>(1, 1), rect.P1.at<double>(0, 2), rect.P1.at<double>(1, 2), {});
+      view_rays["rectified_left"] = {CameraRayMap(rectified, options.threads), T_ir_left * InverseTransform(rect.RectFromLeft())};
+    }
+  }
 
   std::vector<cv::Mat> results(jobs.size());
+  std::vector<std::map<std::string, ViewDepthTruth>> view_results(jobs.size());
   std::atomic<int> done{0};
   ParallelFor(static_cast<int>(jobs.size()), [&](int j) {
     const Job& job = jobs[j];
@@ -461,11 +518,18 @@ SimulatedDataset Simulate(const Scenario& sc, uint64_t seed, const SimulateOptio
       cv::Mat1d z;
       if (job.sensor == "depth") {
         const Eigen::Matrix4d T_ir_board = sc.rig.CameraFromLeft("ir") * sim.board_poses[job.frame];
-        z = TrueDepthWithRays(depth_rays, sc.depth, sc.board, &T_ir_board, nullptr, &id);
+        z = TrueDepthWithRays(depth_rays, I, sc.depth, sc.board, &T_ir_board, nullptr, true, &id);
       } else {
-        z = TrueDepthWithRays(depth_rays, sc.depth, sc.board, nullptr, &sim.wall_planes[job.frame], &id);
+        z = TrueDepthWithRays(depth_rays, I, sc.depth, sc.board, nullptr, &sim.wall_planes[job.frame], true, &id);
       }
       results[j] = MeasureDepth(z, id, *sc.rig.depth, sc.depth, noise_seed);
+      for (const auto& [view, rays_and_pose] : view_rays) {
+        const Eigen::Matrix4d T_ir_board =
+            job.sensor == "depth" ? Eigen::Matrix4d(sc.rig.CameraFromLeft("ir") * sim.board_poses[job.frame]) : Eigen::Matrix4d();
+        view_results[j][view] = ViewTruthWithRays(sc.rig, sc.depth, sc.board, rays_and_pose.first, rays_and_pose.second,
+                                                  job.sensor == "depth" ? &T_ir_board : nullptr,
+                                                  job.sensor == "wall" ? &sim.wall_planes[job.frame] : nullptr, depth_rays, z);
+      }
     } else {
       const Eigen::Matrix4d T = sc.rig.CameraFromLeft(job.sensor) * sim.board_poses[job.frame];
       results[j] = RenderWithRays(corner_rays.at(job.sensor), T, sc.board, sc.image, noise_seed);
@@ -473,7 +537,10 @@ SimulatedDataset Simulate(const Scenario& sc, uint64_t seed, const SimulateOptio
     const int n = ++done;
     if (options.progress) options.progress(n, static_cast<int>(jobs.size()));
   }, options.threads);
-  for (size_t j = 0; j < jobs.size(); ++j) sim.images[jobs[j].sensor][jobs[j].stem] = results[j];
+  for (size_t j = 0; j < jobs.size(); ++j) {
+    sim.images[jobs[j].sensor][jobs[j].stem] = results[j];
+    for (auto& [view, truth] : view_results[j]) sim.view_truth[view][jobs[j].stem] = std::move(truth);
+  }
   return sim;
 }
 
@@ -533,7 +600,7 @@ void WriteSimulatedDataset(const SimulatedDataset& sim, const std::string& dir, 
   if (fs::exists(dir) && !fs::is_directory(dir)) throw Error(dir, "exists and is not a directory");
   if (fs::is_directory(dir) && !fs::is_empty(dir)) {
     if (!overwrite) throw Error(dir, "exists and is not empty (use --overwrite to replace the dataset in it)");
-    for (const char* sub : {"left", "right", "ir", "depth", "wall"}) fs::remove_all(fs::path(dir) / sub);
+    for (const char* sub : {"left", "right", "ir", "depth", "wall", "ground_truth"}) fs::remove_all(fs::path(dir) / sub);
     for (const char* file : {"dataset.yaml", "corners.yaml", "ground_truth.yaml"}) fs::remove(fs::path(dir) / file);
   }
   MakeDirectories(dir);
@@ -553,6 +620,20 @@ void WriteSimulatedDataset(const SimulatedDataset& sim, const std::string& dir, 
     MakeDirectories((fs::path(dir) / sensor).string());
     for (const auto& [stem, img] : frames) files.emplace_back((fs::path(dir) / sensor / (stem + ".png")).string(), &img);
   }
+  // View truth: ground_truth/<view>/<stem>.tiff (float mm) and <stem>_mask.png (surface id + 128 if seen by depth).
+  std::vector<cv::Mat> masks;
+  for (const auto& [view, frames] : sim.view_truth)
+    for (const auto& [stem, t] : frames) masks.push_back(t.surface_id + t.seen_by_depth * 128);
+  size_t k = 0;
+  for (const auto& [view, frames] : sim.view_truth) {
+    const fs::path sub = fs::path(dir) / "ground_truth" / view;
+    MakeDirectories(sub.string());
+    for (const auto& [stem, t] : frames) {
+      files.emplace_back((sub / (stem + ".tiff")).string(), &t.depth_mm);
+      files.emplace_back((sub / (stem + "_mask.png")).string(), &masks[k++]);
+    }
+  }
+  if (sim.truth_rectification) WriteRectification((fs::path(dir) / "ground_truth" / "rectification.yaml").string(), *sim.truth_rectification);
   ParallelFor(static_cast<int>(files.size()), [&](int i) { WriteImageAtomically(files[i].first, *files[i].second); });
   if (!sim.corners.empty()) WriteCorners((fs::path(dir) / "corners.yaml").string(), sim.spec.board, sim.corners);
   WriteGroundTruth(sim, (fs::path(dir) / "ground_truth.yaml").string());

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <functional>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -15,9 +16,17 @@
 
 #include "io/corners_file.h"
 #include "io/dataset.h"
+#include "io/rectification.h"
 #include "io/scenario.h"
 
 namespace rigcal {
+
+// The true depth a camera of the rig sees in a depth or wall frame (ground truth for registration).
+struct ViewDepthTruth {
+  cv::Mat1f depth_mm;       // z in the view's frame, mm; 0 where no surface is hit
+  cv::Mat1b surface_id;     // 1 board, 2 background or wall, 0 nothing
+  cv::Mat1b seen_by_depth;  // 1 where the depth sensor sees the same point (in its view and range, not occluded)
+};
 
 struct SimulatedDataset {
   Scenario scenario;
@@ -32,10 +41,15 @@ struct SimulatedDataset {
   std::map<std::string, std::map<std::string, cv::Mat>> images;
   std::vector<CornerObservation> true_corners;  // exact projections of every fully visible board
   std::vector<CornerObservation> corners;       // observation level: noisy observations (else empty)
+  // SimulateOptions::view_truth: "left" and "rectified_left" -> depth or wall stem -> truth, with the
+  // true calibration's rectification (default balance and fov_scale).
+  std::map<std::string, std::map<std::string, ViewDepthTruth>> view_truth;
+  std::optional<Rectification> truth_rectification;
 };
 
 struct SimulateOptions {
   int threads = 0;  // 0 = all cores
+  bool view_truth = false;  // also the true depth seen by the left and rectified left cameras
   // Called as frames are finished (done, total); may be empty.
   std::function<void(int, int)> progress;
 };

@@ -1,24 +1,52 @@
 #include "solver/apply.h"
 
+#include <algorithm>
 #include <cmath>
 
+#include <opencv2/imgproc.hpp>
+
+#include "io/depth_rays.h"
 #include "io/error.h"
 #include "residuals/depth_model.h"
+#include "residuals/rigid.h"
 
 namespace rigcal {
 
+namespace {
+
+void CheckDepthSize(const DepthCalibration& model, cv::Size expected, const cv::Mat1w& raw) {
+  if (raw.empty()) throw Error("depth map is empty");
+  if (!model.distortion_map.empty()) expected = model.distortion_map.size();
+  if (raw.size() != expected)
+    throw Error("depth map is " + std::to_string(raw.cols) + "x" + std::to_string(raw.rows) + " but the calibration's " +
+                (model.distortion_map.empty() ? std::string("ir camera") : std::string("D")) + " is " +
+                std::to_string(expected.width) + "x" + std::to_string(expected.height));
+}
+
+}  // namespace
+
+cv::Mat1f CorrectedDepthMm(const DepthCalibration& model, const cv::Mat1w& raw) {
+  CheckDepthSize(model, raw.size(), raw);
+  cv::Mat1f out(raw.size(), 0.0f);
+  for (int v = 0; v < raw.rows; ++v) {
+    for (int u = 0; u < raw.cols; ++u) {
+      if (raw(v, u) == 0) continue;
+      const double z = CorrectDepth(model.W, raw(v, u) * model.unit_mm, model.D(u, v));
+      out(v, u) = z > 0 ? static_cast<float>(z) : -1.0f;  // -1: a measurement the correction made invalid
+    }
+  }
+  return out;
+}
+
 CorrectedDepth CorrectDepthMap(const DepthCalibration& model, const cv::Mat1w& raw) {
-  if (!model.distortion_map.empty() && raw.size() != model.distortion_map.size())
-    throw Error("depth map is " + std::to_string(raw.cols) + "x" + std::to_string(raw.rows) + " but the calibration's D is " +
-                std::to_string(model.distortion_map.cols) + "x" + std::to_string(model.distortion_map.rows));
+  const cv::Mat1f mm = CorrectedDepthMm(model, raw);
   CorrectedDepth out;
   out.depth = cv::Mat1w(raw.size(), uint16_t(0));
   for (int v = 0; v < raw.rows; ++v) {
     for (int u = 0; u < raw.cols; ++u) {
       if (raw(v, u) == 0) continue;
-      const double z = raw(v, u) * model.unit_mm;
-      const double value = std::round(CorrectDepth(model.W, z, model.D(u, v)) / model.unit_mm);
-      if (!(value >= 1 && value <= 65535)) {
+      const double value = std::round(mm(v, u) / model.unit_mm);
+      if (!(mm(v, u) > 0) || !(value >= 1 && value <= 65535)) {
         ++out.out_of_range;
         continue;
       }
@@ -26,6 +54,268 @@ CorrectedDepth CorrectDepthMap(const DepthCalibration& model, const cv::Mat1w& r
     }
   }
   return out;
+}
+
+std::string RegistrationOptions::Validate() const {
+  if (!(max_step > 0 && max_step < 1)) return "max_step must be in (0, 1)";
+  if (!(occlusion_guard_px >= 0 && occlusion_guard_px <= 50)) return "occlusion_guard_px must be in [0, 50]";
+  return "";
+}
+
+DepthRegistration::DepthRegistration(const RigCalibration& calib, const Rectification& rect, const RegistrationOptions& options)
+    : rect_(rect), options_(options) {
+  if (!calib.depth) throw Error("the calibration has no depth model");
+  if (!calib.Has("ir")) throw Error("the calibration has no ir camera");
+  if (!calib.T_left_ir) throw Error("the calibration has no T_left_ir");
+  if (const std::string why = options.Validate(); !why.empty()) throw Error(why);
+  model_ = *calib.depth;
+  const Camera& ir = calib.cameras.at("ir");
+  depth_size_ = model_.distortion_map.empty() ? cv::Size(ir.width, ir.height) : model_.distortion_map.size();
+  const Eigen::Matrix4d T_rect_ir = rect.RectFromLeft() * *calib.T_left_ir;
+  const Eigen::Matrix3d R = T_rect_ir.topLeftCorner<3, 3>();
+  const cv::Mat3d rays = DepthRayMap(ir, depth_size_, model_.shift_u_px, model_.shift_v_px);
+  rays_x_.create(depth_size_), rays_y_.create(depth_size_), rays_z_.create(depth_size_);
+  for (int v = 0; v < rays.rows; ++v) {
+    for (int u = 0; u < rays.cols; ++u) {
+      const cv::Vec3d& r = rays(v, u);
+      const Eigen::Vector3d a = R * Eigen::Vector3d(r[0], r[1], r[2]);  // NaN stays NaN
+      rays_x_(v, u) = static_cast<float>(a.x()), rays_y_(v, u) = static_cast<float>(a.y()), rays_z_(v, u) = static_cast<float>(a.z());
+    }
+  }
+  t_rect_ir_ = cv::Vec3f(static_cast<float>(T_rect_ir(0, 3)), static_cast<float>(T_rect_ir(1, 3)), static_cast<float>(T_rect_ir(2, 3)));
+  fx_ = static_cast<float>(rect.P1.at<double>(0, 0));
+  fy_ = static_cast<float>(rect.P1.at<double>(1, 1));
+  cx_ = static_cast<float>(rect.P1.at<double>(0, 2));
+  cy_ = static_cast<float>(rect.P1.at<double>(1, 2));
+  if (options.occlusion_guard_px > 0)
+    guard_px_ = std::max(1, static_cast<int>(std::ceil(options.occlusion_guard_px * rect.FocalPx() / ir.fx())));
+}
+
+namespace {
+
+struct Vertex {
+  float x, y, w;  // rectified pixel, 1 / Z there
+  float z;        // corrected Z in the depth map (the continuity test); 0 = no vertex
+};
+
+inline int FloorInt(float x) {
+  const int i = static_cast<int>(x);
+  return i - (x < static_cast<float>(i));
+}
+inline int CeilInt(float x) {
+  const int i = static_cast<int>(x);
+  return i + (x > static_cast<float>(i));
+}
+
+// Rasterises one triangle into the inverse-depth buffer: pixel centres inside it (with a tolerance so
+// that shared edges leave no cracks) get the larger of their value and the interpolated 1/Z.
+inline void Rasterise(const Vertex& a, const Vertex& b, const Vertex& c, cv::Mat1f* inv_z) {
+  const int x0 = std::max(0, CeilInt(std::min(a.x, std::min(b.x, c.x))));
+  const int x1 = std::min(inv_z->cols - 1, FloorInt(std::max(a.x, std::max(b.x, c.x))));
+  if (x0 > x1) return;
+  const int y0 = std::max(0, CeilInt(std::min(a.y, std::min(b.y, c.y))));
+  const int y1 = std::min(inv_z->rows - 1, FloorInt(std::max(a.y, std::max(b.y, c.y))));
+  if (y0 > y1) return;
+  // Barycentric coordinates of b and c relative to a (small numbers: no cancellation in float).
+  const float e1x = b.x - a.x, e1y = b.y - a.y, e2x = c.x - a.x, e2y = c.y - a.y;
+  const float area = e1x * e2y - e1y * e2x;
+  if (!(std::abs(area) > 1e-12f)) return;
+  const float inv_area = 1.0f / area;
+  const float dwb = b.w - a.w, dwc = c.w - a.w;
+  const float eps = -1e-4f;
+  for (int y = y0; y <= y1; ++y) {
+    float* row = (*inv_z)[y];
+    const float qy = static_cast<float>(y) - a.y;
+    for (int x = x0; x <= x1; ++x) {
+      const float qx = static_cast<float>(x) - a.x;
+      const float l1 = (qx * e2y - qy * e2x) * inv_area;
+      const float l2 = (e1x * qy - e1y * qx) * inv_area;
+      if (l1 < eps || l2 < eps || 1.0f - l1 - l2 < eps) continue;
+      const float w = a.w + l1 * dwb + l2 * dwc;
+      if (w > row[x]) row[x] = w;
+    }
+  }
+}
+
+// A 2x2 block on one surface: both triangles (split along 00-11) in one pass over the block's pixels.
+inline void RasteriseQuad(const Vertex& p00, const Vertex& p10, const Vertex& p01, const Vertex& p11, cv::Mat1f* inv_z) {
+  const float xmin = std::min(std::min(p00.x, p10.x), std::min(p01.x, p11.x));
+  const float xmax = std::max(std::max(p00.x, p10.x), std::max(p01.x, p11.x));
+  const int x0 = std::max(0, CeilInt(xmin)), x1 = std::min(inv_z->cols - 1, FloorInt(xmax));
+  if (x0 > x1) return;
+  const float ymin = std::min(std::min(p00.y, p10.y), std::min(p01.y, p11.y));
+  const float ymax = std::max(std::max(p00.y, p10.y), std::max(p01.y, p11.y));
+  const int y0 = std::max(0, CeilInt(ymin)), y1 = std::min(inv_z->rows - 1, FloorInt(ymax));
+  if (y0 > y1) return;
+  // Relative to p00: a = p10, d = p11 (the diagonal), c = p01.
+  const float ax = p10.x - p00.x, ay = p10.y - p00.y, dx = p11.x - p00.x, dy = p11.y - p00.y;
+  const float cx = p01.x - p00.x, cy = p01.y - p00.y;
+  const float area_a = ax * dy - ay * dx, area_b = dx * cy - dy * cx;
+  const bool use_a = std::abs(area_a) > 1e-12f, use_b = std::abs(area_b) > 1e-12f;
+  const float inv_a = use_a ? 1.0f / area_a : 0.0f, inv_b = use_b ? 1.0f / area_b : 0.0f;
+  const float wa = p10.w - p00.w, wd = p11.w - p00.w, wc = p01.w - p00.w;
+  const float eps = -1e-4f;
+  for (int y = y0; y <= y1; ++y) {
+    float* row = (*inv_z)[y];
+    const float qy = static_cast<float>(y) - p00.y;
+    for (int x = x0; x <= x1; ++x) {
+      const float qx = static_cast<float>(x) - p00.x;
+      // Both triangles' barycentric weights; branch-free selection (the pixel is in A, in B or in neither).
+      const float la1 = (qx * dy - qy * dx) * inv_a, la2 = (ax * qy - ay * qx) * inv_a;  // weights of p10, p11
+      const float lb1 = (qx * cy - qy * cx) * inv_b, lb2 = (dx * qy - dy * qx) * inv_b;  // weights of p11, p01
+      const bool in_a = use_a & (la1 >= eps) & (la2 >= eps) & (1.0f - la1 - la2 >= eps);
+      const bool in_b = use_b & (lb1 >= eps) & (lb2 >= eps) & (1.0f - lb1 - lb2 >= eps);
+      const float wa_px = p00.w + la1 * wa + la2 * wd, wb_px = p00.w + lb1 * wd + lb2 * wc;
+      const float w = in_a ? wa_px : (in_b ? wb_px : 0.0f);
+      row[x] = std::max(row[x], w);
+    }
+  }
+}
+
+}  // namespace
+
+cv::Mat1f DepthRegistration::Register(const cv::Mat1w& raw) const {
+  cv::Mat1f out;
+  Register(raw, &out);
+  return out;
+}
+
+void DepthRegistration::Register(const cv::Mat1w& raw, cv::Mat1f* registered) const {
+  CheckDepthSize(model_, depth_size_, raw);
+  const int W = raw.cols, H = raw.rows;
+  const float unit = static_cast<float>(model_.unit_mm);
+  const float w0 = static_cast<float>(model_.W[0]), w1 = static_cast<float>(model_.W[1]), w2 = static_cast<float>(model_.W[2]);
+  const bool has_d = !model_.distortion_map.empty();
+  const float step = 1.0f + static_cast<float>(options_.max_step);
+  // Per row: hole filling (from the raw values) and the correction Z' = Z + f(Z) D, then 3D and the
+  // projection in a branch-free loop the compiler vectorises.
+  thread_local std::vector<Vertex> verts;  // per thread, reused: no 5 MB allocation per frame
+  thread_local std::vector<float> zrow, px, py, pw;
+  verts.resize(static_cast<size_t>(W) * H);
+  zrow.resize(W), px.resize(W), py.resize(W), pw.resize(W);
+  float xmin = 1e30f, xmax = -1e30f, ymin = 1e30f, ymax = -1e30f;
+  for (int v = 0; v < H; ++v) {
+    const uint16_t* r = raw[v];
+    const float* dr = has_d ? model_.distortion_map[v] : nullptr;
+    for (int u = 0; u < W; ++u) {
+      float m = r[u];
+      if (m == 0.0f && options_.fill_holes && u > 0 && v > 0 && u + 1 < W && v + 1 < H) {
+        const uint16_t* up = raw[v - 1];
+        const uint16_t* down = raw[v + 1];
+        const uint16_t n[8] = {up[u - 1], up[u], up[u + 1], r[u - 1], r[u + 1], down[u - 1], down[u], down[u + 1]};
+        int count = 0;
+        uint16_t lo = 65535, hi = 0;
+        float sum = 0.0f;
+        for (uint16_t x : n) {
+          if (x == 0) continue;
+          ++count;
+          lo = std::min(lo, x), hi = std::max(hi, x), sum += x;
+        }
+        if (count >= 6 && hi <= lo * step) m = sum / count;
+      }
+      const float zm = m * unit;
+      zrow[u] = has_d ? zm + (w0 + (w1 + w2 * zm) * zm) * dr[u] : zm;
+    }
+    const float* ax = rays_x_[v];
+    const float* ay = rays_y_[v];
+    const float* az = rays_z_[v];
+    for (int u = 0; u < W; ++u) {
+      const float d = zrow[u];
+      const float X = d * ax[u] + t_rect_ir_[0], Y = d * ay[u] + t_rect_ir_[1], Zr = d * az[u] + t_rect_ir_[2];
+      const float iz = 1.0f / Zr;
+      px[u] = fx_ * X * iz + cx_;
+      py[u] = fy_ * Y * iz + cy_;
+      pw[u] = iz;
+    }
+    Vertex* out = &verts[static_cast<size_t>(v) * W];
+    for (int u = 0; u < W; ++u) {
+      // A vertex needs a positive corrected depth in front of the rectified camera (NaN rays fail too).
+      const bool ok = zrow[u] > 0 && pw[u] > 0 && pw[u] < 1e30f;
+      out[u] = {px[u], py[u], pw[u], ok ? zrow[u] : 0.0f};
+      if (ok) xmin = std::min(xmin, px[u]), xmax = std::max(xmax, px[u]), ymin = std::min(ymin, py[u]), ymax = std::max(ymax, py[u]);
+    }
+  }
+  auto joined = [step](const Vertex& a, const Vertex& b, const Vertex& c) {
+    const float lo = std::min(a.z, std::min(b.z, c.z)), hi = std::max(a.z, std::max(b.z, c.z));
+    return lo > 0 && hi <= lo * step;
+  };
+  // The output holds 1/Z while rasterising (the larger, nearer, wins); reused when it has the size.
+  registered->create(rect_.size);
+  cv::Mat1f& inv_z = *registered;
+  inv_z.setTo(0.0f);
+  thread_local std::vector<int> guards;  // the nearest corner of blocks with a missing corner or a step
+  guards.clear();
+  for (int v = 0; v + 1 < H; ++v) {
+    const Vertex* r0 = &verts[static_cast<size_t>(v) * W];
+    const Vertex* r1 = r0 + W;
+    for (int u = 0; u + 1 < W; ++u) {
+      const Vertex &p00 = r0[u], &p10 = r0[u + 1], &p01 = r1[u], &p11 = r1[u + 1];
+      const int valid = (p00.z > 0) + (p10.z > 0) + (p01.z > 0) + (p11.z > 0);
+      if (valid == 0) continue;
+      if (valid == 4) {
+        const float lo = std::min(std::min(p00.z, p10.z), std::min(p01.z, p11.z));
+        const float hi = std::max(std::max(p00.z, p10.z), std::max(p01.z, p11.z));
+        if (hi <= lo * step) {  // the common case: one surface
+          RasteriseQuad(p00, p10, p01, p11, &inv_z);
+          continue;
+        }
+        const bool a = joined(p00, p10, p11), b = joined(p00, p11, p01);
+        if (a) Rasterise(p00, p10, p11, &inv_z);
+        if (b) Rasterise(p00, p11, p01, &inv_z);
+        if (a && b) continue;
+      } else if (valid == 3) {
+        // The one triangle of the three valid corners.
+        if (!(p00.z > 0)) {
+          if (joined(p10, p11, p01)) Rasterise(p10, p11, p01, &inv_z);
+        } else if (!(p10.z > 0)) {
+          if (joined(p00, p11, p01)) Rasterise(p00, p11, p01, &inv_z);
+        } else if (!(p01.z > 0)) {
+          if (joined(p00, p10, p11)) Rasterise(p00, p10, p11, &inv_z);
+        } else if (joined(p00, p10, p01)) {
+          Rasterise(p00, p10, p01, &inv_z);
+        }
+      }
+      if (guard_px_ > 0) {
+        const Vertex* c[4] = {&p00, &p10, &p01, &p11};
+        int best = -1;
+        for (int k = 0; k < 4; ++k)
+          if (c[k]->z > 0 && (best < 0 || c[k]->w > c[best]->w)) best = k;
+        guards.push_back((v + best / 2) * W + u + best % 2);
+      }
+    }
+  }
+  // Occlusion guard: around each guarding corner, depths farther than it by more than max_step are
+  // dropped (the near surface may have lost pixels there, and what shows through is hidden from the
+  // left camera).
+  const int G = guard_px_;
+  for (int k : guards) {
+    const Vertex& p = verts[k];
+    const float limit = p.w / step;
+    const int gx = static_cast<int>(std::lround(p.x)), gy = static_cast<int>(std::lround(p.y));
+    const int xa = std::max(0, gx - G), xb = std::min(inv_z.cols - 1, gx + G);
+    const int ya = std::max(0, gy - G), yb = std::min(inv_z.rows - 1, gy + G);
+    for (int y = ya; y <= yb; ++y) {
+      float* row = inv_z[y];
+      for (int x = xa; x <= xb; ++x)
+        if (row[x] > 0 && row[x] < limit) row[x] = -row[x];  // dropped; still compares as farther
+    }
+  }
+  // 1/Z -> Z in place, within the footprint of the vertices (the rest is 0).
+  const int fx0 = std::max(0, FloorInt(xmin)), fx1 = std::min(inv_z.cols - 1, CeilInt(xmax));
+  for (int y = std::max(0, FloorInt(ymin)); y <= std::min(inv_z.rows - 1, CeilInt(ymax)); ++y) {
+    float* w = inv_z[y];
+    for (int x = fx0; x <= fx1; ++x) w[x] = w[x] > 0 ? 1.0f / w[x] : 0.0f;
+  }
+}
+
+cv::Mat1f DepthRegistration::Disparity(const cv::Mat1f& registered_mm) const {
+  const double fb = rect_.FocalPx() * rect_.BaselineMm();
+  if (!(fb > 0)) throw Error("disparity needs a stereo pair with a non-zero baseline");
+  cv::Mat1f d(registered_mm.size(), 0.0f);
+  for (int y = 0; y < d.rows; ++y)
+    for (int x = 0; x < d.cols; ++x)
+      if (registered_mm(y, x) > 0) d(y, x) = static_cast<float>(fb / registered_mm(y, x));
+  return d;
 }
 
 }  // namespace rigcal

@@ -1,9 +1,11 @@
-// Applying a calibration to data: corrected depth maps (later: rectification and registration).
+// Applying a calibration to data: corrected depth maps, and depth registered into the rectified left
+// view (with the matching disparity) so that it can be fused with the stereo camera's.
 #pragma once
 
 #include <opencv2/core.hpp>
 
 #include "io/calibration.h"
+#include "io/rectification.h"
 
 namespace rigcal {
 
@@ -14,5 +16,56 @@ struct CorrectedDepth {
 
 // Z' = Z + f(Z) D(u, v) per pixel. Throws rigcal::Error when the map's size is not D's.
 CorrectedDepth CorrectDepthMap(const DepthCalibration& model, const cv::Mat1w& raw);
+// The same in mm, unrounded (0 = no measurement, also where the correction is not positive).
+cv::Mat1f CorrectedDepthMm(const DepthCalibration& model, const cv::Mat1w& raw);
+
+struct RegistrationOptions {
+  // Neighbouring depth pixels are joined into a surface only when their depths differ by at most this
+  // fraction of the nearer one; larger steps are discontinuities and are never bridged.
+  double max_step = 0.05;
+  // A missing depth pixel whose 8 neighbours are at least 6 valid ones on one surface is filled with
+  // their mean before resampling (structured-light sensors drop single pixels).
+  bool fill_holes = true;
+  // Sensors lose pixels along the near side of a depth edge; there the far surface, seen by the depth
+  // sensor but hidden from the left camera, would show through. A registered depth is dropped when a
+  // surface nearer by more than max_step lies within this many depth pixels (scaled into the view).
+  // 0 turns the guard off.
+  double occlusion_guard_px = 4.0;
+
+  std::string Validate() const;  // empty when valid
+};
+
+// Depth registration into the rectified left camera: each corrected depth pixel through the shift
+// and the IR model into 3D (ir frame), by T_left_ir and R1 into the rectified left frame, projected
+// with P1. The depth image is resampled as a surface: every 2x2 block of depth pixels gives two
+// triangles (one when a corner is missing), rasterised with 1/Z interpolated (exact for planes) and a
+// z-buffer (the nearest surface wins). A triangle whose corners are not one surface is dropped.
+class DepthRegistration {
+ public:
+  // Throws rigcal::Error naming what the calibration lacks (ir, depth, T_left_ir) or a bad option.
+  DepthRegistration(const RigCalibration& calib, const Rectification& rect, const RegistrationOptions& options = {});
+
+  cv::Size DepthSize() const { return depth_size_; }
+  cv::Size OutputSize() const { return rect_.size; }
+  const Rectification& rect() const { return rect_; }
+
+  // Raw depth map (the calibration's unit) -> depth in mm in the rectified left view (0 = none).
+  // Throws rigcal::Error when the map's size is not the depth sensor's.
+  cv::Mat1f Register(const cv::Mat1w& raw) const;
+  // The same into `registered`, whose memory is reused when it has the output size (for loops over frames).
+  void Register(const cv::Mat1w& raw, cv::Mat1f* registered) const;
+  // Disparity f B / Z in pixels for a registered depth map (0 where depth is 0). Needs right and T_left_right.
+  cv::Mat1f Disparity(const cv::Mat1f& registered_mm) const;
+
+ private:
+  DepthCalibration model_;
+  Rectification rect_;
+  RegistrationOptions options_;
+  cv::Size depth_size_;
+  cv::Mat1f rays_x_, rays_y_, rays_z_;  // per depth pixel: R_rect_ir * ray (z = 1 in the ir frame); NaN = none
+  cv::Vec3f t_rect_ir_;
+  float fx_, fy_, cx_, cy_;
+  int guard_px_ = 0;  // occlusion guard radius in the view
+};
 
 }  // namespace rigcal

@@ -4,6 +4,8 @@
 
 #include <ceres/ceres.h>
 #include <ceres/rotation.h>
+#include <glog/logging.h>
+#include <opencv2/imgproc.hpp>
 
 #include "residuals/depth_model.h"
 #include "residuals/rigid.h"
@@ -116,6 +118,61 @@ double DepthCorrectionRms(const DepthCalibration& truth, const DepthCalibration&
       sq += d * d;
     }
   return std::sqrt(sq / (static_cast<double>(rows) * cols));
+}
+
+}  // namespace rigcal
+
+namespace rigcal {
+
+RegisteredDepthAgreement CompareRegisteredDepth(const cv::Mat1f& registered, const ViewDepthTruth& truth,
+                                                const DepthSimulation& noise, double unit_mm, int edge_radius_px) {
+  CHECK(registered.size() == truth.depth_mm.size());
+  // Checked pixels: per surface, seen by the depth sensor, eroded by the radius.
+  cv::Mat1b check(truth.depth_mm.size(), uchar(0));
+  const cv::Mat kernel = cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * edge_radius_px + 1, 2 * edge_radius_px + 1));
+  for (uchar id : {uchar(1), uchar(2)}) {
+    cv::Mat1b region = (truth.surface_id == id) & (truth.seen_by_depth > 0), eroded;
+    cv::erode(region, eroded, kernel, cv::Point(-1, -1), 1, cv::BORDER_CONSTANT, cv::Scalar(0));
+    check |= eroded;
+  }
+  auto sigma = [&](double z) {
+    const double s = noise.noise_mm + noise.noise_mm_at_1m * (z / 1000.0) * (z / 1000.0);
+    return std::sqrt(s * s + unit_mm * unit_mm / 12.0);
+  };
+  RegisteredDepthAgreement a;
+  double n = 0, s1 = 0, s2 = 0, q2 = 0;
+  int filled = 0;
+  for (int y = 0; y < check.rows; ++y) {
+    for (int x = 0; x < check.cols; ++x) {
+      const double r = registered(y, x);
+      if (r > 0) {
+        ++a.filled_total;
+        bool near = false;
+        for (int dy = -2; dy <= 2 && !near; ++dy)
+          for (int dx = -2; dx <= 2 && !near; ++dx) {
+            const int yy = y + dy, xx = x + dx;
+            if (yy < 0 || xx < 0 || yy >= check.rows || xx >= check.cols) continue;
+            const double t = truth.depth_mm(yy, xx);
+            near = t > 0 && std::abs(r - t) <= 5 * sigma(t) + 0.01 * t;
+          }
+        if (!near) ++a.stray;
+      }
+      if (!check(y, x)) continue;
+      ++a.pixels;
+      if (!(r > 0)) continue;
+      ++filled;
+      const double t = truth.depth_mm(y, x);
+      const double e = r - t;
+      n += 1, s1 += e, s2 += e * e, q2 += (e / sigma(t)) * (e / sigma(t));
+    }
+  }
+  if (a.pixels > 0) a.filled = static_cast<double>(filled) / a.pixels;
+  if (n > 1) {
+    a.error_mean_mm = s1 / n;
+    a.error_std_mm = std::sqrt(std::max(0.0, s2 / n - a.error_mean_mm * a.error_mean_mm));
+    a.normalised_std = std::sqrt(q2 / n);  // about zero mean: a bias counts against it
+  }
+  return a;
 }
 
 }  // namespace rigcal

@@ -8,6 +8,7 @@
 #include <Eigen/Core>
 
 #include "io/calibration.h"
+#include "io/simulate.h"
 
 namespace rigcal {
 
@@ -35,6 +36,24 @@ TransformError CompareTransform(const Eigen::Matrix4d& truth, const Eigen::Matri
 // RMS over the depth map of the difference between the true and estimated corrections f(Z) D(u, v)
 // at depth z_mm (the product is what data determine; the split into W and D is a gauge).
 double DepthCorrectionRms(const DepthCalibration& truth, const DepthCalibration& est, double z_mm);
+
+// A registered depth map against the true depth its view sees (io/simulate.h ViewDepthTruth).
+struct RegisteredDepthAgreement {
+  int pixels = 0;             // checked: the depth sensor sees the true surface, away from its edges
+  double filled = NAN;        // share of the checked pixels that have a registered depth
+  double error_mean_mm = NAN, error_std_mm = NAN;  // registered - true, filled checked pixels
+  // std of (registered - true) / sigma(Z): sigma is the scenario's noise at the true Z with the
+  // depth unit's rounding (unit^2 / 12) added, so 1 means "as good as one raw measurement".
+  double normalised_std = NAN;
+  // Filled pixels anywhere whose depth is more than 5 sigma + 1% from every true depth within 2 px:
+  // a surface bridged across a discontinuity or put where nothing is.
+  int stray = 0;
+  int filled_total = 0;       // all filled pixels
+};
+// `edge_radius_px`: checked pixels are at least this far (in the view) from another surface or from
+// the edge of what the depth sensor sees.
+RegisteredDepthAgreement CompareRegisteredDepth(const cv::Mat1f& registered, const ViewDepthTruth& truth,
+                                                const DepthSimulation& noise, double unit_mm, int edge_radius_px);
 
 }  // namespace rigcal
 

@@ -9,6 +9,7 @@
 #include <opencv2/calib3d.hpp>
 
 #include "io/error.h"
+#include "io/rectification.h"
 #include "residuals/rigid.h"
 #include "solver/joint.h"
 
@@ -31,14 +32,6 @@ namespace {
 struct OpenCvFailure : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
-
-std::string Short(const std::string& what) {
-  // OpenCV's messages carry the source path and line; keep the part after the last "error: ".
-  const size_t p = what.rfind("error: ");
-  std::string s = p == std::string::npos ? what : what.substr(p + 7);
-  while (!s.empty() && (s.back() == '\n' || s.back() == ' ')) s.pop_back();
-  return s;
-}
 
 std::vector<cv::Point3d> ObjectPoints(const BoardSpec& board) {
   std::vector<cv::Point3d> pts;
@@ -77,12 +70,6 @@ Camera FromCv(CameraModelType model, cv::Size size, const cv::Mat& K_in, const c
   return c;
 }
 
-cv::Mat CameraMatrix(const Camera& c) {
-  return (cv::Mat_<double>(3, 3) << c.fx(), 0, c.cx(), 0, c.fy(), c.cy(), 0, 0, 1);
-}
-
-cv::Mat DistortionVector(const Camera& c) { return cv::Mat(c.Distortion(), true).reshape(1, 1); }
-
 // RMS reprojection error of one view through the shared camera model.
 double ViewRms(const Camera& cam, const Eigen::Matrix4d& T_cam_board, const BoardSpec& board,
                const std::vector<Eigen::Vector2d>& pts) {
@@ -109,7 +96,7 @@ std::vector<std::string> SolveDroppingBadViews(std::vector<std::string> views, S
     try {
       rms = solve(views);
     } catch (const std::exception& e) {
-      const std::string why = Short(e.what());
+      const std::string why = ShortOpenCvMessage(e.what());
       bool dropped = false;
       for (size_t i = 0; i < views.size() && !dropped; ++i) {
         std::vector<std::string> fewer = views;
@@ -189,17 +176,6 @@ MonoResult CalibrateMono(const CalibrationInput& in, const std::string& camera, 
 }
 
 // Rectified pixel of a detected corner: the camera's own ray, rotated by R, projected with P.
-bool RectifyPoint(const Camera& cam, const cv::Mat& R, const cv::Mat& P, const Eigen::Vector2d& px, Eigen::Vector2d* out) {
-  Eigen::Vector3d ray;
-  if (!cam.Unproject(px, &ray)) return false;
-  const double x = R.at<double>(0, 0) * ray.x() + R.at<double>(0, 1) * ray.y() + R.at<double>(0, 2) * ray.z();
-  const double y = R.at<double>(1, 0) * ray.x() + R.at<double>(1, 1) * ray.y() + R.at<double>(1, 2) * ray.z();
-  const double z = R.at<double>(2, 0) * ray.x() + R.at<double>(2, 1) * ray.y() + R.at<double>(2, 2) * ray.z();
-  if (!(z > 0)) return false;
-  *out = Eigen::Vector2d(P.at<double>(0, 0) * x / z + P.at<double>(0, 2), P.at<double>(1, 1) * y / z + P.at<double>(1, 2));
-  return true;
-}
-
 struct RigResult {
   RigCalibration calib;
   Rectification rect;
@@ -228,8 +204,8 @@ RigResult CalibrateRig(const CalibrationInput& in, CameraModelType stereo_model,
     r.views["right"] = right.views;
     std::vector<std::string> both;
     std::set_intersection(left.views.begin(), left.views.end(), right.views.begin(), right.views.end(), std::back_inserter(both));
-    const cv::Mat K1 = CameraMatrix(left.cam), D1 = DistortionVector(left.cam);
-    const cv::Mat K2 = CameraMatrix(right.cam), D2 = DistortionVector(right.cam);
+    const cv::Mat K1 = CvCameraMatrix(left.cam), D1 = CvDistortion(left.cam);
+    const cv::Mat K2 = CvCameraMatrix(right.cam), D2 = CvDistortion(right.cam);
     const cv::Size size = in.image_sizes.at("left");
     cv::Mat R, T;
     auto solve = [&](const std::vector<std::string>& views) {
@@ -278,7 +254,7 @@ RigResult CalibrateRig(const CalibrationInput& in, CameraModelType stereo_model,
     std::vector<std::string> both;
     std::set_intersection(left.views.begin(), left.views.end(), ir.views.begin(), ir.views.end(), std::back_inserter(both));
     const cv::Mat K_rect = P1(cv::Rect(0, 0, 3, 3)).clone();
-    const cv::Mat K_ir = CameraMatrix(ir.cam), D_ir = DistortionVector(ir.cam);
+    const cv::Mat K_ir = CvCameraMatrix(ir.cam), D_ir = CvDistortion(ir.cam);
     cv::Mat R, T;
     auto solve = [&](const std::vector<std::string>& views) {
       std::vector<std::vector<cv::Point3f>> objf;
@@ -323,35 +299,6 @@ RigResult CalibrateRig(const CalibrationInput& in, CameraModelType stereo_model,
 }
 
 }  // namespace
-
-Rectification ComputeRectification(const RigCalibration& calib, double balance, double fov_scale) {
-  const Camera& a = calib.cameras.at("left");
-  const Camera& b = calib.cameras.at("right");
-  const Eigen::Matrix4d T_right_left = InverseTransform(*calib.T_left_right);
-  cv::Mat R(3, 3, CV_64F), T(3, 1, CV_64F);
-  for (int i = 0; i < 3; ++i) {
-    for (int j = 0; j < 3; ++j) R.at<double>(i, j) = T_right_left(i, j);
-    T.at<double>(i) = T_right_left(i, 3);
-  }
-  Rectification rect;
-  rect.size = cv::Size(a.width, a.height);
-  try {
-    if (a.model == CameraModelType::kFisheye && b.model == CameraModelType::kFisheye) {
-      cv::fisheye::stereoRectify(CameraMatrix(a), DistortionVector(a), CameraMatrix(b), DistortionVector(b), rect.size, R, T,
-                                 rect.R1, rect.R2, rect.P1, rect.P2, rect.Q, cv::CALIB_ZERO_DISPARITY, rect.size, balance,
-                                 fov_scale);
-    } else if (a.model == CameraModelType::kPinhole && b.model == CameraModelType::kPinhole) {
-      cv::stereoRectify(CameraMatrix(a), DistortionVector(a), CameraMatrix(b), DistortionVector(b), rect.size, R, T, rect.R1,
-                        rect.R2, rect.P1, rect.P2, rect.Q, cv::CALIB_ZERO_DISPARITY, 0, rect.size);
-    } else {
-      throw Error("stereo rectification needs left and right of the same model");
-    }
-  } catch (const cv::Exception& e) {
-    throw Error("left-right: stereoRectify failed: " + Short(e.what()));
-  }
-  for (cv::Mat* m : {&rect.R1, &rect.R2, &rect.P1, &rect.P2, &rect.Q}) m->convertTo(*m, CV_64F);
-  return rect;
-}
 
 void Table1Geometry(const RigCalibration& calib, const CalibrationInput& in, Table1Row* row) {
   if (!calib.Has("right")) return;

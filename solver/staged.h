@@ -14,6 +14,7 @@
 
 #include "io/calibration.h"
 #include "io/calibration_input.h"
+#include "io/rectification.h"
 
 namespace rigcal {
 
@@ -36,10 +37,6 @@ struct StagedOptions {
 };
 
 // Stereo rectification (OpenCV's R1, R2, P1, P2, Q): X_rect_left = R1 X_left.
-struct Rectification {
-  cv::Mat R1, R2, P1, P2, Q;  // CV_64F
-  cv::Size size;
-};
 
 // One row of the paper's Table 1, in pixels.
 struct Table1Row {
@@ -105,9 +102,6 @@ StagedDepth EstimateDepthModel(const CalibrationInput& in, const RigCalibration&
 
 // Human-readable report of every figure (Table 1, intrinsics, extrinsics, depth tables).
 std::string StagedReport(const StagedResult& result, const CalibrationInput& in);
-
-// The stereo pair's rectification (cv::fisheye::stereoRectify or cv::stereoRectify) of a calibration.
-Rectification ComputeRectification(const RigCalibration& calib, double balance = 0.0, double fov_scale = 1.0);
 
 // Board pose in a camera from its corners (unprojected through the camera's model, then solvePnP).
 bool BoardPoseFromCorners(const Camera& cam, const BoardSpec& board, const std::vector<Eigen::Vector2d>& pts,

@@ -14,6 +14,7 @@ DEFINE_bool(overwrite, false, "replace the dataset files in a non-empty --out fo
 DECLARE_string(out);
 DECLARE_int32(threads);
 DEFINE_string(level, "", "override the scenario's level: image or observations");
+DEFINE_bool(view_truth, false, "also write ground_truth/left and ground_truth/rectified_left: the true depth those views see");
 
 namespace rigcal {
 namespace {
@@ -29,6 +30,7 @@ int RunSimulate(const std::vector<std::string>& args) {
   const auto t0 = std::chrono::steady_clock::now();
   SimulateOptions options;
   options.threads = FLAGS_threads;
+  options.view_truth = FLAGS_view_truth;
   int last_tenth = -1;
   options.progress = [&](int done, int total) {
     const int tenth = done * 10 / total;
@@ -49,8 +51,11 @@ int RunSimulate(const std::vector<std::string>& args) {
 const CommandRegistrar kRegister({"simulate", "write a synthetic dataset with ground truth from a scenario",
                                   "usage: rigcal simulate --scenario FILE --seed N --out DIR\n\n"
                                   "Writes DIR/dataset.yaml, left/ right/ ir/ images (image level) or corners.yaml\n"
-                                  "(observation level), depth/ and wall/ depth maps and ground_truth.yaml.",
-                                  {"scenario", "seed", "out", "overwrite", "level", "threads"}, RunSimulate});
+                                  "(observation level), depth/ and wall/ depth maps and ground_truth.yaml. With --view_truth\n"
+                                  "also ground_truth/{left,rectified_left}/<stem>.tiff (true depth in mm, 32-bit float),\n"
+                                  "<stem>_mask.png (1 board, 2 background or wall, +128 where the depth sensor sees the\n"
+                                  "point) and ground_truth/rectification.yaml (the true calibration's rectification).",
+                                  {"scenario", "seed", "out", "overwrite", "level", "threads", "view_truth"}, RunSimulate});
 
 }  // namespace
 }  // namespace rigcal

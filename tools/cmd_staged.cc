@@ -12,7 +12,8 @@
 
 DEFINE_string(stereo_model, "", "force the stereo pair's model: fisheye or pinhole (default: the dataset's)");
 DEFINE_bool(compare_models, true, "also calibrate the stereo pair with the other model for Table 1");
-DEFINE_double(balance, 0.0, "fisheye rectification balance in [0, 1]");
+DECLARE_double(balance);
+DECLARE_double(fov_scale);
 DEFINE_string(report, "", "report file (default: CALIB with .report.md)");
 DEFINE_bool(redetect, false, "detect corners again even when corners.yaml exists");
 DECLARE_string(out);
@@ -29,6 +30,7 @@ int RunStagedCommand(const std::vector<std::string>& args) {
   options.stereo_model = FLAGS_stereo_model;
   options.compare_models = FLAGS_compare_models;
   options.rectify_balance = FLAGS_balance;
+  options.rectify_fov_scale = FLAGS_fov_scale;
   options.threads = FLAGS_threads;
   const std::string problem = options.Validate();
   if (!problem.empty()) return UsageError("staged", problem);
@@ -56,7 +58,7 @@ const CommandRegistrar kRegister({"staged", "the paper's staged OpenCV calibrati
                                   "3. the paper's Table 1 figures; 4. depth shift, W and D from board and wall frames.\n"
                                   "Uses DATASET/corners.yaml when present (else detects and writes it). Writes CALIB and a\n"
                                   "report (CALIB.report.md).",
-                                  {"stereo_model", "compare_models", "balance", "report", "redetect", "out", "detector", "threads"},
+                                  {"stereo_model", "compare_models", "balance", "fov_scale", "report", "redetect", "out", "detector", "threads"},
                                   RunStagedCommand});
 
 }  // namespace

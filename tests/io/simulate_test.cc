@@ -7,10 +7,12 @@
 #include <fstream>
 
 #include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
 
 #include "io/dataset.h"
 #include "io/detect.h"
 #include "io/error.h"
+#include "io/rectification.h"
 #include "residuals/depth_model.h"
 #include "residuals/rigid.h"
 #include "tests/test_util.h"
@@ -231,6 +233,73 @@ TEST(Simulate, ScenarioErrorsNameTheKey) {
   sc.board.square_mm = 400;
   sc.board_frames.max_mm = 600;
   EXPECT_THROW(Simulate(sc, 1), Error);
+}
+
+}  // namespace
+}  // namespace rigcal
+
+namespace rigcal {
+namespace {
+
+// The view truth of the left and rectified left cameras describes the same points: a rectified pixel's
+// point, projected through the left fisheye, lands where the left truth has the same point (within
+// 0.2% of Z), the depth sensor's truth agrees on points it sees, and --view_truth writes the files.
+TEST(Simulate, ViewTruthIsConsistentAcrossViewsAndWritten) {
+  Scenario sc = ReadScenario(test::ScenarioPath("default"));
+  sc.level = SimulationLevel::kObservations;
+  sc.board_frames.count = 3;
+  sc.wall_frames.count = 1;
+  SimulateOptions so;
+  so.view_truth = true;
+  const SimulatedDataset sim = Simulate(sc, 3, so);
+  ASSERT_TRUE(sim.truth_rectification);
+  const Rectification& rect = *sim.truth_rectification;
+  const Camera& left = sim.truth.cameras.at("left");
+  const Eigen::Matrix4d T_left_rect = InverseTransform(rect.RectFromLeft());
+  const Eigen::Matrix4d T_ir_left = sim.truth.CameraFromLeft("ir");
+  for (const std::string& stem : {sim.board_stems[0], sim.wall_stems[0]}) {
+    const ViewDepthTruth& r = sim.view_truth.at("rectified_left").at(stem);
+    const ViewDepthTruth& l = sim.view_truth.at("left").at(stem);
+    const cv::Mat1w& raw = sim.images.at(stem[0] == 'w' ? "wall" : "depth").at(stem);
+    int checked = 0, seen = 0, seen_with_depth = 0;
+    for (int y = 5; y < r.depth_mm.rows; y += 37) {
+      for (int x = 5; x < r.depth_mm.cols; x += 41) {
+        const double z = r.depth_mm(y, x);
+        if (!(z > 0)) continue;
+        const Eigen::Vector3d p_rect(z * (x - rect.P1.at<double>(0, 2)) / rect.FocalPx(), z * (y - rect.P1.at<double>(1, 2)) / rect.P1.at<double>(1, 1), z);
+        const Eigen::Vector3d p_left = ApplyTransform(T_left_rect, p_rect);
+        Eigen::Vector2d px;
+        if (!left.Project(p_left, &px) || !left.InImage(px, 2)) continue;
+        const int u = static_cast<int>(std::lround(px.x())), v = static_cast<int>(std::lround(px.y()));
+        if (l.surface_id(v, u) != r.surface_id(y, x)) continue;  // at an edge
+        EXPECT_NEAR(l.depth_mm(v, u), p_left.z(), 0.002 * p_left.z()) << stem << " " << x << "," << y;
+        ++checked;
+        if (!r.seen_by_depth(y, x)) continue;
+        ++seen;
+        // The depth sensor's pixel of this point measured about Z in the ir frame (noise and D below 3%).
+        const Eigen::Vector3d p_ir = ApplyTransform(T_ir_left, p_left);
+        Eigen::Vector2d q;
+        ASSERT_TRUE(sim.truth.cameras.at("ir").Project(p_ir, &q));
+        q -= Eigen::Vector2d(sim.truth.depth->shift_u_px, sim.truth.depth->shift_v_px);
+        const uint16_t d = raw(static_cast<int>(std::lround(q.y())), static_cast<int>(std::lround(q.x())));
+        if (d == 0) continue;
+        ++seen_with_depth;
+        EXPECT_NEAR(d * sim.truth.depth->unit_mm, p_ir.z(), 0.03 * p_ir.z()) << stem << " " << x << "," << y;
+      }
+    }
+    EXPECT_GT(checked, 100) << stem;
+    EXPECT_GT(seen_with_depth, 20) << stem;
+  }
+  test::TempDir dir;
+  WriteSimulatedDataset(sim, dir / "d");
+  const cv::Mat t = cv::imread(dir / ("d/ground_truth/rectified_left/" + sim.wall_stems[0] + ".tiff"), cv::IMREAD_UNCHANGED);
+  ASSERT_EQ(t.type(), CV_32FC1);
+  EXPECT_EQ(cv::norm(t, sim.view_truth.at("rectified_left").at(sim.wall_stems[0]).depth_mm, cv::NORM_INF), 0.0);
+  const cv::Mat m = cv::imread(dir / ("d/ground_truth/left/" + sim.board_stems[0] + "_mask.png"), cv::IMREAD_UNCHANGED);
+  ASSERT_EQ(m.type(), CV_8UC1);
+  const ViewDepthTruth& l0 = sim.view_truth.at("left").at(sim.board_stems[0]);
+  EXPECT_EQ(cv::norm(m, l0.surface_id + l0.seen_by_depth * 128, cv::NORM_INF), 0.0);
+  EXPECT_EQ(ReadRectification(dir / "d/ground_truth/rectification.yaml").FocalPx(), rect.FocalPx());
 }
 
 }  // namespace

@@ -1,11 +1,14 @@
 #include "solver/apply.h"
 
 #include <gtest/gtest.h>
+#include <filesystem>
+
 #include <opencv2/imgcodecs.hpp>
 
 #include "io/calibration_file.h"
 #include "io/error.h"
 #include "io/simulate.h"
+#include "solver/compare.h"
 #include "tests/test_util.h"
 
 namespace rigcal {
@@ -56,6 +59,180 @@ TEST(Apply, CorrectDepthCommandSkipsBadMapsAndGoesOn) {
   const cv::Mat out = cv::imread(dir / "out/a.png", cv::IMREAD_UNCHANGED);
   ASSERT_EQ(out.type(), CV_16UC1);
   EXPECT_EQ(cv::norm(cv::Mat1w(out), CorrectDepthMap(*sc.rig.depth, raw).depth, cv::NORM_INF), 0.0);
+}
+
+}  // namespace
+}  // namespace rigcal
+
+namespace rigcal {
+namespace {
+
+// Registers every depth and wall map of a simulated dataset with the true calibration and checks the
+// result against the true depth that the rectified left camera sees.
+void CheckRegistrationOnScenario(const std::string& scenario) {
+  const Scenario sc = ReadScenario(test::ScenarioPath(scenario));
+  SimulateOptions so;
+  so.view_truth = true;
+  const SimulatedDataset sim = Simulate(sc, 11, so);
+  ASSERT_TRUE(sim.truth_rectification);
+  const DepthRegistration reg(sim.truth, *sim.truth_rectification);
+  const double scale = sim.truth_rectification->FocalPx() / sim.truth.cameras.at("ir").fx();
+  const int radius = std::max(2, static_cast<int>(std::ceil((sc.depth.edge_dropout_px + 2) * scale)));
+  int pixels = 0, filled = 0, stray = 0, filled_total = 0;
+  double q2 = 0;
+  for (const char* sensor : {"depth", "wall"}) {
+    for (const auto& [stem, raw] : sim.images.at(sensor)) {
+      const cv::Mat1f out = reg.Register(raw);
+      const ViewDepthTruth& truth = sim.view_truth.at("rectified_left").at(stem);
+      const RegisteredDepthAgreement a = CompareRegisteredDepth(out, truth, sc.depth, sc.rig.depth->unit_mm, radius);
+      if (a.pixels == 0) continue;  // the board is outside the depth sensor's view
+      pixels += a.pixels;
+      filled += static_cast<int>(std::lround(a.filled * a.pixels));
+      q2 += a.normalised_std * a.normalised_std * a.filled * a.pixels;
+      stray += a.stray;
+      filled_total += a.filled_total;
+      EXPECT_GE(a.filled, 0.99) << scenario << " " << sensor << " " << stem;
+      EXPECT_LT(a.normalised_std, 1.2) << scenario << " " << sensor << " " << stem;
+    }
+  }
+  ASSERT_GT(pixels, 100000) << "the check must cover enough pixels to mean something";
+  const double fill = static_cast<double>(filled) / pixels;
+  const double nstd = std::sqrt(q2 / filled);
+  std::cout << scenario << ": " << pixels << " checked pixels, filled " << fill << ", error std / noise " << nstd << ", stray "
+            << stray << " of " << filled_total << "\n";
+  EXPECT_GE(fill, 0.99);
+  EXPECT_LT(nstd, 1.2);
+  // No surface bridged across a discontinuity: stray depths are at most 0.1% of the filled pixels.
+  EXPECT_LT(stray, 0.001 * filled_total);
+}
+
+TEST(Register, FisheyeRigIntoRectifiedLeft) { CheckRegistrationOnScenario("default"); }
+TEST(Register, PinholeRigUpsampledIntoRectifiedLeft) { CheckRegistrationOnScenario("pinhole-rgbd"); }
+
+}  // namespace
+}  // namespace rigcal
+
+namespace rigcal {
+namespace {
+
+// The paper's Delta_||y from ground truth: exact corners of the same board corner, rectified with the
+// file `rigcal rectify` writes, have equal rows in left and right.
+void CheckRectifiedRows(const std::string& scenario) {
+  test::TempDir dir;
+  const SimulatedDataset sim = Simulate(ReadScenario(test::ScenarioPath(scenario)), 5);
+  WriteCalibration(dir / "c.yaml", sim.truth);
+  const auto r = test::Run(test::RigcalBinary() + " rectify " + (dir / "c.yaml") + " --out " + (dir / "out"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const Rectification rect = ReadRectification(dir / "out/rectification.yaml");
+  std::map<std::string, const CornerObservation*> right;
+  for (const auto& o : sim.true_corners)
+    if (o.camera == "right") right[o.stem] = &o;
+  double worst = 0;
+  int n = 0;
+  for (const auto& o : sim.true_corners) {
+    if (o.camera != "left" || !right.count(o.stem)) continue;
+    for (size_t i = 0; i < o.points.size(); ++i) {
+      Eigen::Vector2d a, b;
+      ASSERT_TRUE(RectifyPoint(sim.truth.cameras.at("left"), rect.R1, rect.P1, o.points[i], &a));
+      ASSERT_TRUE(RectifyPoint(sim.truth.cameras.at("right"), rect.R2, rect.P2, right[o.stem]->points[i], &b));
+      worst = std::max(worst, std::abs(a.y() - b.y()));
+      ++n;
+    }
+  }
+  ASSERT_GT(n, 500);
+  EXPECT_LT(worst, 0.1) << scenario << ": worst row difference over " << n << " corners";
+  const double baseline = sim.truth.T_left_right->topRightCorner<3, 1>().norm();
+  EXPECT_NEAR(rect.BaselineMm(), baseline, 1e-6);
+}
+
+TEST(Rectify, RowsAgreeOnTheFisheyeRig) { CheckRectifiedRows("default"); }
+TEST(Rectify, RowsAgreeOnThePinholeRig) { CheckRectifiedRows("pinhole-rgbd"); }
+
+// Rectified images: an image that cannot be read or has the wrong size is reported, the others are written.
+TEST(Rectify, ImagesAndBadInput) {
+  test::TempDir dir;
+  const Scenario sc = ReadScenario(test::ScenarioPath("default"));
+  WriteCalibration(dir / "c.yaml", sc.rig);
+  std::filesystem::create_directories(dir / "left");
+  std::filesystem::create_directories(dir / "elsewhere");
+  ASSERT_TRUE(cv::imwrite(dir / "left/a.png", cv::Mat1b(800, 1280, uchar(200))));
+  ASSERT_TRUE(cv::imwrite(dir / "left/small.png", cv::Mat1b(80, 128, uchar(200))));
+  test::WriteText(dir / "left/broken.png", "not an image");
+  ASSERT_TRUE(cv::imwrite(dir / "elsewhere/b.png", cv::Mat1b(800, 1280, uchar(200))));
+  const std::string base = test::RigcalBinary() + " rectify " + (dir / "c.yaml");
+  auto r = test::Run(base + " " + (dir / "left/a.png") + " " + (dir / "left/small.png") + " " + (dir / "left/broken.png") + " " +
+                     (dir / "left/missing.png") + " --out " + (dir / "out"));
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("small.png: is 128x80 but the left camera is 1280x800"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("broken.png: cannot be read"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("missing.png: cannot be read"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("rectified 1 of 4"), std::string::npos) << r.output;
+  const cv::Mat out = cv::imread(dir / "out/left/a.png", cv::IMREAD_UNCHANGED);
+  ASSERT_EQ(out.size(), cv::Size(1280, 800));
+  EXPECT_EQ(out.at<uchar>(400, 640), 200) << "the centre of a uniform image stays uniform";
+  r = test::Run(base + " " + (dir / "elsewhere/b.png") + " --out " + (dir / "out2"));
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.output.find("not in a folder named left or right; say which with --camera"), std::string::npos) << r.output;
+  r = test::Run(base + " " + (dir / "elsewhere/b.png") + " --camera right --out " + (dir / "out3"));
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_TRUE(std::filesystem::exists(dir / "out3/right/b.png"));
+  // A calibration without a stereo pair.
+  RigCalibration mono = sc.rig;
+  mono.cameras.erase("right");
+  mono.T_left_right.reset();
+  WriteCalibration(dir / "mono.yaml", mono);
+  r = test::Run(test::RigcalBinary() + " rectify " + (dir / "mono.yaml") + " --out " + (dir / "out4"));
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.output.find("mono.yaml: rectification needs a stereo pair"), std::string::npos) << r.output;
+}
+
+// register through the CLI: the written depth and disparity agree with the in-memory registration;
+// calibrations without depth or ir and bad maps get clear errors while the other maps go on.
+TEST(Register, CommandWritesDepthAndDisparityAndSkipsBadMaps) {
+  test::TempDir dir;
+  const Scenario sc = ReadScenario(test::ScenarioPath("default"));
+  WriteCalibration(dir / "c.yaml", sc.rig);
+  const Eigen::Vector4d wall(0.0, 0.0, 1.0, 1500.0);
+  cv::Mat1b id;
+  const cv::Mat1w raw = MeasureDepth(TrueDepthMap(sc.rig, sc.depth, sc.board, nullptr, &wall, &id), id, *sc.rig.depth, sc.depth, 4);
+  ASSERT_TRUE(cv::imwrite(dir / "a.png", raw));
+  ASSERT_TRUE(cv::imwrite(dir / "small.png", cv::Mat1w(48, 64, uint16_t(1000))));
+  ASSERT_TRUE(cv::imwrite(dir / "eight.png", cv::Mat1b(480, 640, uchar(100))));
+  const auto r = test::Run(test::RigcalBinary() + " register " + (dir / "c.yaml") + " " + (dir / "a.png") + " " + (dir / "small.png") +
+                           " " + (dir / "eight.png") + " " + (dir / "missing.png") + " --out " + (dir / "out"));
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("small.png: depth map is 64x48 but the calibration's D is 640x480"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("eight.png"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("missing.png"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("registered 1 of 4"), std::string::npos) << r.output;
+  const Rectification rect = ReadRectification(dir / "out/rectification.yaml");
+  const cv::Mat1f expected = DepthRegistration(sc.rig, rect).Register(raw);
+  const cv::Mat depth = cv::imread(dir / "out/depth/a.png", cv::IMREAD_UNCHANGED);
+  const cv::Mat disparity = cv::imread(dir / "out/disparity/a.tiff", cv::IMREAD_UNCHANGED);
+  ASSERT_EQ(depth.type(), CV_16UC1);
+  ASSERT_EQ(disparity.type(), CV_32FC1);
+  ASSERT_EQ(depth.size(), rect.size);
+  int filled = 0;
+  for (int y = 0; y < depth.rows; ++y)
+    for (int x = 0; x < depth.cols; ++x) {
+      const float e = expected(y, x);
+      ASSERT_EQ(e > 0, depth.at<uint16_t>(y, x) > 0) << x << "," << y;
+      if (!(e > 0)) continue;
+      ++filled;
+      EXPECT_LE(std::abs(depth.at<uint16_t>(y, x) - e), 0.5f + 1e-3f);
+      EXPECT_NEAR(disparity.at<float>(y, x), rect.FocalPx() * rect.BaselineMm() / e, 1e-3);
+    }
+  EXPECT_GT(filled, 50000);
+
+  for (const char* lacks : {"depth", "ir"}) {
+    RigCalibration c = sc.rig;
+    if (std::string(lacks) == "depth") c.depth.reset();
+    else c.cameras.erase("ir"), c.T_left_ir.reset(), c.depth.reset();
+    WriteCalibration(dir / "lacks.yaml", c);
+    const auto bad = test::Run(test::RigcalBinary() + " register " + (dir / "lacks.yaml") + " " + (dir / "a.png") + " --out " + (dir / "o2"));
+    EXPECT_NE(bad.exit_code, 0);
+    EXPECT_NE(bad.output.find("lacks.yaml: the calibration has no depth model"), std::string::npos) << bad.output;
+  }
 }
 
 }  // namespace

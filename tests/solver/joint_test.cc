@@ -9,6 +9,7 @@
 #include "residuals/depth_model.h"
 #include "residuals/rigid.h"
 #include "io/calibration_file.h"
+#include "solver/apply.h"
 #include "solver/compare.h"
 #include "tests/test_util.h"
 
@@ -135,7 +136,9 @@ void ExpectJointBeatsStaged(const GroupErrors& joint, const GroupErrors& staged)
 class JointDefault : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    sim_ = new SimulatedDataset(Simulate(ReadScenario(ScenarioPath("default")), 1));
+    SimulateOptions so;
+    so.view_truth = true;  // for the registration check with the joint calibration
+    sim_ = new SimulatedDataset(Simulate(ReadScenario(ScenarioPath("default")), 1, so));
     in_ = new CalibrationInput(InputFromSimulation(*sim_));
     staged_ = new StagedResult(RunStaged(*in_));
     joint_ = new JointResult(RunJoint(*in_, *staged_));
@@ -204,6 +207,30 @@ TEST_F(JointDefault, CorrectedDepthResidualIsAtTheNoiseLevel) {
     EXPECT_LT(ratio, 1.10) << kind << ": residual RMS / simulated noise RMS";
     EXPECT_GT(ratio, 0.90) << kind;
   }
+}
+
+// Registration with the joint calibration (its own rectification) against the true depth that the
+// true rectified left camera sees: the same bounds as with the true calibration (solver/apply_test.cc).
+TEST_F(JointDefault, RegistrationWithTheJointCalibrationMeetsTheNoise) {
+  const DepthRegistration reg(joint_->calib, ComputeRectification(joint_->calib));
+  const DepthSimulation& ns = sim_->scenario.depth;
+  int pixels = 0;
+  double filled = 0, q2 = 0;
+  for (const char* kind : {"depth", "wall"}) {
+    for (const auto& [stem, raw] : sim_->images.at(kind)) {
+      const RegisteredDepthAgreement a = CompareRegisteredDepth(reg.Register(raw), sim_->view_truth.at("rectified_left").at(stem), ns,
+                                                                sim_->truth.depth->unit_mm, 3);
+      if (a.pixels == 0) continue;
+      pixels += a.pixels;
+      filled += a.filled * a.pixels;
+      q2 += a.normalised_std * a.normalised_std * a.filled * a.pixels;
+      EXPECT_LT(a.stray, 0.001 * a.filled_total) << stem;
+    }
+  }
+  ASSERT_GT(pixels, 100000);
+  std::cout << "joint calibration: filled " << filled / pixels << ", error std / noise " << std::sqrt(q2 / filled) << "\n";
+  EXPECT_GE(filled / pixels, 0.99);
+  EXPECT_LT(std::sqrt(q2 / filled), 1.2);
 }
 
 TEST_F(JointDefault, UncertaintiesAreWrittenAndCoverTheErrors) {
