@@ -41,6 +41,10 @@ add_library(rigcal_core
   solver/staged_depth.cc
   io/scenario.cc
   io/simulate.cc
+  io/study_spec.cc
+  io/csv.cc
+  io/plot.cc
+  solver/study.cc
 )
 target_include_directories(rigcal_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_include_directories(rigcal_core SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
@@ -60,6 +64,7 @@ add_executable(rigcal
   tools/cmd_correct_depth.cc
   tools/cmd_rectify.cc
   tools/cmd_register.cc
+  tools/cmd_study.cc
 )
 target_link_libraries(rigcal PRIVATE rigcal_core gflags)
 target_compile_options(rigcal PRIVATE ${RIGCAL_WARNINGS})

@@ -11,6 +11,7 @@ PACKAGES=(
   libgoogle-glog-dev libgflags-dev
   libgtest-dev googletest
   python3-opencv bc time
+  gnuplot-nox
 )
 
 missing=()

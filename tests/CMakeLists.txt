@@ -42,7 +42,8 @@ rigcal_test(solver_test
   test_util.cc
   solver/staged_test.cc
   solver/joint_test.cc
-  solver/apply_test.cc)
+  solver/apply_test.cc
+  solver/study_test.cc)
 add_dependencies(solver_test rigcal)
 rigcal_fixture_tests(solver_test StagedDefault JointDefault)
 rigcal_test(tools_test

@@ -1,0 +1,24 @@
+// Line plots with error bars as PNG, drawn by gnuplot (Debian's gnuplot-nox), not by hand.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace rigcal {
+
+struct Plot {
+  std::string file_stem;  // DIR/<file_stem>.png
+  std::string title, xlabel, ylabel;
+  struct Series {
+    std::string label;
+    std::vector<double> x, mean, three_sigma;  // points with bars mean +- three_sigma
+  };
+  std::vector<Series> series;
+};
+
+// Writes DIR/<stem>.png (and DIR/<stem>.dat, .gp beside it) for every plot. Each PNG is drawn into a
+// temporary file and renamed. Returns an empty string, or what went wrong (e.g. gnuplot missing):
+// plots are a by-product, so the caller reports it and goes on.
+std::string WritePlots(const std::string& dir, const std::vector<Plot>& plots);
+
+}  // namespace rigcal
