@@ -1,5 +1,4 @@
 // rigcal correct-depth CALIB DEPTH... --out DIR: Z' = Z + f(Z) D(u, v) for each depth map.
-#include <atomic>
 #include <filesystem>
 #include <iostream>
 #include <mutex>
@@ -28,25 +27,16 @@ int RunCorrectDepth(const std::vector<std::string>& args) {
   if (!calib.depth) throw Error(args[0], "the calibration has no depth model");
   MakeDirectories(FLAGS_out);
   const std::vector<std::string> maps(args.begin() + 1, args.end());
-  std::atomic<int> done{0}, failed{0};
   std::mutex out_mutex;
-  ParallelFor(static_cast<int>(maps.size()), [&](int i) {
+  const int failed = ForEachInputFile("correct-depth", maps, [&](int i) {
     const std::string out = (std::filesystem::path(FLAGS_out) / std::filesystem::path(maps[i]).filename()).replace_extension(".png").string();
-    try {
-      const CorrectedDepth c = CorrectDepthMap(*calib.depth, ReadDepthMap(maps[i]));
-      WriteImageAtomically(out, c.depth);
-      if (c.out_of_range > 0) {
-        std::lock_guard<std::mutex> lock(out_mutex);
-        std::cerr << maps[i] << ": " << c.out_of_range << " pixels left the 16-bit range after correction; written as 0\n";
-      }
-    } catch (const Error& e) {
-      ++failed;
+    const CorrectedDepth c = CorrectDepthMap(*calib.depth, ReadDepthMap(maps[i]));
+    WriteImageAtomically(out, c.depth);
+    if (c.out_of_range > 0) {
       std::lock_guard<std::mutex> lock(out_mutex);
-      std::cerr << maps[i] << ": " << e.what() << "; skipped\n";
+      std::cerr << maps[i] << ": " << c.out_of_range << " pixels left the 16-bit range after correction; written as 0\n";
     }
-    const int n = ++done;
-    if (n % 50 == 0) LOG(INFO) << "correct-depth: " << n << "/" << maps.size();
-  }, FLAGS_threads);
+  });
   std::cout << "corrected " << maps.size() - failed << " of " << maps.size() << " depth maps into " << FLAGS_out << "\n";
   return failed > 0 ? 1 : 0;
 }

@@ -1,8 +1,6 @@
 // rigcal rectify CALIB [IMAGES...] --out DIR: the stereo pair's rectification, and rectified images.
-#include <atomic>
 #include <filesystem>
 #include <iostream>
-#include <mutex>
 
 #include <gflags/gflags.h>
 #include <glog/logging.h>
@@ -12,7 +10,6 @@
 #include "io/atomic_file.h"
 #include "io/calibration_file.h"
 #include "io/error.h"
-#include "io/parallel.h"
 #include "io/rectification.h"
 #include "tools/command.h"
 
@@ -61,28 +58,18 @@ int RunRectify(const std::vector<std::string>& args) {
                       &maps[name].first, &maps[name].second);
     MakeDirectories((std::filesystem::path(FLAGS_out) / name).string());
   }
-  std::atomic<int> done{0}, failed{0};
-  std::mutex out_mutex;
-  ParallelFor(static_cast<int>(images.size()), [&](int i) {
-    try {
-      const cv::Mat img = cv::imread(images[i], cv::IMREAD_UNCHANGED);
-      if (img.empty()) throw Error(images[i], "cannot be read as an image");
-      const Camera& cam = calib.cameras.at(camera[i]);
-      if (img.cols != cam.width || img.rows != cam.height)
-        throw Error(images[i], "is " + std::to_string(img.cols) + "x" + std::to_string(img.rows) + " but the " + camera[i] +
-                                   " camera is " + std::to_string(cam.width) + "x" + std::to_string(cam.height));
-      cv::Mat out;
-      cv::remap(img, out, maps[camera[i]].first, maps[camera[i]].second, cv::INTER_LINEAR, cv::BORDER_CONSTANT);
-      const std::filesystem::path name = std::filesystem::path(images[i]).filename();
-      WriteImageAtomically((std::filesystem::path(FLAGS_out) / camera[i] / name).replace_extension(".png").string(), out);
-    } catch (const Error& e) {
-      ++failed;
-      std::lock_guard<std::mutex> lock(out_mutex);
-      std::cerr << e.what() << "; skipped\n";
-    }
-    const int n = ++done;
-    if (n % 50 == 0 || n == static_cast<int>(images.size())) LOG(INFO) << "rectify: " << n << "/" << images.size() << " images";
-  }, FLAGS_threads);
+  const int failed = ForEachInputFile("rectify", images, [&](int i) {
+    const cv::Mat img = cv::imread(images[i], cv::IMREAD_UNCHANGED);
+    if (img.empty()) throw Error(images[i], "cannot be read as an image");
+    const Camera& cam = calib.cameras.at(camera[i]);
+    if (img.cols != cam.width || img.rows != cam.height)
+      throw Error(images[i], "is " + std::to_string(img.cols) + "x" + std::to_string(img.rows) + " but the " + camera[i] +
+                                 " camera is " + std::to_string(cam.width) + "x" + std::to_string(cam.height));
+    cv::Mat out;
+    cv::remap(img, out, maps[camera[i]].first, maps[camera[i]].second, cv::INTER_LINEAR, cv::BORDER_CONSTANT);
+    const std::filesystem::path name = std::filesystem::path(images[i]).filename();
+    WriteImageAtomically((std::filesystem::path(FLAGS_out) / camera[i] / name).replace_extension(".png").string(), out);
+  });
   std::cout << "rectified " << images.size() - failed << " of " << images.size() << " images into " << FLAGS_out << "\n";
   return failed > 0 ? 1 : 0;
 }

@@ -1,10 +1,8 @@
 // rigcal register CALIB DEPTH... --out DIR: depth maps corrected and registered into the rectified
 // left view, with the matching disparity.
-#include <atomic>
 #include <chrono>
 #include <filesystem>
 #include <iostream>
-#include <mutex>
 
 #include <gflags/gflags.h>
 #include <glog/logging.h>
@@ -13,7 +11,6 @@
 #include "io/calibration_file.h"
 #include "io/dataset.h"
 #include "io/error.h"
-#include "io/parallel.h"
 #include "io/rectification.h"
 #include "solver/apply.h"
 #include "tools/command.h"
@@ -49,30 +46,18 @@ int RunRegister(const std::vector<std::string>& args) {
   WriteRectification((out / "rectification.yaml").string(), reg->rect());
   const double unit = calib.depth->unit_mm;
   const std::vector<std::string> maps(args.begin() + 1, args.end());
-  std::atomic<int> done{0}, failed{0};
-  std::mutex out_mutex;
   const auto t0 = std::chrono::steady_clock::now();
-  ParallelFor(static_cast<int>(maps.size()), [&](int i) {
+  const int failed = ForEachInputFile("register", maps, [&](int i) {
     const std::filesystem::path name = std::filesystem::path(maps[i]).filename();
-    try {
-      const cv::Mat1f depth_mm = reg->Register(ReadDepthMap(maps[i]));
-      cv::Mat1w depth(depth_mm.size(), uint16_t(0));
-      for (int y = 0; y < depth.rows; ++y)
-        for (int x = 0; x < depth.cols; ++x)
-          if (depth_mm(y, x) > 0) depth(y, x) = cv::saturate_cast<uint16_t>(std::round(depth_mm(y, x) / unit));
-      WriteImageAtomically((out / "depth" / name).replace_extension(".png").string(), depth);
-      WriteImageAtomically((out / "disparity" / name).replace_extension(".tiff").string(), reg->Disparity(depth_mm));
-    } catch (const Error& e) {
-      ++failed;
-      std::lock_guard<std::mutex> lock(out_mutex);
-      std::cerr << maps[i] << ": " << e.what() << "; skipped\n";
-    }
-    const int n = ++done;
-    if (n % 50 == 0 || n == static_cast<int>(maps.size())) {
-      const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      LOG(INFO) << "register: " << n << "/" << maps.size() << " maps, " << s / n * (maps.size() - n) << " s left";
-    }
-  }, FLAGS_threads);
+    thread_local cv::Mat1f depth_mm;  // reused from frame to frame
+    reg->Register(ReadDepthMap(maps[i]), &depth_mm);
+    cv::Mat1w depth(depth_mm.size(), uint16_t(0));
+    for (int y = 0; y < depth.rows; ++y)
+      for (int x = 0; x < depth.cols; ++x)
+        if (depth_mm(y, x) > 0) depth(y, x) = cv::saturate_cast<uint16_t>(std::round(depth_mm(y, x) / unit));
+    WriteImageAtomically((out / "depth" / name).replace_extension(".png").string(), depth);
+    WriteImageAtomically((out / "disparity" / name).replace_extension(".tiff").string(), reg->Disparity(depth_mm));
+  });
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::cout << "registered " << maps.size() - failed << " of " << maps.size() << " depth maps into " << FLAGS_out << " ("
             << reg->OutputSize().width << "x" << reg->OutputSize().height << ", " << maps.size() / seconds

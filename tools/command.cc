@@ -1,8 +1,15 @@
 #include "tools/command.h"
 
+#include <atomic>
+#include <chrono>
 #include <iostream>
+#include <mutex>
 
 #include <gflags/gflags.h>
+#include <glog/logging.h>
+
+#include "io/error.h"
+#include "io/parallel.h"
 
 // Flags shared by several commands (each command lists the ones it reads).
 DEFINE_string(out, "", "output path (a folder or a file, as the command says)");
@@ -18,6 +25,29 @@ std::vector<Command>& Commands() {
 int UsageError(const std::string& command, const std::string& message) {
   std::cerr << "rigcal " << command << ": " << message << "\n(see: rigcal " << command << " --help)\n";
   return 2;
+}
+
+int ForEachInputFile(const std::string& command, const std::vector<std::string>& files, const std::function<void(int)>& process) {
+  std::atomic<int> done{0}, failed{0};
+  std::mutex out_mutex;
+  const auto t0 = std::chrono::steady_clock::now();
+  const int n = static_cast<int>(files.size());
+  ParallelFor(n, [&](int i) {
+    try {
+      process(i);
+    } catch (const Error& e) {
+      ++failed;
+      const std::string what = e.what();
+      std::lock_guard<std::mutex> lock(out_mutex);
+      std::cerr << (what.rfind(files[i], 0) == 0 ? what : files[i] + ": " + what) << "; skipped\n";
+    }
+    const int k = ++done;
+    if (k % 50 == 0 || k == n) {
+      const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      LOG(INFO) << command << ": " << k << "/" << n << " files, " << s / k * (n - k) << " s left";
+    }
+  }, FLAGS_threads);
+  return failed;
 }
 
 }  // namespace rigcal

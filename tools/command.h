@@ -2,6 +2,7 @@
 // its usage text and the flags it reads; main() dispatches, prints help and rejects foreign flags.
 #pragma once
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -19,6 +20,11 @@ std::vector<Command>& Commands();
 struct CommandRegistrar {
   explicit CommandRegistrar(Command c) { Commands().push_back(std::move(c)); }
 };
+
+// Runs `process(i)` for every input file on --threads threads. A rigcal::Error is reported as
+// "<file>: <problem>; skipped" (unless the message already starts with the file) and the others go on;
+// progress is logged every 50 files with the time left. Returns how many failed.
+int ForEachInputFile(const std::string& command, const std::vector<std::string>& files, const std::function<void(int)>& process);
 
 // Prints "rigcal NAME: message" to stderr and returns the exit code for bad usage (2).
 int UsageError(const std::string& command, const std::string& message);

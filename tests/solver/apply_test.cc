@@ -1,5 +1,6 @@
 #include "solver/apply.h"
 
+#include <glog/logging.h>
 #include <gtest/gtest.h>
 #include <filesystem>
 
@@ -41,15 +42,22 @@ TEST(Apply, CorrectDepthMapRecoversTrueDepth) {
   EXPECT_THROW(CorrectDepthMap(small, raw), Error);
 }
 
-TEST(Apply, CorrectDepthCommandSkipsBadMapsAndGoesOn) {
-  test::TempDir dir;
-  Scenario sc = ReadScenario(std::string(RIGCAL_SOURCE_DIR) + "/datasets/scenarios/default.yaml");
+// The inputs of the command tests: DIR/c.yaml (the true calibration), DIR/a.png (a simulated wall
+// map at 1.5 m, returned) and DIR/small.png (a map of the wrong size).
+cv::Mat1w WriteCommandInputs(const Scenario& sc, const test::TempDir& dir) {
   WriteCalibration(dir / "c.yaml", sc.rig);
   const Eigen::Vector4d wall(0.0, 0.0, 1.0, 1500.0);
   cv::Mat1b id;
   const cv::Mat1w raw = MeasureDepth(TrueDepthMap(sc.rig, sc.depth, sc.board, nullptr, &wall, &id), id, *sc.rig.depth, sc.depth, 4);
-  ASSERT_TRUE(cv::imwrite(dir / "a.png", raw));
-  ASSERT_TRUE(cv::imwrite(dir / "small.png", cv::Mat1w(48, 64, uint16_t(1000))));
+  CHECK(cv::imwrite(dir / "a.png", raw));
+  CHECK(cv::imwrite(dir / "small.png", cv::Mat1w(48, 64, uint16_t(1000))));
+  return raw;
+}
+
+TEST(Apply, CorrectDepthCommandSkipsBadMapsAndGoesOn) {
+  test::TempDir dir;
+  const Scenario sc = ReadScenario(test::ScenarioPath("default"));
+  const cv::Mat1w raw = WriteCommandInputs(sc, dir);
   const auto r = test::Run(test::RigcalBinary() + " correct-depth " + (dir / "c.yaml") + " " + (dir / "a.png") + " " +
                            (dir / "small.png") + " " + (dir / "missing.png") + " --out " + (dir / "out"));
   EXPECT_EQ(r.exit_code, 1) << r.output;
@@ -191,12 +199,7 @@ TEST(Rectify, ImagesAndBadInput) {
 TEST(Register, CommandWritesDepthAndDisparityAndSkipsBadMaps) {
   test::TempDir dir;
   const Scenario sc = ReadScenario(test::ScenarioPath("default"));
-  WriteCalibration(dir / "c.yaml", sc.rig);
-  const Eigen::Vector4d wall(0.0, 0.0, 1.0, 1500.0);
-  cv::Mat1b id;
-  const cv::Mat1w raw = MeasureDepth(TrueDepthMap(sc.rig, sc.depth, sc.board, nullptr, &wall, &id), id, *sc.rig.depth, sc.depth, 4);
-  ASSERT_TRUE(cv::imwrite(dir / "a.png", raw));
-  ASSERT_TRUE(cv::imwrite(dir / "small.png", cv::Mat1w(48, 64, uint16_t(1000))));
+  const cv::Mat1w raw = WriteCommandInputs(sc, dir);
   ASSERT_TRUE(cv::imwrite(dir / "eight.png", cv::Mat1b(480, 640, uchar(100))));
   const auto r = test::Run(test::RigcalBinary() + " register " + (dir / "c.yaml") + " " + (dir / "a.png") + " " + (dir / "small.png") +
                            " " + (dir / "eight.png") + " " + (dir / "missing.png") + " --out " + (dir / "out"));
