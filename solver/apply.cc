@@ -214,7 +214,8 @@ void DepthRegistration::Register(const cv::Mat1w& raw, cv::Mat1f* registered) co
         if (count >= 6 && hi <= lo * step) m = sum / count;
       }
       const float zm = m * unit;
-      zrow[u] = has_d ? zm + (w0 + (w1 + w2 * zm) * zm) * dr[u] : zm;
+      // 0 stays "no measurement" (f(0) = W0 is not zero in general).
+      zrow[u] = m == 0.0f ? 0.0f : has_d ? zm + (w0 + (w1 + w2 * zm) * zm) * dr[u] : zm;
     }
     const float* ax = rays_x_[v];
     const float* ay = rays_y_[v];

@@ -240,3 +240,26 @@ TEST(Register, CommandWritesDepthAndDisparityAndSkipsBadMaps) {
 
 }  // namespace
 }  // namespace rigcal
+
+namespace rigcal {
+namespace {
+
+// No measurement stays no measurement, even where f(0) = W0 is not zero.
+TEST(Register, MissingDepthStaysMissing) {
+  Scenario sc = ReadScenario(test::ScenarioPath("default"));
+  sc.rig.depth->W[0] = 50.0;
+  const DepthRegistration reg(sc.rig, ComputeRectification(sc.rig));
+  const cv::Mat1w none(480, 640, uint16_t(0));
+  EXPECT_EQ(cv::countNonZero(reg.Register(none)), 0);
+  cv::Mat1w block = none.clone();
+  block(cv::Rect(300, 200, 40, 30)).setTo(1500);
+  const cv::Mat1f out = reg.Register(block);
+  EXPECT_GT(cv::countNonZero(out), 200);
+  double lo, hi;
+  cv::minMaxLoc(out, &lo, &hi, nullptr, nullptr, out > 0);
+  EXPECT_GT(lo, 1400.0);  // everything near 1.5 m (f D a few mm plus W0 D), nothing near the camera
+  EXPECT_LT(hi, 1700.0);
+}
+
+}  // namespace
+}  // namespace rigcal
