@@ -392,8 +392,14 @@ std::vector<EfficiencyRow> StudyEfficiency(const std::vector<StudyRecord>& recor
   for (const auto& c : columns) {
     if (c.rfind("sigma_", 0) != 0) continue;
     const std::string p = c.substr(6);
-    const std::vector<double> e = Column(ok, p), s = Column(ok, c);
-    if (e.size() < 3 || s.size() != e.size()) continue;
+    // Runs that have both the error and its sigma (a run whose covariance failed has no sigma).
+    std::vector<double> e, s;
+    for (const StudyRecord* r : ok) {
+      auto ie = r->values.find(p), is = r->values.find(c);
+      if (ie == r->values.end() || is == r->values.end() || !std::isfinite(ie->second) || !std::isfinite(is->second)) continue;
+      e.push_back(ie->second), s.push_back(is->second);
+    }
+    if (e.size() < 3) continue;
     const Moments m = Of(e, false);
     double q = 0;
     for (double x : s) q += x * x;

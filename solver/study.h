@@ -64,7 +64,8 @@ struct StudyRecord {
 };
 
 // The efficiency check of one combination: for every parameter with a predicted sigma in at least
-// 3 successful runs, the spread of its signed error against the RMS of the predicted sigma.
+// 3 successful runs (those that have one), the spread of its signed error against the RMS of the
+// predicted sigma.
 struct EfficiencyRow {
   std::string parameter;
   int n = 0;

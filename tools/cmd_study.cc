@@ -79,8 +79,8 @@ int RunStudy(const std::vector<std::string>& args) {
       r.iterations = std::atoi(row[first_value - 1].c_str());
       for (size_t c = 0; c < columns.size(); ++c)
         if (!row[first_value + c].empty()) r.values[columns[c]] = std::atof(row[first_value + c].c_str());
-      records.push_back(r);
       keep.push_back(row);
+      if (r.realization < spec.realizations) records.push_back(r);  // rows beyond --realizations stay in the file
     }
     if (t.dropped_partial_line) LOG(WARNING) << csv << ": its last line was cut off (an interrupted run); dropped, that run is repeated";
   }
