@@ -356,6 +356,14 @@ std::string Label(const Settings& s) {
   return l;
 }
 
+// The unit of an error column, for plot axes.
+std::string Unit(const std::string& col) {
+  auto ends = [&](const std::string& s) { return col.size() >= s.size() && col.compare(col.size() - s.size(), s.size(), s) == 0; };
+  if (ends("_mm") || col.rfind("fD_", 0) == 0 || ends("_tx") || ends("_ty") || ends("_tz")) return "mm";
+  if (ends("_deg") || ends("_roll") || ends("_pitch") || ends("_yaw") || ends("_rx") || ends("_ry") || ends("_rz")) return "deg";
+  return "px";
+}
+
 struct Group {
   std::string title;
   std::vector<std::pair<std::string, std::string>> cols;  // column, header
@@ -501,7 +509,7 @@ std::vector<Plot> StudyPlots(const StudySpec& spec, const std::vector<Settings>&
       p.file_stem = col + "_vs_" + xname;
       p.title = spec.name + ": " + label + " against " + xname + " (mean, bars 3 sigma)";
       p.xlabel = xname;
-      p.ylabel = "|error| " + label;
+      p.ylabel = "|error| of " + col + " [" + Unit(col) + "]";
       std::map<std::string, size_t> series_of;
       for (size_t k = 0; k < combinations.size(); ++k) {
         Settings others;
