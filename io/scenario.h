@@ -32,6 +32,8 @@ struct DepthSimulation {
   double hole_fraction = 0.0;   // random pixels without a measurement
   int edge_dropout_px = 0;      // no measurement within this many px of a depth discontinuity
   double background_mm = 3500.0;  // fronto-parallel background (ir frame) behind the board
+
+  double SigmaMm(double z_mm) const { return noise_mm + noise_mm_at_1m * (z_mm / 1000.0) * (z_mm / 1000.0); }
 };
 
 struct BoardFrameSettings {

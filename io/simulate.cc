@@ -413,7 +413,7 @@ cv::Mat1w MeasureDepth(const cv::Mat1d& true_mm, const cv::Mat1b& surface_id, co
       if (!(z > 0) || edge(v, u) || hole < sim.hole_fraction) continue;
       double zm;
       if (!UncorrectDepth(model.W, z, model.D(u, v), &zm)) continue;
-      const double sigma = sim.noise_mm + sim.noise_mm_at_1m * (z / 1000.0) * (z / 1000.0);
+      const double sigma = sim.SigmaMm(z);
       const double value = std::round((zm + sigma * n) / model.unit_mm);
       if (value < 1 || value > 65535) continue;
       raw(v, u) = static_cast<uint16_t>(value);

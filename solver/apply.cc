@@ -184,7 +184,7 @@ void DepthRegistration::Register(const cv::Mat1w& raw, cv::Mat1f* registered) co
   CheckDepthSize(model_, depth_size_, raw);
   const int W = raw.cols, H = raw.rows;
   const float unit = static_cast<float>(model_.unit_mm);
-  const float w0 = static_cast<float>(model_.W[0]), w1 = static_cast<float>(model_.W[1]), w2 = static_cast<float>(model_.W[2]);
+  const float Wf[3] = {static_cast<float>(model_.W[0]), static_cast<float>(model_.W[1]), static_cast<float>(model_.W[2])};
   const bool has_d = !model_.distortion_map.empty();
   const float step = 1.0f + static_cast<float>(options_.max_step);
   // Per row: hole filling (from the raw values) and the correction Z' = Z + f(Z) D, then 3D and the
@@ -215,7 +215,7 @@ void DepthRegistration::Register(const cv::Mat1w& raw, cv::Mat1f* registered) co
       }
       const float zm = m * unit;
       // 0 stays "no measurement" (f(0) = W0 is not zero in general).
-      zrow[u] = m == 0.0f ? 0.0f : has_d ? zm + (w0 + (w1 + w2 * zm) * zm) * dr[u] : zm;
+      zrow[u] = m == 0.0f ? 0.0f : has_d ? CorrectDepth(Wf, zm, dr[u]) : zm;
     }
     const float* ax = rays_x_[v];
     const float* ay = rays_y_[v];

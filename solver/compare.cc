@@ -136,7 +136,7 @@ RegisteredDepthAgreement CompareRegisteredDepth(const cv::Mat1f& registered, con
     check |= eroded;
   }
   auto sigma = [&](double z) {
-    const double s = noise.noise_mm + noise.noise_mm_at_1m * (z / 1000.0) * (z / 1000.0);
+    const double s = noise.SigmaMm(z);
     return std::sqrt(s * s + unit_mm * unit_mm / 12.0);
   };
   RegisteredDepthAgreement a;

@@ -38,6 +38,15 @@ const std::set<std::string> kHoldable = {"left", "right", "ir", "T_left_right", 
                                          "W", "D", "board_poses", "wall_planes"};
 }
 
+std::set<std::string> ParseHoldList(const std::string& list) {
+  std::set<std::string> hold;
+  std::stringstream s(list);
+  std::string item;
+  while (std::getline(s, item, ','))
+    if (!item.empty() && item != "none") hold.insert(item);
+  return hold;
+}
+
 std::string JointOptions::Validate() const {
   for (const LossOptions* l : {&corner_loss, &board_depth_loss, &wall_depth_loss})
     if (!(l->scale > 0)) return "loss scales must be positive";

@@ -30,6 +30,9 @@ struct LossOptions {
   double scale = 1.0;  // in the residual's own unit: px for corners, mm for depth
 };
 
+// "a,b,c" (or "none") -> the set of block names to hold; names are checked by JointOptions::Validate.
+std::set<std::string> ParseHoldList(const std::string& list);
+
 struct JointOptions {
   // Cauchy by default: with 5% of corners off by 5-20 px and 1% flying depth pixels, Huber's
   // constant influence still moved every group (T_left_ir 2x, f D 140x of its clean error) while

@@ -124,11 +124,7 @@ void ApplyStudySetting(const std::string& name, const std::string& value, StudyR
   } else if (name == "depth_loss_scale_mm") {
     jo.board_depth_loss.scale = jo.wall_depth_loss.scale = ParseNumber(name, value, 1e-6, 1e6);
   } else if (name == "hold") {
-    jo.hold.clear();
-    std::stringstream s(value);
-    std::string item;
-    while (std::getline(s, item, ','))
-      if (!item.empty() && item != "none") jo.hold.insert(item);
+    jo.hold = ParseHoldList(value);
   } else if (name == "d_cell_px") {
     jo.d_cell_px = ParseInt(name, value, 1, 640);
   } else if (name == "depth_step_px") {

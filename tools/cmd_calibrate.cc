@@ -58,13 +58,7 @@ int RunCalibrate(const std::vector<std::string>& args) {
   jo.w_prior = FLAGS_w_prior;
   jo.covariance = FLAGS_covariance;
   jo.threads = FLAGS_threads;
-  jo.hold.clear();
-  std::string h = FLAGS_hold;
-  for (size_t p = 0; !h.empty();) {
-    p = h.find(',');
-    if (!h.substr(0, p).empty()) jo.hold.insert(h.substr(0, p));
-    h = p == std::string::npos ? "" : h.substr(p + 1);
-  }
+  jo.hold = ParseHoldList(FLAGS_hold);
   const std::string problem = jo.Validate();
   if (!problem.empty()) return UsageError("calibrate", problem);
 

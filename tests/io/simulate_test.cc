@@ -67,7 +67,7 @@ TEST(Simulate, TrueCorrectionRecoversTrueDepthToNoiseLevel) {
         if (raw(v, u) == 0) continue;
         const double z = raw(v, u) * dm.unit_mm;
         const double e = CorrectDepth(dm.W, z, dm.D(u, v)) - truth(v, u);
-        const double sigma = sc.depth.noise_mm + sc.depth.noise_mm_at_1m * std::pow(truth(v, u) / 1000, 2);
+        const double sigma = sc.depth.SigmaMm(truth(v, u));
         sum += e;
         sum2 += e * e;
         raw_err2 += (z - truth(v, u)) * (z - truth(v, u));

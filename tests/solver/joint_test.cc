@@ -196,7 +196,7 @@ TEST_F(JointDefault, CorrectedDepthResidualIsAtTheNoiseLevel) {
           if (edge) continue;
           const double z = raw(v, u) * dm.unit_mm;
           const double e = CorrectDepth(dm.W, z, static_cast<double>(dm.D(u, v))) - truth(v, u);
-          const double sigma = ns.noise_mm + ns.noise_mm_at_1m * std::pow(truth(v, u) / 1000, 2);
+          const double sigma = ns.SigmaMm(truth(v, u));
           sq += e * e;
           expected += sigma * sigma + dm.unit_mm * dm.unit_mm / 12;
           ++n;

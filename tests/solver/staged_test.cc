@@ -92,7 +92,7 @@ TEST_F(StagedDefault, DepthShiftAndCorrection) {
   ASSERT_EQ(d.walls.size(), sim_->wall_stems.size());
   const DepthSimulation& ns = sim_->scenario.depth;
   for (const auto& w : d.walls) {
-    const double noise = std::hypot(ns.noise_mm + ns.noise_mm_at_1m * std::pow(w.distance_mm / 1000, 2), 1 / std::sqrt(12.0));
+    const double noise = std::hypot(ns.SigmaMm(w.distance_mm), 1 / std::sqrt(12.0));
     EXPECT_LT(w.std_held_out_mm, w.std_before_mm) << w.stem << ": the correction helps on walls it did not see";
     EXPECT_LT(w.std_held_out_mm, 1.35 * noise) << w.stem << " at " << w.distance_mm << " mm";
   }
