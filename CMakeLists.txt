@@ -22,6 +22,8 @@ add_library(rigcal_core
   residuals/camera.cc
   residuals/rigid.cc
   residuals/geometry.cc
+  residuals/depth_model.cc
+  residuals/depth_residual.cc
   io/atomic_file.cc
   io/calibration_file.cc
   io/corners_file.cc
@@ -35,10 +37,21 @@ add_library(rigcal_core
   io/report_images.cc
   solver/compare.cc
   solver/apply.cc
+  solver/rig_geometry.cc
   solver/staged.cc
-  solver/joint.cc
-  solver/depth_ray_cache.cc
   solver/staged_depth.cc
+  solver/joint_options.cc
+  solver/joint_blocks.cc
+  solver/depth_samples.cc
+  solver/depth_geometry_cache.cc
+  solver/joint_problem.cc
+  solver/joint_residuals.cc
+  solver/joint_noise.cc
+  solver/joint_uncertainty.cc
+  solver/model_check.cc
+  solver/projection_uncertainty.cc
+  solver/joint.cc
+  solver/joint_report.cc
   io/scenario.cc
   io/simulate.cc
   io/study_spec.cc

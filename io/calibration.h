@@ -11,15 +11,19 @@
 #include <opencv2/core.hpp>
 
 #include "residuals/camera.h"
+#include "residuals/depth_model.h"
 
 namespace rigcal {
 
 struct DepthCalibration {
   double shift_u_px = 0.0;  // depth pixel (u, v) sees IR pixel (u + shift_u, v + shift_v)
   double shift_v_px = 0.0;
-  double W[3] = {0.0, 0.0, 0.0};  // f(Z) = W0 + W1 Z + W2 Z^2, Z in mm, f in mm
-  cv::Mat1f distortion_map;       // D(u, v), depth image size (rows = height); empty = no correction
-  double unit_mm = 1.0;           // a raw depth value times unit_mm is Z in mm
+  // The depth model (residuals/depth_model.h) by name and its file parameters in its FileKeys order
+  // (polynomial: W0 W1 W2 with f(Z) = W0 + W1 Z + W2 Z^2, Z in mm; plus c0 c1 for disparity input).
+  std::string model = "polynomial";
+  std::vector<double> params = {0.0, 0.0, 0.0};
+  cv::Mat1f distortion_map;       // D(u, v), depth image size (rows = height); empty = no pattern
+  DepthMeasurement measurement;   // raw value -> measurement: encoding, unit_mm, invalid value
 
   // D at a pixel (0 where the map is empty or the pixel is outside).
   double D(int u, int v) const {
@@ -27,14 +31,28 @@ struct DepthCalibration {
       return 0.0;
     return distortion_map(v, u);
   }
+  // The registered model of `model` (Validate() checks the name; an unknown one is a programming error here).
+  const DepthModel& Model() const;
+  DepthCorrector Corrector() const { return DepthCorrector(Model(), measurement.encoding, params); }
+  // Empty when consistent (known model that supports the encoding, parameter count, finite values).
+  std::string Validate() const;
 };
 
-// One standard deviation per parameter of a block, with a flag for blocks the data left undetermined.
+// One standard deviation per parameter of a block. A parameter the data do not determine has a NaN
+// stddev; `determined` is false when any of the block's parameters is undetermined.
 struct Uncertainty {
   std::vector<std::string> names;
   std::vector<double> stddev;
   bool determined = true;
-  std::string note;  // why a block is undetermined, or how it was computed
+  std::string note;  // why parameters are undetermined, or how the values were computed
+};
+
+// The joint covariance of a calibration's parameters, in the order `names` gives
+// (docs/conventions.md, "Uncertainty", has the perturbation convention of each name).
+struct CovarianceMatrix {
+  std::vector<std::string> names;
+  Eigen::MatrixXd matrix;
+  std::string note;
 };
 
 struct RigCalibration {
@@ -43,6 +61,7 @@ struct RigCalibration {
   std::optional<Eigen::Matrix4d> T_left_ir;
   std::optional<DepthCalibration> depth;
   std::map<std::string, Uncertainty> uncertainty;  // by block name (optional key "uncertainty")
+  std::optional<CovarianceMatrix> covariance;      // optional key "covariance"
   std::map<std::string, std::string> provenance;   // free-form key/value (optional key "provenance")
 
   bool Has(const std::string& camera) const { return cameras.count(camera) > 0; }

@@ -2,9 +2,10 @@
 
 #include <cmath>
 
+#include <glog/logging.h>
+
 #include "io/atomic_file.h"
 #include "io/error.h"
-#include "residuals/depth_model.h"
 #include "residuals/rigid.h"
 
 namespace rigcal {
@@ -52,6 +53,72 @@ Camera ReadCamera(const cv::FileNode& node, const std::string& file, const std::
   return cam;
 }
 
+
+void WriteDepthBlock(cv::FileStorage& fs, const DepthCalibration& d) {
+  const DepthModel& model = d.Model();
+  fs << "depth" << "{";
+  fs << "model" << model.Name();
+  fs << "encoding" << DepthEncodingName(d.measurement.encoding);
+  fs << "unit_mm" << d.measurement.unit_mm << "invalid" << d.measurement.invalid;
+  fs << "shift_u" << d.shift_u_px << "shift_v" << d.shift_v_px;
+  size_t i = 0;
+  for (const DepthParamKey& k : model.FileKeys(d.measurement.encoding)) {
+    if (k.names.size() == 1) {
+      fs << k.key << d.params[i++];
+      continue;
+    }
+    cv::Mat row(1, static_cast<int>(k.names.size()), CV_64F);
+    for (int j = 0; j < row.cols; ++j) row.at<double>(0, j) = d.params[i++];
+    fs << k.key << row;
+  }
+  if (!d.distortion_map.empty()) fs << "distortion_map" << cv::Mat(d.distortion_map);
+  fs << "}";
+}
+
+double ReadDepthNumber(const cv::FileNode& n, const std::string& file, const std::string& key) {
+  if (n.empty() || (!n.isReal() && !n.isInt())) throw Error(file, "'depth." + key + "' is missing or not a number");
+  const double x = static_cast<double>(n);
+  if (!std::isfinite(x)) throw Error(file, "'depth." + key + "' is not finite");
+  return x;
+}
+
+DepthCalibration ReadDepthBlock(const cv::FileNode& dn, const std::string& path) {
+  if (!dn.isMap()) throw Error(path, "'depth' is not a map");
+  DepthCalibration d;
+  d.model = dn["model"].empty() ? "polynomial" : static_cast<std::string>(dn["model"]);
+  const DepthModel* model = FindDepthModel(d.model);
+  if (!model) throw Error(path, "'depth.model' is '" + d.model + "': not a depth model rigcal knows (" + [] {
+    std::string s;
+    for (const auto& n : DepthModelNames()) s += (s.empty() ? "" : ", ") + n;
+    return s;
+  }() + ")");
+  const std::string enc = dn["encoding"].empty() ? "depth_mm" : static_cast<std::string>(dn["encoding"]);
+  if (!ParseDepthEncoding(enc, &d.measurement.encoding))
+    throw Error(path, "'depth.encoding' is '" + enc + "', expected depth_mm or kinect_disparity");
+  d.measurement.unit_mm = ReadDepthNumber(dn["unit_mm"], path, "unit_mm");
+  if (!dn["invalid"].empty()) d.measurement.invalid = static_cast<int>(ReadDepthNumber(dn["invalid"], path, "invalid"));
+  d.shift_u_px = ReadDepthNumber(dn["shift_u"], path, "shift_u");
+  d.shift_v_px = ReadDepthNumber(dn["shift_v"], path, "shift_v");
+  d.params.clear();
+  for (const DepthParamKey& k : model->FileKeys(d.measurement.encoding)) {
+    if (k.names.size() == 1) {
+      d.params.push_back(ReadDepthNumber(dn[k.key], path, k.key));
+      continue;
+    }
+    const cv::Mat v = ReadMatNode(dn[k.key], path, "depth." + k.key);
+    if (v.total() != k.names.size())
+      throw Error(path, "'depth." + k.key + "' must have " + std::to_string(k.names.size()) + " values");
+    for (size_t j = 0; j < k.names.size(); ++j) d.params.push_back(v.at<double>(static_cast<int>(j)));
+  }
+  if (!dn["distortion_map"].empty()) {
+    cv::Mat D = ReadMatNode(dn["distortion_map"], path, "depth.distortion_map");
+    D.convertTo(d.distortion_map, CV_32F);
+  }
+  const std::string problem = d.Validate();
+  if (!problem.empty()) throw Error(path, "'depth': " + problem);
+  return d;
+}
+
 }  // namespace
 
 cv::Mat ToCvMat(const Eigen::Matrix4d& T) {
@@ -94,6 +161,28 @@ Eigen::Matrix4d RigCalibration::CameraFromLeft(const std::string& camera) const 
   return InverseTransform(*T);
 }
 
+const DepthModel& DepthCalibration::Model() const {
+  const DepthModel* m = FindDepthModel(model);
+  CHECK(m) << "unknown depth model '" << model << "' (readers validate names)";
+  return *m;
+}
+
+std::string DepthCalibration::Validate() const {
+  const DepthModel* m = FindDepthModel(model);
+  if (!m) return "unknown depth model '" + model + "'";
+  if (!m->Supports(measurement.encoding))
+    return std::string("the ") + m->Name() + " model does not work on " + DepthEncodingName(measurement.encoding) + " input";
+  if (static_cast<int>(params.size()) != m->NumFileParams(measurement.encoding))
+    return std::string("the ") + m->Name() + " model has " + std::to_string(m->NumFileParams(measurement.encoding)) +
+           " parameters, not " + std::to_string(params.size());
+  for (double p : params)
+    if (!std::isfinite(p)) return "depth model parameters are not finite";
+  if (!(measurement.unit_mm > 0) || !std::isfinite(measurement.unit_mm)) return "depth.unit_mm must be positive";
+  if (!std::isfinite(shift_u_px) || !std::isfinite(shift_v_px)) return "depth shift is not finite";
+  if (!distortion_map.empty() && !cv::checkRange(distortion_map)) return "depth.distortion_map has non-finite values";
+  return "";
+}
+
 std::string RigCalibration::Validate() const {
   for (const auto& [name, cam] : cameras) {
     if (name != "left" && name != "right" && name != "ir") return "unknown camera '" + name + "'";
@@ -104,7 +193,10 @@ std::string RigCalibration::Validate() const {
   if (Has("right") != T_left_right.has_value()) return "T_left_right must be given exactly when there is a right camera";
   if (Has("ir") != T_left_ir.has_value()) return "T_left_ir must be given exactly when there is an ir camera";
   if (depth && !Has("ir")) return "depth needs an ir camera";
-  if (depth && !(depth->unit_mm > 0)) return "depth.unit_mm must be positive";
+  if (depth) {
+    const std::string p = depth->Validate();
+    if (!p.empty()) return "depth: " + p;
+  }
   return "";
 }
 
@@ -115,15 +207,7 @@ void WriteCalibrationKeys(cv::FileStorage& fs, const RigCalibration& calib) {
   }
   if (calib.T_left_right) fs << "T_left_right" << ToCvMat(*calib.T_left_right);
   if (calib.T_left_ir) fs << "T_left_ir" << ToCvMat(*calib.T_left_ir);
-  if (calib.depth) {
-    const DepthCalibration& d = *calib.depth;
-    fs << "depth" << "{";
-    fs << "shift_u" << d.shift_u_px << "shift_v" << d.shift_v_px;
-    fs << "W" << (cv::Mat_<double>(1, 3) << d.W[0], d.W[1], d.W[2]);
-    if (!d.distortion_map.empty()) fs << "distortion_map" << cv::Mat(d.distortion_map);
-    fs << "unit_mm" << d.unit_mm;
-    fs << "}";
-  }
+  if (calib.depth) WriteDepthBlock(fs, *calib.depth);
   if (!calib.uncertainty.empty()) {
     fs << "uncertainty" << "{";
     for (const auto& [block, u] : calib.uncertainty) {
@@ -137,6 +221,15 @@ void WriteCalibrationKeys(cv::FileStorage& fs, const RigCalibration& calib) {
       fs << "}";
     }
     fs << "}";
+  }
+  if (calib.covariance) {
+    const CovarianceMatrix& c = *calib.covariance;
+    cv::Mat M(static_cast<int>(c.matrix.rows()), static_cast<int>(c.matrix.cols()), CV_64F);
+    for (int r = 0; r < M.rows; ++r)
+      for (int k = 0; k < M.cols; ++k) M.at<double>(r, k) = c.matrix(r, k);
+    fs << "covariance" << "{" << "names" << "[";
+    for (const auto& n : c.names) fs << n;
+    fs << "]" << "matrix" << M << "note" << c.note << "}";
   }
   if (!calib.provenance.empty()) {
     fs << "provenance" << "{";
@@ -175,27 +268,7 @@ RigCalibration ReadCalibration(const std::string& path) {
   if (!fs["T_left_right"].empty()) calib.T_left_right = ReadTransformNode(fs["T_left_right"], path, "T_left_right");
   if (!fs["T_left_ir"].empty()) calib.T_left_ir = ReadTransformNode(fs["T_left_ir"], path, "T_left_ir");
   const cv::FileNode dn = fs["depth"];
-  if (!dn.empty()) {
-    if (!dn.isMap()) throw Error(path, "'depth' is not a map");
-    DepthCalibration d;
-    for (const char* key : {"shift_u", "shift_v", "unit_mm"}) {
-      if (dn[key].empty() || (!dn[key].isReal() && !dn[key].isInt()))
-        throw Error(path, std::string("'depth.") + key + "' is missing or not a number");
-    }
-    d.shift_u_px = static_cast<double>(dn["shift_u"]);
-    d.shift_v_px = static_cast<double>(dn["shift_v"]);
-    d.unit_mm = static_cast<double>(dn["unit_mm"]);
-    cv::Mat W = ReadMatNode(dn["W"], path, "depth.W");
-    if (W.total() != 3) throw Error(path, "'depth.W' must have 3 values");
-    for (int i = 0; i < 3; ++i) d.W[i] = W.at<double>(i);
-    if (!dn["distortion_map"].empty()) {
-      cv::Mat D = ReadMatNode(dn["distortion_map"], path, "depth.distortion_map");
-      D.convertTo(d.distortion_map, CV_32F);
-    }
-    if (!std::isfinite(d.shift_u_px) || !std::isfinite(d.shift_v_px))
-      throw Error(path, "'depth' shift is not finite");
-    calib.depth = d;
-  }
+  if (!dn.empty()) calib.depth = ReadDepthBlock(dn, path);
   const cv::FileNode un = fs["uncertainty"];
   if (un.isMap()) {
     for (const auto& block : un) {
@@ -211,6 +284,20 @@ RigCalibration ReadCalibration(const std::string& path) {
       u.note = static_cast<std::string>(block["note"]);
       calib.uncertainty[block.name()] = u;
     }
+  }
+  const cv::FileNode cn = fs["covariance"];
+  if (!cn.empty()) {
+    if (!cn.isMap()) throw Error(path, "'covariance' is not a map");
+    CovarianceMatrix c;
+    for (const auto& n : cn["names"]) c.names.push_back(static_cast<std::string>(n));
+    const cv::Mat M = ReadMatNode(cn["matrix"], path, "covariance.matrix");
+    if (M.rows != M.cols || M.rows != static_cast<int>(c.names.size()))
+      throw Error(path, "'covariance.matrix' must be N x N with N = the number of covariance.names");
+    c.matrix.resize(M.rows, M.cols);
+    for (int r = 0; r < M.rows; ++r)
+      for (int k = 0; k < M.cols; ++k) c.matrix(r, k) = M.at<double>(r, k);
+    c.note = cn["note"].isString() ? static_cast<std::string>(cn["note"]) : "";
+    calib.covariance = c;
   }
   const cv::FileNode pn = fs["provenance"];
   if (pn.isMap()) {
@@ -278,20 +365,35 @@ std::string DescribeCalibration(const RigCalibration& calib) {
   if (calib.T_left_ir) DescribeTransform(out, "T_left_ir", *calib.T_left_ir);
   if (calib.depth) {
     const DepthCalibration& d = *calib.depth;
-    out << "depth: unit " << d.unit_mm << " mm\n"
+    const DepthModel& model = d.Model();
+    const DepthEncoding enc = d.measurement.encoding;
+    out << "depth: " << DepthEncodingName(enc);
+    if (enc == DepthEncoding::kDepthMm) out << ", unit " << d.measurement.unit_mm << " mm";
+    out << ", invalid value " << d.measurement.invalid << ", model " << model.Name() << "\n"
         << "  shift [px]: u " << d.shift_u_px << StddevOf(calib, "depth", "shift_u") << ", v " << d.shift_v_px
-        << StddevOf(calib, "depth", "shift_v") << "\n"
-        << std::setprecision(6) << "  f(Z) = " << d.W[0] << " + " << d.W[1] << " Z + " << d.W[2] << " Z^2 (mm)\n";
-    if (!d.distortion_map.empty()) {
+        << StddevOf(calib, "depth", "shift_v") << "\n  parameters:" << std::setprecision(6);
+    const std::vector<std::string> names = model.FileParamNames(enc);
+    for (size_t i = 0; i < names.size(); ++i) out << " " << names[i] << "=" << d.params[i];
+    out << std::setprecision(4) << "\n";
+    if (model.HasPattern() && !d.distortion_map.empty()) {
       double lo, hi;
       cv::minMaxLoc(d.distortion_map, &lo, &hi);
       const cv::Scalar mean = cv::mean(d.distortion_map);
       out << "  D: " << d.distortion_map.cols << "x" << d.distortion_map.rows << ", min " << lo << ", max " << hi
           << ", mean " << mean[0] << "\n";
-      const double f1 = DepthMagnitude(d.W, 1000.0), f3 = DepthMagnitude(d.W, 3000.0);
-      out << "  |f(Z) D| max: " << std::max(std::abs(lo), std::abs(hi)) * std::abs(f1) << " mm at 1 m, "
-          << std::max(std::abs(lo), std::abs(hi)) * std::abs(f3) << " mm at 3 m\n";
-    } else {
+      // What the pattern does at a distance: the corrected depth with D against without it.
+      const DepthCorrector corr = d.Corrector();
+      out << "  largest effect of D:";
+      for (double z : {1000.0, 3000.0}) {
+        double m, a, b;
+        double worst = 0;
+        if (corr.Measured(0.0, z, &m))
+          for (double dv : {lo, hi})
+            if (corr.Corrected(dv, m, &a) && corr.Corrected(0.0, m, &b)) worst = std::max(worst, std::abs(a - b));
+        out << " " << worst << " mm at " << z / 1000 << " m" << (z < 2000 ? "," : "");
+      }
+      out << "\n";
+    } else if (model.HasPattern()) {
       out << "  D: none (no spatial correction)\n";
     }
   }

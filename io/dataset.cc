@@ -1,6 +1,7 @@
 #include "io/dataset.h"
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <mutex>
 #include <set>
@@ -67,11 +68,21 @@ DatasetSpec ReadDatasetSpec(const std::string& path) {
   const cv::FileNode d = root["depth"];
   if (!d.empty()) {
     if (!d.isMap()) throw Error(path, "'depth' is not a map");
-    CheckKeys(d, {"unit_mm"}, path, "depth.");
+    CheckKeys(d, {"unit_mm", "encoding", "invalid"}, path, "depth.");
     if (!spec.cameras.count("ir")) throw Error(path, "'depth' needs an 'ir' camera in 'cameras'");
     spec.has_depth = true;
-    if (!d["unit_mm"].empty()) spec.depth_unit_mm = ReadNumber(d["unit_mm"], path, "depth.unit_mm");
-    if (!(spec.depth_unit_mm > 0)) throw Error(path, "'depth.unit_mm' must be positive");
+    DepthMeasurement& m = spec.depth;
+    if (!d["unit_mm"].empty()) m.unit_mm = ReadNumber(d["unit_mm"], path, "depth.unit_mm");
+    if (!(m.unit_mm > 0) || !std::isfinite(m.unit_mm)) throw Error(path, "'depth.unit_mm' must be positive");
+    const std::string enc = ReadStringOr(d["encoding"], "depth_mm", path, "depth.encoding");
+    if (!ParseDepthEncoding(enc, &m.encoding))
+      throw Error(path, "'depth.encoding' is '" + enc + "': unknown depth encoding (depth_mm or kinect_disparity)");
+    if (!d["invalid"].empty()) {
+      const double inv = ReadNumber(d["invalid"], path, "depth.invalid");
+      if (inv < 0 || inv > 65535 || inv != std::floor(inv))
+        throw Error(path, "'depth.invalid' must be a whole number in 0..65535");
+      m.invalid = static_cast<int>(inv);
+    }
   }
   return spec;
 }
@@ -189,9 +200,16 @@ Dataset LoadDataset(const std::string& root, const LoadOptions& options) {
       it.problem = "image is " + it.type + ", must be 8 or 16 bit";
       return;
     }
-    if (is_depth && cv::countNonZero(img) == 0) {
-      it.problem = "depth map has no measurement (all zero)";
-      return;
+    if (is_depth) {
+      const DepthMeasurement& m = ds.spec.depth;
+      const cv::Mat1w d(img);
+      bool any = false;
+      for (int v = 0; v < d.rows && !any; ++v)
+        for (int u = 0; u < d.cols && !any; ++u) any = m.IsMeasurement(d(v, u));
+      if (!any) {
+        it.problem = "depth map has no measurement (every value is 0 or the invalid value " + std::to_string(m.invalid) + ")";
+        return;
+      }
     }
     it.ok = true;
   }, options.threads);
@@ -273,7 +291,9 @@ std::string Dataset::Summary() const {
   if (spec.has_depth) {
     const SensorFrames* d = Sensor("depth");
     const SensorFrames* w = Sensor("wall");
-    out << "  depth: unit " << spec.depth_unit_mm << " mm, " << (d ? d->files.size() : 0) << " board maps";
+    out << "  depth: " << DepthEncodingName(spec.depth.encoding);
+    if (spec.depth.encoding == DepthEncoding::kDepthMm) out << ", unit " << spec.depth.unit_mm << " mm";
+    out << ", invalid value " << spec.depth.invalid << ", " << (d ? d->files.size() : 0) << " board maps";
     if (d) out << " (" << d->width << "x" << d->height << ")";
     out << ", " << (w ? w->files.size() : 0) << " wall maps\n";
   }

@@ -14,6 +14,7 @@
 #include "io/corners_file.h"
 #include "residuals/board.h"
 #include "residuals/camera_models.h"
+#include "residuals/depth_model.h"
 
 namespace rigcal {
 
@@ -27,7 +28,7 @@ struct DatasetSpec {
   BoardSpec board;
   std::map<std::string, CameraSpec> cameras;  // "left", "right", "ir"
   bool has_depth = false;
-  double depth_unit_mm = 1.0;
+  DepthMeasurement depth;  // depth: { unit_mm, encoding, invalid } (residuals/depth_model.h)
 };
 
 // Reads and checks dataset.yaml alone.

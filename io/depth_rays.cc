@@ -14,7 +14,8 @@ cv::Mat3d DepthRayMap(const Camera& ir, cv::Size size, double shift_u_px, double
     for (int u = 0; u < size.width; ++u) {
       double r[3];
       const double uu = u, vv = v;
-      if (DepthPixelRay<PinholeModel>(ir.params.data(), shift, uu, vv, r)) rays(v, u) = cv::Vec3d(r[0], r[1], r[2]);
+      const bool ok = DispatchModel(ir.model, [&](auto m) { return DepthPixelRay<decltype(m)>(ir.params.data(), shift, uu, vv, r); });
+      if (ok) rays(v, u) = cv::Vec3d(r[0], r[1], r[2]);
       else rays(v, u) = cv::Vec3d(NAN, NAN, NAN);
     }
   }, threads);

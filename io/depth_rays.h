@@ -1,6 +1,6 @@
 // The ray of every depth pixel as an image: depth pixel (u, v) sees IR pixel (u + shift_u,
-// v + shift_v) through the IR model (residuals/depth_model.h). Used by the simulator and the
-// staged depth steps.
+// v + shift_v) through the IR camera's own model (residuals/depth_model.h). Used by the simulator,
+// the staged depth steps, the joint problem's start and registration.
 #pragma once
 
 #include <opencv2/core.hpp>

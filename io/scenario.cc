@@ -90,12 +90,12 @@ Scenario ReadScenario(const std::string& path) {
                   "hole_fraction", "edge_dropout_px", "background_mm"},
               path, "depth.");
     DepthCalibration dc;
-    dc.unit_mm = ReadNumberOr(d["unit_mm"], 1.0, path, "depth.unit_mm");
-    if (!(dc.unit_mm > 0)) throw Error(path, "'depth.unit_mm' must be positive");
+    dc.measurement.unit_mm = ReadNumberOr(d["unit_mm"], 1.0, path, "depth.unit_mm");
+    if (!(dc.measurement.unit_mm > 0)) throw Error(path, "'depth.unit_mm' must be positive");
     dc.shift_u_px = ReadNumberOr(d["shift_u"], 0.0, path, "depth.shift_u");
     dc.shift_v_px = ReadNumberOr(d["shift_v"], 0.0, path, "depth.shift_v");
     const std::vector<double> W = d["W"].empty() ? std::vector<double>{0, 0, 0} : ReadNumbers(d["W"], 3, path, "depth.W");
-    for (int i = 0; i < 3; ++i) dc.W[i] = W[i];
+    dc.params = W;
     DepthSimulation& ds = sc.depth;
     const cv::FileNode p = d["pattern"];
     if (!p.empty()) {

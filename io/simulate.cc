@@ -403,7 +403,8 @@ cv::Mat1w MeasureDepth(const cv::Mat1d& true_mm, const cv::Mat1b& surface_id, co
     cv::erode(surface_id, lo, kernel);
     edge = hi != lo;
   }
-  cv::Mat1w raw(true_mm.size(), uint16_t(0));
+  cv::Mat1w raw(true_mm.size(), static_cast<uint16_t>(model.measurement.invalid));
+  const DepthCorrector corrector = model.Corrector();
   for (int v = 0; v < true_mm.rows; ++v) {
     for (int u = 0; u < true_mm.cols; ++u) {
       const double z = true_mm(v, u);
@@ -412,10 +413,10 @@ cv::Mat1w MeasureDepth(const cv::Mat1d& true_mm, const cv::Mat1b& surface_id, co
       const double hole = uni(gen);
       if (!(z > 0) || edge(v, u) || hole < sim.hole_fraction) continue;
       double zm;
-      if (!UncorrectDepth(model.W, z, model.D(u, v), &zm)) continue;
+      if (!corrector.Measured(model.D(u, v), z, &zm)) continue;
       const double sigma = sim.SigmaMm(z);
-      const double value = std::round((zm + sigma * n) / model.unit_mm);
-      if (value < 1 || value > 65535) continue;
+      const double value = std::round(model.measurement.Raw(zm + sigma * n));
+      if (value < 1 || value > 65535 || !model.measurement.IsMeasurement(static_cast<int>(value))) continue;
       raw(v, u) = static_cast<uint16_t>(value);
     }
   }
@@ -430,7 +431,7 @@ SimulatedDataset Simulate(const Scenario& sc, uint64_t seed, const SimulateOptio
   sim.spec.board = sc.board;
   for (const auto& [name, cam] : sc.rig.cameras) sim.spec.cameras[name] = {cam.model, cam.width, cam.height};
   sim.spec.has_depth = sc.rig.depth.has_value();
-  if (sc.rig.depth) sim.spec.depth_unit_mm = sc.rig.depth->unit_mm;
+  if (sc.rig.depth) sim.spec.depth = sc.rig.depth->measurement;
 
   std::mt19937_64 gen(SubSeed(seed, 1));
   if (sc.board_frames.layout == "hemisphere") {
@@ -612,7 +613,13 @@ void WriteSimulatedDataset(const SimulatedDataset& sim, const std::string& dir, 
     for (const auto& [name, cam] : sim.spec.cameras)
       out << name << "{" << "model" << CameraModelName(cam.model) << "width" << cam.width << "height" << cam.height << "}";
     out << "}";
-    if (sim.spec.has_depth) out << "depth" << "{" << "unit_mm" << sim.spec.depth_unit_mm << "}";
+    if (sim.spec.has_depth) {
+      const DepthMeasurement& m = sim.spec.depth;
+      out << "depth" << "{" << "unit_mm" << m.unit_mm;
+      if (m.encoding != DepthEncoding::kDepthMm) out << "encoding" << DepthEncodingName(m.encoding);
+      if (m.invalid != 0) out << "invalid" << m.invalid;
+      out << "}";
+    }
     WriteFileAtomically((fs::path(dir) / "dataset.yaml").string(), out.releaseAndGetString());
   }
   std::vector<std::pair<std::string, const cv::Mat*>> files;

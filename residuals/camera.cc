@@ -29,6 +29,11 @@ int NumDistortion(CameraModelType type) {
   return DispatchModel(type, [](auto m) { return decltype(m)::kNumDistortion; });
 }
 
+std::vector<std::string> IntrinsicNames(CameraModelType type) {
+  if (type == CameraModelType::kFisheye) return {"fx", "fy", "cx", "cy", "k1", "k2", "k3", "k4"};
+  return {"fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3"};
+}
+
 Camera Camera::Make(CameraModelType model, int width, int height, double fx, double fy, double cx,
                     double cy, const std::vector<double>& distortion) {
   Camera c;

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <string>
+#include <vector>
 
 #include <ceres/jet.h>
 
@@ -18,6 +19,8 @@ bool ParseCameraModel(const std::string& name, CameraModelType* type);
 // Number of intrinsic parameters of a model (see the layouts below).
 int NumIntrinsics(CameraModelType type);
 int NumDistortion(CameraModelType type);
+// Names of a model's parameters in its layout: fx fy cx cy, then k1 k2 k3 k4 (fisheye) or k1 k2 p1 p2 k3.
+std::vector<std::string> IntrinsicNames(CameraModelType type);
 
 // OpenCV's cv::fisheye model (Kannala-Brandt), skew fixed at zero.
 // Parameter layout: [fx, fy, cx, cy, k1, k2, k3, k4].

@@ -25,14 +25,47 @@ void CheckDepthSize(const DepthCalibration& model, cv::Size expected, const cv::
 
 }  // namespace
 
+DepthCorrectionTable::DepthCorrectionTable(const DepthCalibration& model) : measurement_(model.measurement), corrector_(model.Corrector()) {
+  // Affine in D when the correction at D = 2 is twice the one at D = 1 (polynomial, linear): then two
+  // numbers per raw value serve every pixel. Checked over the raw range, not assumed per model.
+  a_.assign(65536, 0.0f);
+  b_.assign(65536, 0.0f);
+  affine_ = true;
+  for (int raw = 0; raw < 65536; ++raw) {
+    if (!measurement_.IsMeasurement(raw)) continue;
+    const double m = measurement_.Value(raw);
+    double z0, z1, z2;
+    if (!corrector_.Corrected(0.0, m, &z0) || !corrector_.Corrected(1.0, m, &z1) || !corrector_.Corrected(2.0, m, &z2)) {
+      a_[raw] = std::nanf("");  // no correction for this value
+      continue;
+    }
+    a_[raw] = static_cast<float>(z0);
+    b_[raw] = static_cast<float>(z1 - z0);
+    if (std::abs((z2 - z0) - 2 * (z1 - z0)) > 1e-6 * std::max(1.0, z0)) affine_ = false;
+  }
+}
+
+float DepthCorrectionTable::Corrected(float raw, float d) const {
+  const int r = static_cast<int>(raw);
+  if (affine_ && static_cast<float>(r) == raw && r >= 0 && r < 65536) {
+    const float z = a_[r] + b_[r] * d;
+    return z > 0 ? z : (std::isnan(z) ? 0.0f : -1.0f);
+  }
+  double z;
+  if (!corrector_.Corrected(d, measurement_.Value(raw), &z)) return 0.0f;
+  return z > 0 ? static_cast<float>(z) : -1.0f;
+}
+
 cv::Mat1f CorrectedDepthMm(const DepthCalibration& model, const cv::Mat1w& raw) {
   CheckDepthSize(model, raw.size(), raw);
+  const DepthCorrectionTable table(model);
   cv::Mat1f out(raw.size(), 0.0f);
   for (int v = 0; v < raw.rows; ++v) {
     for (int u = 0; u < raw.cols; ++u) {
-      if (raw(v, u) == 0) continue;
-      const double z = CorrectDepth(model.W, raw(v, u) * model.unit_mm, model.D(u, v));
-      out(v, u) = z > 0 ? static_cast<float>(z) : -1.0f;  // -1: a measurement the correction made invalid
+      if (!model.measurement.IsMeasurement(raw(v, u))) continue;
+      // -1: a measurement the correction made invalid; 0 stays "no measurement"
+      const float z = table.Corrected(raw(v, u), static_cast<float>(model.D(u, v)));
+      out(v, u) = z == 0.0f ? -1.0f : z;
     }
   }
   return out;
@@ -44,8 +77,8 @@ CorrectedDepth CorrectDepthMap(const DepthCalibration& model, const cv::Mat1w& r
   out.depth = cv::Mat1w(raw.size(), uint16_t(0));
   for (int v = 0; v < raw.rows; ++v) {
     for (int u = 0; u < raw.cols; ++u) {
-      if (raw(v, u) == 0) continue;
-      const double value = std::round(mm(v, u) / model.unit_mm);
+      if (!model.measurement.IsMeasurement(raw(v, u))) continue;
+      const double value = std::round(mm(v, u));
       if (!(mm(v, u) > 0) || !(value >= 1 && value <= 65535)) {
         ++out.out_of_range;
         continue;
@@ -69,6 +102,7 @@ DepthRegistration::DepthRegistration(const RigCalibration& calib, const Rectific
   if (!calib.T_left_ir) throw Error("the calibration has no T_left_ir");
   if (const std::string why = options.Validate(); !why.empty()) throw Error(why);
   model_ = *calib.depth;
+  table_ = std::make_shared<DepthCorrectionTable>(model_);
   const Camera& ir = calib.cameras.at("ir");
   depth_size_ = model_.distortion_map.empty() ? cv::Size(ir.width, ir.height) : model_.distortion_map.size();
   const Eigen::Matrix4d T_rect_ir = rect.RectFromLeft() * *calib.T_left_ir;
@@ -183,8 +217,7 @@ cv::Mat1f DepthRegistration::Register(const cv::Mat1w& raw) const {
 void DepthRegistration::Register(const cv::Mat1w& raw, cv::Mat1f* registered) const {
   CheckDepthSize(model_, depth_size_, raw);
   const int W = raw.cols, H = raw.rows;
-  const float unit = static_cast<float>(model_.unit_mm);
-  const float Wf[3] = {static_cast<float>(model_.W[0]), static_cast<float>(model_.W[1]), static_cast<float>(model_.W[2])};
+  const DepthMeasurement& meas = model_.measurement;
   const bool has_d = !model_.distortion_map.empty();
   const float step = 1.0f + static_cast<float>(options_.max_step);
   // Per row: hole filling (from the raw values) and the correction Z' = Z + f(Z) D, then 3D and the
@@ -198,8 +231,9 @@ void DepthRegistration::Register(const cv::Mat1w& raw, cv::Mat1f* registered) co
     const uint16_t* r = raw[v];
     const float* dr = has_d ? model_.distortion_map[v] : nullptr;
     for (int u = 0; u < W; ++u) {
-      float m = r[u];
-      if (m == 0.0f && options_.fill_holes && u > 0 && v > 0 && u + 1 < W && v + 1 < H) {
+      const bool valid = meas.IsMeasurement(r[u]);
+      float m = valid ? r[u] : 0.0f;
+      if (!valid && options_.fill_holes && u > 0 && v > 0 && u + 1 < W && v + 1 < H) {
         const uint16_t* up = raw[v - 1];
         const uint16_t* down = raw[v + 1];
         const uint16_t n[8] = {up[u - 1], up[u], up[u + 1], r[u - 1], r[u + 1], down[u - 1], down[u], down[u + 1]};
@@ -207,15 +241,14 @@ void DepthRegistration::Register(const cv::Mat1w& raw, cv::Mat1f* registered) co
         uint16_t lo = 65535, hi = 0;
         float sum = 0.0f;
         for (uint16_t x : n) {
-          if (x == 0) continue;
+          if (!meas.IsMeasurement(x)) continue;
           ++count;
           lo = std::min(lo, x), hi = std::max(hi, x), sum += x;
         }
         if (count >= 6 && hi <= lo * step) m = sum / count;
       }
-      const float zm = m * unit;
-      // 0 stays "no measurement" (f(0) = W0 is not zero in general).
-      zrow[u] = m == 0.0f ? 0.0f : has_d ? CorrectDepth(Wf, zm, dr[u]) : zm;
+      // No measurement stays none (a model's correction of 0 is not 0 in general).
+      zrow[u] = m == 0.0f ? 0.0f : std::max(0.0f, table_->Corrected(m, has_d ? dr[u] : 0.0f));
     }
     const float* ax = rays_x_[v];
     const float* ay = rays_y_[v];

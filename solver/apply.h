@@ -2,6 +2,9 @@
 // view (with the matching disparity) so that it can be fused with the stereo camera's.
 #pragma once
 
+#include <memory>
+#include <vector>
+
 #include <opencv2/core.hpp>
 
 #include "io/calibration.h"
@@ -10,14 +13,30 @@
 namespace rigcal {
 
 struct CorrectedDepth {
-  cv::Mat1w depth;       // same unit as the input; 0 stays 0
-  int out_of_range = 0;  // pixels whose corrected value left 1..65535 (written as 0, no measurement)
+  cv::Mat1w depth;       // corrected Z in mm, rounded; 0 = no measurement
+  int out_of_range = 0;  // pixels whose corrected value left 1..65535 mm (written as 0, no measurement)
 };
 
-// Z' = Z + f(Z) D(u, v) per pixel. Throws rigcal::Error when the map's size is not D's.
+// The calibration's depth model applied per pixel (any model and encoding: raw value -> measurement ->
+// corrected Z in mm). Throws rigcal::Error when the map's size is not D's.
 CorrectedDepth CorrectDepthMap(const DepthCalibration& model, const cv::Mat1w& raw);
-// The same in mm, unrounded (0 = no measurement, also where the correction is not positive).
+// The same in mm, unrounded (0 = no measurement, -1 where the model has no positive correction).
 cv::Mat1f CorrectedDepthMm(const DepthCalibration& model, const cv::Mat1w& raw);
+
+// Corrected depth per raw value and pattern value D. For models affine in D (checked numerically when
+// built) two tables over the 16-bit raw range serve every pixel; others call the model per pixel.
+class DepthCorrectionTable {
+ public:
+  explicit DepthCorrectionTable(const DepthCalibration& model);
+  // Z' in mm; 0 when the model has no correction for the value, -1 when it is not positive.
+  float Corrected(float raw, float d) const;
+
+ private:
+  DepthMeasurement measurement_;
+  DepthCorrector corrector_;
+  bool affine_ = true;
+  std::vector<float> a_, b_;
+};
 
 struct RegistrationOptions {
   // Neighbouring depth pixels are joined into a surface only when their depths differ by at most this
@@ -59,6 +78,7 @@ class DepthRegistration {
 
  private:
   DepthCalibration model_;
+  std::shared_ptr<const DepthCorrectionTable> table_;
   Rectification rect_;
   RegistrationOptions options_;
   cv::Size depth_size_;

@@ -110,14 +110,20 @@ double DepthCorrectionRms(const DepthCalibration& truth, const DepthCalibration&
   const int rows = truth.distortion_map.empty() ? est.distortion_map.rows : truth.distortion_map.rows;
   const int cols = truth.distortion_map.empty() ? est.distortion_map.cols : truth.distortion_map.cols;
   if (rows == 0) return 0.0;
-  const double ft = DepthMagnitude(truth.W, z_mm), fe = DepthMagnitude(est.W, z_mm);
+  // What the true sensor reports for z_mm at each pixel, corrected by the estimated model: whatever
+  // the two models are, this is the corrected depth's error (for two polynomial models f_e D_e - f_t D_t).
+  const DepthCorrector t = truth.Corrector(), e = est.Corrector();
   double sq = 0;
+  long n = 0;
   for (int v = 0; v < rows; ++v)
     for (int u = 0; u < cols; ++u) {
-      const double d = ft * truth.D(u, v) - fe * est.D(u, v);
-      sq += d * d;
+      double m, z;
+      if (!t.Measured(truth.D(u, v), z_mm, &m)) continue;
+      if (!e.Corrected(est.D(u, v), m, &z)) return INFINITY;  // the estimate has no depth where the truth has one
+      sq += (z - z_mm) * (z - z_mm);
+      ++n;
     }
-  return std::sqrt(sq / (static_cast<double>(rows) * cols));
+  return n ? std::sqrt(sq / n) : NAN;
 }
 
 }  // namespace rigcal

@@ -33,8 +33,9 @@ struct TransformError {
 };
 TransformError CompareTransform(const Eigen::Matrix4d& truth, const Eigen::Matrix4d& est);
 
-// RMS over the depth map of the difference between the true and estimated corrections f(Z) D(u, v)
-// at depth z_mm (the product is what data determine; the split into W and D is a gauge).
+// RMS over the depth map of the corrected depth's error at true depth z_mm: the raw value the true
+// model reports, corrected by the estimated one, against z_mm. Any two models compare this way; for two
+// polynomial models it is the difference of f(Z) D(u, v) (the product is what data determine).
 double DepthCorrectionRms(const DepthCalibration& truth, const DepthCalibration& est, double z_mm);
 
 // A registered depth map against the true depth its view sees (io/simulate.h ViewDepthTruth).

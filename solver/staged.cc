@@ -11,7 +11,7 @@
 #include "io/error.h"
 #include "io/rectification.h"
 #include "residuals/rigid.h"
-#include "solver/joint.h"
+#include "solver/rig_geometry.h"
 
 namespace rigcal {
 
@@ -32,43 +32,6 @@ namespace {
 struct OpenCvFailure : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
-
-std::vector<cv::Point3d> ObjectPoints(const BoardSpec& board) {
-  std::vector<cv::Point3d> pts;
-  for (const auto& p : board.Corners()) pts.emplace_back(p.x(), p.y(), p.z());
-  return pts;
-}
-
-std::vector<cv::Point2d> ToCv(const std::vector<Eigen::Vector2d>& pts) {
-  std::vector<cv::Point2d> out;
-  for (const auto& p : pts) out.emplace_back(p.x(), p.y());
-  return out;
-}
-
-Eigen::Matrix4d FromRt(const cv::Mat& R_in, const cv::Mat& t_in) {
-  cv::Mat R, t;
-  R_in.convertTo(R, CV_64F);
-  t_in.convertTo(t, CV_64F);
-  if (R.total() == 3) cv::Rodrigues(R.clone(), R);
-  Eigen::Matrix3d Re;
-  for (int r = 0; r < 3; ++r)
-    for (int c = 0; c < 3; ++c) Re(r, c) = R.at<double>(r, c);
-  return MakeTransform(Re, Eigen::Vector3d(t.at<double>(0), t.at<double>(1), t.at<double>(2)));
-}
-
-Camera FromCv(CameraModelType model, cv::Size size, const cv::Mat& K_in, const cv::Mat& D_in) {
-  cv::Mat K, D;
-  K_in.convertTo(K, CV_64F);
-  D_in.convertTo(D, CV_64F);
-  std::vector<double> dist(D.begin<double>(), D.end<double>());
-  dist.resize(NumDistortion(model), 0.0);
-  Camera c = Camera::Make(model, size.width, size.height, K.at<double>(0, 0), K.at<double>(1, 1), K.at<double>(0, 2),
-                          K.at<double>(1, 2), dist);
-  for (double p : c.params)
-    if (!std::isfinite(p)) throw OpenCvFailure("non-finite intrinsics");
-  if (!(c.fx() > 0) || !(c.fy() > 0)) throw OpenCvFailure("non-positive focal length");
-  return c;
-}
 
 // RMS reprojection error of one view through the shared camera model.
 double ViewRms(const Camera& cam, const Eigen::Matrix4d& T_cam_board, const BoardSpec& board,
@@ -142,12 +105,12 @@ MonoResult CalibrateMono(const CalibrationInput& in, const std::string& camera, 
                          const StagedOptions& o, std::vector<std::string>* log) {
   const BoardSpec& board = in.spec.board;
   const cv::Size size = in.image_sizes.at(camera);
-  const std::vector<cv::Point3d> obj = ObjectPoints(board);
+  const std::vector<cv::Point3d> obj = BoardObjectPoints(board);
   MonoResult out;
   auto solve = [&](const std::vector<std::string>& views) {
     std::vector<std::vector<cv::Point3d>> objs(views.size(), obj);
     std::vector<std::vector<cv::Point2d>> imgs;
-    for (const auto& s : views) imgs.push_back(ToCv(in.Find(camera, s)->points));
+    for (const auto& s : views) imgs.push_back(ToCvPoints(in.Find(camera, s)->points));
     std::vector<cv::Mat> rvecs, tvecs;
     cv::Mat K, D;
     const cv::TermCriteria term(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 200, 1e-12);
@@ -164,15 +127,58 @@ MonoResult CalibrateMono(const CalibrationInput& in, const std::string& camera, 
       out.rms = cv::calibrateCamera(objf, imgf, size, K, D, rvecs, tvecs, 0, term);
     }
     if (!std::isfinite(out.rms)) throw OpenCvFailure("non-finite RMS");
-    out.cam = FromCv(model, size, K, D);
+    out.cam = CameraFromCv(model, size, K, D);
     std::vector<double> rms;
     for (size_t v = 0; v < views.size(); ++v)
-      rms.push_back(ViewRms(out.cam, FromRt(rvecs[v], tvecs[v]), board, in.Find(camera, views[v])->points));
+      rms.push_back(ViewRms(out.cam, TransformFromCv(rvecs[v], tvecs[v]), board, in.Find(camera, views[v])->points));
     return rms;
   };
   out.views = SolveDroppingBadViews(in.StemsWith({camera}), solve, o,
                                     camera + " (" + CameraModelName(model) + " calibrate)", log);
   return out;
+}
+
+// T_left_ir from the views' board poses in left and ir (each camera's corners through its own model):
+// rotations averaged as quaternions, translations as the mean. `rms` gets the ir corners' RMS
+// reprojection through left's poses and the result; `used` the views with both poses.
+Eigen::Matrix4d RigFromBoardPoses(const CalibrationInput& in, const Camera& left, const Camera& ir,
+                                  const std::vector<std::string>& views, double* rms, std::vector<std::string>* used) {
+  const BoardSpec& board = in.spec.board;
+  Eigen::Vector4d q_sum = Eigen::Vector4d::Zero();
+  Eigen::Vector3d t_sum = Eigen::Vector3d::Zero();
+  std::vector<Eigen::Matrix4d> T_left_board;
+  used->clear();
+  for (const auto& s : views) {
+    Eigen::Matrix4d T_lb, T_ib;
+    if (!BoardPoseFromCorners(left, board, in.Find("left", s)->points, &T_lb) ||
+        !BoardPoseFromCorners(ir, board, in.Find("ir", s)->points, &T_ib))
+      continue;
+    const Eigen::Matrix4d T_li = T_lb * InverseTransform(T_ib);
+    Eigen::Quaterniond q(Eigen::Matrix3d(T_li.topLeftCorner<3, 3>()));
+    Eigen::Vector4d qv(q.w(), q.x(), q.y(), q.z());
+    if (q_sum.dot(qv) < 0) qv = -qv;
+    q_sum += qv;
+    t_sum += T_li.topRightCorner<3, 1>();
+    T_left_board.push_back(T_lb);
+    used->push_back(s);
+  }
+  if (used->empty()) return Eigen::Matrix4d::Identity();
+  q_sum.normalize();
+  const Eigen::Matrix4d T = MakeTransform(Eigen::Quaterniond(q_sum(0), q_sum(1), q_sum(2), q_sum(3)).toRotationMatrix(),
+                                          t_sum / static_cast<double>(used->size()));
+  double sq = 0;
+  int n = 0;
+  for (size_t v = 0; v < used->size(); ++v) {
+    const auto& pts = in.Find("ir", (*used)[v])->points;
+    const Eigen::Matrix4d T_ib = InverseTransform(T) * T_left_board[v];
+    for (int i = 0; i < board.NumCorners(); ++i) {
+      Eigen::Vector2d px;
+      if (!ir.Project(ApplyTransform(T_ib, board.Corner(i)), &px)) continue;
+      sq += (px - pts[i]).squaredNorm(), ++n;
+    }
+  }
+  *rms = n ? std::sqrt(sq / n) : NAN;
+  return T;
 }
 
 // Rectified pixel of a detected corner: the camera's own ray, rotated by R, projected with P.
@@ -209,10 +215,10 @@ RigResult CalibrateRig(const CalibrationInput& in, CameraModelType stereo_model,
     const cv::Size size = in.image_sizes.at("left");
     cv::Mat R, T;
     auto solve = [&](const std::vector<std::string>& views) {
-      const std::vector<cv::Point3d> obj = ObjectPoints(board);
+      const std::vector<cv::Point3d> obj = BoardObjectPoints(board);
       std::vector<std::vector<cv::Point3d>> objs(views.size(), obj);
       std::vector<std::vector<cv::Point2d>> a, b;
-      for (const auto& s : views) a.push_back(ToCv(in.Find("left", s)->points)), b.push_back(ToCv(in.Find("right", s)->points));
+      for (const auto& s : views) a.push_back(ToCvPoints(in.Find("left", s)->points)), b.push_back(ToCvPoints(in.Find("right", s)->points));
       const cv::TermCriteria term(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 200, 1e-12);
       if (stereo_model == CameraModelType::kFisheye) {
         cv::Mat k1 = K1.clone(), d1 = D1.clone(), k2 = K2.clone(), d2 = D2.clone();
@@ -234,7 +240,7 @@ RigResult CalibrateRig(const CalibrationInput& in, CameraModelType stereo_model,
     };
     r.views["left-right"] = SolveDroppingBadViews(both, solve, o, "left-right (stereoCalibrate)", log);
     r.row.stereo_views = static_cast<int>(r.views["left-right"].size());
-    r.calib.T_left_right = InverseTransform(FromRt(R, T));  // OpenCV: p_right = R p_left + T
+    r.calib.T_left_right = InverseTransform(TransformFromCv(R, T));  // OpenCV: p_right = R p_left + T
 
     r.rect = ComputeRectification(r.calib, o.rectify_balance, o.rectify_fov_scale);
     const Rectification& rect = r.rect;
@@ -246,7 +252,23 @@ RigResult CalibrateRig(const CalibrationInput& in, CameraModelType stereo_model,
     P1 = (cv::Mat_<double>(3, 4) << c.fx(), 0, c.cx(), 0, 0, c.fy(), c.cy(), 0, 0, 0, 1, 0);
   }
 
-  if (has_ir) {
+  if (has_ir && in.spec.cameras.at("ir").model != CameraModelType::kPinhole) {
+    // OpenCV's stereoCalibrate against the rectified (pinhole) left camera needs a pinhole IR camera;
+    // any other IR model starts from the board poses of both cameras (the joint refinement goes on).
+    MonoResult ir = CalibrateMono(in, "ir", in.spec.cameras.at("ir").model, o, log);
+    r.calib.cameras["ir"] = ir.cam;
+    r.mono_rms["ir"] = ir.rms;
+    r.views["ir"] = ir.views;
+    std::vector<std::string> both;
+    std::set_intersection(left.views.begin(), left.views.end(), ir.views.begin(), ir.views.end(), std::back_inserter(both));
+    r.calib.T_left_ir = RigFromBoardPoses(in, left.cam, ir.cam, both, &r.row.delta_li, &r.views["left-ir"]);
+    r.row.ir_views = static_cast<int>(r.views["left-ir"].size());
+    if (r.row.ir_views < o.min_views)
+      throw Error("left-ir (board poses): only " + std::to_string(r.row.ir_views) + " views with both poses, at least " +
+                  std::to_string(o.min_views) + " are needed");
+    log->push_back("rectified left-ir: the ir camera is " + std::string(CameraModelName(ir.cam.model)) +
+                   ", so T_left_ir starts from the mean of the views' board poses, not stereoCalibrate");
+  } else if (has_ir) {
     MonoResult ir = CalibrateMono(in, "ir", CameraModelType::kPinhole, o, log);
     r.calib.cameras["ir"] = ir.cam;
     r.mono_rms["ir"] = ir.rms;
@@ -289,7 +311,7 @@ RigResult CalibrateRig(const CalibrationInput& in, CameraModelType stereo_model,
     for (int i = 0; i < 3; ++i)
       for (int j = 0; j < 3; ++j) R1e(i, j) = R1.at<double>(i, j);
     const Eigen::Matrix4d T_rect_left = MakeTransform(R1e, Eigen::Vector3d::Zero());
-    const Eigen::Matrix4d T_ir_rect = FromRt(R, T);
+    const Eigen::Matrix4d T_ir_rect = TransformFromCv(R, T);
     r.calib.T_left_ir = InverseTransform(T_rect_left) * InverseTransform(T_ir_rect);
 
   }
@@ -299,78 +321,6 @@ RigResult CalibrateRig(const CalibrationInput& in, CameraModelType stereo_model,
 }
 
 }  // namespace
-
-void Table1Geometry(const RigCalibration& calib, const CalibrationInput& in, Table1Row* row) {
-  if (!calib.Has("right")) return;
-  const Rectification rect = ComputeRectification(calib);
-  const Camera& left = calib.cameras.at("left");
-  const Camera& right = calib.cameras.at("right");
-  // Eq. 6: mean |y_L - y_R| of corners after rectification.
-  double sum = 0;
-  int n = 0;
-  for (const auto& s : in.StemsWith({"left", "right"})) {
-    const auto& a = in.Find("left", s)->points;
-    const auto& b = in.Find("right", s)->points;
-    for (size_t i = 0; i < a.size(); ++i) {
-      Eigen::Vector2d pa, pb;
-      if (!RectifyPoint(left, rect.R1, rect.P1, a[i], &pa) || !RectifyPoint(right, rect.R2, rect.P2, b[i], &pb)) continue;
-      sum += std::abs(pa.y() - pb.y());
-      ++n;
-    }
-  }
-  row->delta_y = n ? sum / n : NAN;
-  if (!calib.Has("ir")) return;
-  // Eq. 7: corners triangulated by the rectified stereo pair (Eq. 1), reprojected into IR.
-  const Camera& ir = calib.cameras.at("ir");
-  Eigen::Matrix3d R1;
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) R1(i, j) = rect.R1.at<double>(i, j);
-  const Eigen::Matrix4d T_ir_rect = InverseTransform(*calib.T_left_ir) * MakeTransform(R1.transpose(), Eigen::Vector3d::Zero());
-  const double f = rect.P1.at<double>(0, 0), fy = rect.P1.at<double>(1, 1), cx = rect.P1.at<double>(0, 2), cy = rect.P1.at<double>(1, 2);
-  const double fB = -rect.P2.at<double>(0, 3);  // P2(0, 3) = -f B
-  sum = 0;
-  n = 0;
-  for (const auto& s : in.StemsWith({"left", "right", "ir"})) {
-    const auto& a = in.Find("left", s)->points;
-    const auto& b = in.Find("right", s)->points;
-    const auto& c = in.Find("ir", s)->points;
-    for (size_t i = 0; i < a.size(); ++i) {
-      Eigen::Vector2d pa, pb, pi;
-      if (!RectifyPoint(left, rect.R1, rect.P1, a[i], &pa) || !RectifyPoint(right, rect.R2, rect.P2, b[i], &pb)) continue;
-      const double disparity = pa.x() - pb.x();
-      if (!(disparity > 0)) continue;
-      const double Z = fB / disparity;
-      const Eigen::Vector3d X_rect(Z * (pa.x() - cx) / f, Z * (pa.y() - cy) / fy, Z);
-      if (!ir.Project(ApplyTransform(T_ir_rect, X_rect), &pi)) continue;
-      sum += (pi - c[i]).norm();
-      ++n;
-    }
-  }
-  row->delta_lri = n ? sum / n : NAN;
-}
-
-bool BoardPoseFromCorners(const Camera& cam, const BoardSpec& board, const std::vector<Eigen::Vector2d>& pts,
-                          Eigen::Matrix4d* T_cam_board) {
-  std::vector<cv::Point3d> obj;
-  std::vector<cv::Point2d> norm;
-  for (size_t i = 0; i < pts.size(); ++i) {
-    Eigen::Vector3d ray;
-    if (!cam.Unproject(pts[i], &ray)) continue;
-    const Eigen::Vector3d X = board.Corner(static_cast<int>(i));
-    obj.emplace_back(X.x(), X.y(), X.z());
-    norm.emplace_back(ray.x(), ray.y());
-  }
-  if (obj.size() < 6) return false;
-  cv::Mat rvec, tvec;
-  try {
-    if (!cv::solvePnP(obj, norm, cv::Mat::eye(3, 3, CV_64F), cv::Mat(), rvec, tvec, false, cv::SOLVEPNP_ITERATIVE)) return false;
-  } catch (const cv::Exception&) {
-    return false;
-  }
-  if (!cv::checkRange(rvec) || !cv::checkRange(tvec)) return false;
-  *T_cam_board = FromRt(rvec, tvec);
-  return (*T_cam_board)(2, 3) > 0;
-}
 
 StagedResult RunStaged(const CalibrationInput& in, const StagedOptions& o) {
   const std::string problem = o.Validate();
@@ -411,7 +361,7 @@ StagedResult RunStaged(const CalibrationInput& in, const StagedOptions& o) {
   }
   if (in.spec.has_depth) {
     DepthCalibration depth;
-    depth.unit_mm = in.spec.depth_unit_mm;
+    depth.measurement = in.spec.depth;
     res.depth = EstimateDepthModel(in, res.calib, res.T_left_board, o, &depth, &res.log);
     res.calib.depth = depth;
   }

@@ -15,6 +15,7 @@
 #include "io/calibration.h"
 #include "io/calibration_input.h"
 #include "io/rectification.h"
+#include "solver/rig_geometry.h"
 
 namespace rigcal {
 
@@ -34,20 +35,6 @@ struct StagedOptions {
   int threads = 0;
 
   std::string Validate() const;     // empty when valid
-};
-
-// Stereo rectification (OpenCV's R1, R2, P1, P2, Q): X_rect_left = R1 X_left.
-
-// One row of the paper's Table 1, in pixels.
-struct Table1Row {
-  std::string model;        // stereo camera model
-  bool ok = false;
-  std::string problem;      // when !ok
-  double delta_lr = NAN;    // stereo calibration RMS reprojection error
-  double delta_li = NAN;    // IR against rectified left RMS
-  double delta_lri = NAN;   // Eq. 7: stereo-triangulated corners reprojected into IR vs IR corners (mean)
-  double delta_y = NAN;     // Eq. 6: mean |y_L - y_R| of corners after rectification
-  int stereo_views = 0, ir_views = 0;
 };
 
 struct WallDepthStat {
@@ -102,9 +89,5 @@ StagedDepth EstimateDepthModel(const CalibrationInput& in, const RigCalibration&
 
 // Human-readable report of every figure (Table 1, intrinsics, extrinsics, depth tables).
 std::string StagedReport(const StagedResult& result, const CalibrationInput& in);
-
-// Board pose in a camera from its corners (unprojected through the camera's model, then solvePnP).
-bool BoardPoseFromCorners(const Camera& cam, const BoardSpec& board, const std::vector<Eigen::Vector2d>& pts,
-                          Eigen::Matrix4d* T_cam_board);
 
 }  // namespace rigcal

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <optional>
 #include <iomanip>
 #include <sstream>
 
@@ -72,13 +73,15 @@ struct WallFit {
 // the std of Z_D - Z_p with Z_p where the pixel's ray meets the plane. With `depth` given, depth
 // values are corrected first.
 WallFit FitWall(const cv::Mat1w& raw, double unit_mm, const cv::Mat3d& rays, int grid, const DepthCalibration* depth) {
+  std::optional<DepthCorrector> corrector;
+  if (depth) corrector.emplace(depth->Corrector());
   std::vector<Eigen::Vector3d> pts;
   std::vector<std::pair<int, int>> where;
   for (int v = grid / 2; v < raw.rows; v += grid) {
     for (int u = grid / 2; u < raw.cols; u += grid) {
       if (raw(v, u) == 0 || std::isnan(rays(v, u)[0])) continue;
       double z = raw(v, u) * unit_mm;
-      if (depth) z = CorrectDepth(depth->W, z, depth->D(u, v));
+      if (corrector && !corrector->Corrected(depth->D(u, v), z, &z)) continue;
       pts.push_back(z * Ray(rays, u, v));
       where.emplace_back(u, v);
     }
@@ -108,8 +111,8 @@ StagedDepth EstimateDepthModel(const CalibrationInput& in, const RigCalibration&
   StagedDepth out;
   const Camera& ir = calib.cameras.at("ir");
   const BoardSpec& board = in.spec.board;
-  const double unit = in.spec.depth_unit_mm;
-  depth->unit_mm = unit;
+  const double unit = in.spec.depth.unit_mm;
+  depth->measurement = in.spec.depth;
   cv::Size size(ir.width, ir.height);
   if (!in.board_depth.empty()) size = in.board_depth.front().second.size();
   else if (!in.wall_depth.empty()) size = in.wall_depth.front().second.size();
@@ -239,8 +242,10 @@ StagedDepth EstimateDepthModel(const CalibrationInput& in, const RigCalibration&
   // 3. W from the std over distance (Eq. 10), D per pixel by least squares (Eq. 11) with
   // Delta Z = Z_p - Z_D, the sign that makes Z + f(Z) D land on the plane.
   depth->distortion_map = cv::Mat1f::zeros(size);
-  if (dist.size() < 3 || !FitQuadratic(dist, stds, depth->W)) {
-    depth->W[0] = depth->W[1] = depth->W[2] = 0.0;
+  depth->model = "polynomial";
+  depth->params.assign(3, 0.0);
+  if (dist.size() < 3 || !FitQuadratic(dist, stds, depth->params.data())) {
+    depth->params.assign(3, 0.0);
     log->push_back("depth distortion: " + std::to_string(dist.size()) +
                    " usable wall frames, at least 3 are needed for W and D; no correction estimated");
   } else {
@@ -258,7 +263,7 @@ StagedDepth EstimateDepthModel(const CalibrationInput& in, const RigCalibration&
           const double z = raw(v, u) * unit, zp = w.plane.DepthAlongRay(Ray(rays, u, v));
           const double dz = zp - z;
           if (std::abs(dz) > 6 * std::max(1.0, w.plane.rms_mm)) continue;
-          const double f = DepthMagnitude(depth->W, z);
+          const double f = depth->params[0] + z * (depth->params[1] + z * depth->params[2]);  // Eq. 10
           ni(v, u) = dz * f;
           di(v, u) = f * f;
         }
@@ -297,7 +302,7 @@ StagedDepth EstimateDepthModel(const CalibrationInput& in, const RigCalibration&
       double scale = 1.0 / rms;
       if (cv::mean(depth->distortion_map, has)[0] < 0) scale = -scale;
       depth->distortion_map *= scale;
-      for (double& w : depth->W) w /= scale;
+      for (double& w : depth->params) w /= scale;
     }
     out.distortion_estimated = true;
     size_t j = 0;
@@ -312,6 +317,7 @@ StagedDepth EstimateDepthModel(const CalibrationInput& in, const RigCalibration&
   // corners (projected into the depth image through T_left_ir, the IR model and the shift).
   std::vector<double> zb, zd;
   double sq_raw = 0, sq_cor = 0;
+  const DepthCorrector corrector = depth->Corrector();
   for (const auto& [stem, raw] : in.board_depth) {
     auto it = T_left_board.find(stem);
     if (it == T_left_board.end() || raw.size() != size) continue;
@@ -330,8 +336,10 @@ StagedDepth EstimateDepthModel(const CalibrationInput& in, const RigCalibration&
       const int v = static_cast<int>(std::lround(px.y() - depth->shift_v_px));
       if (u < 0 || v < 0 || u >= size.width || v >= size.height || raw(v, u) == 0 || std::isnan(rays(v, u)[0])) continue;
       const double z = raw(v, u) * unit;
+      double zc;
+      if (!corrector.Corrected(depth->D(u, v), z, &zc)) continue;
       raw_pts.push_back(z * Ray(rays, u, v));
-      cor_pts.push_back(CorrectDepth(depth->W, z, static_cast<double>(depth->D(u, v))) * Ray(rays, u, v));
+      cor_pts.push_back(zc * Ray(rays, u, v));
     }
     Plane pr, pc;
     if (raw_pts.size() < 10 || !FitPlane(raw_pts, &pr, 3.0) || !FitPlane(cor_pts, &pc, 3.0)) continue;

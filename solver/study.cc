@@ -68,14 +68,14 @@ std::vector<std::pair<std::string, std::string>> StudySettingHelp() {
       {"depth_loss", "robust loss of depth residuals (board and wall)"},
       {"corner_loss_scale_px", "corner loss scale, px"},
       {"depth_loss_scale_mm", "depth loss scale, mm"},
-      {"hold", "blocks held constant, comma-separated (left,right,ir,T_left_right,T_left_ir,shift,shift_v,W,D,board_poses,wall_planes), or none"},
+      {"hold", "blocks held constant, comma-separated (left,right,ir,T_left_right,T_left_ir,shift,shift_u,shift_v,W,D,board_poses,wall_planes), or none"},
       {"d_cell_px", "resolution of D: 1 = per depth pixel, n = grid nodes every n px"},
       {"depth_step_px", "every n-th depth pixel in rows and columns"},
       {"estimate_noise", "joint: estimate each residual type's noise and solve again (0/1)"},
       {"covariance", "joint: compute the covariance (needed for the efficiency check) (0/1)"},
       {"max_iterations", "joint: Ceres iterations at most per solve"},
-      {"d_prior_mm", "joint: weak prior on D nodes, mm (0 = off)"},
-      {"w_prior", "joint: weak prior on f(Z)'s shape, per metre (0 = off)"},
+      {"d_regularisation", "joint: D's smoothness prior, fraction of a typical node's data information (0 = off)"},
+      {"hold_undetermined", "joint: hold what the data leave undetermined (shift, depth model shape, D modes) (0/1)"},
   };
 }
 
@@ -135,10 +135,10 @@ void ApplyStudySetting(const std::string& name, const std::string& value, StudyR
     jo.covariance = ParseBool(name, value);
   } else if (name == "max_iterations") {
     jo.max_iterations = ParseInt(name, value, 0, 10000);
-  } else if (name == "d_prior_mm") {
-    jo.d_prior_mm = ParseNumber(name, value, 0, 1e6);
-  } else if (name == "w_prior") {
-    jo.w_prior = ParseNumber(name, value, 0, 1e6);
+  } else if (name == "d_regularisation") {
+    jo.d_regularisation = ParseNumber(name, value, 0, 1);
+  } else if (name == "hold_undetermined") {
+    jo.hold_undetermined = ParseBool(name, value);
   } else {
     throw Error("unknown setting '" + name + "' (rigcal study --help lists the settings)");
   }
@@ -242,17 +242,19 @@ std::map<std::string, double> ErrorValues(const RigCalibration& truth, const Rig
 
 // sigma_<column> from the joint covariance (only determined blocks).
 void PredictedSigmas(const RigCalibration& est, std::map<std::string, double>* v) {
+  // Parameters the data do not determine have a NaN sigma, held ones 0: neither is a prediction.
   auto put = [&](const std::string& block, const std::string& prefix, const std::vector<std::string>& fields) {
     auto it = est.uncertainty.find(block);
-    if (it == est.uncertainty.end() || !it->second.determined) return;
+    if (it == est.uncertainty.end()) return;
     const Uncertainty& u = it->second;
     for (size_t i = 0; i < u.names.size() && i < u.stddev.size(); ++i)
-      if (std::find(fields.begin(), fields.end(), u.names[i]) != fields.end()) (*v)["sigma_" + prefix + "_" + u.names[i]] = u.stddev[i];
+      if (std::find(fields.begin(), fields.end(), u.names[i]) != fields.end() && u.stddev[i] > 0)
+        (*v)["sigma_" + prefix + "_" + u.names[i]] = u.stddev[i];
   };
   for (const auto& [name, cam] : est.cameras) put(name, name, {"fx", "fy", "cx", "cy"});
   for (const auto& t : Transforms(est)) put(t, t, {"tx", "ty", "tz", "rx", "ry", "rz"});
   auto it = est.uncertainty.find("depth");
-  if (it != est.uncertainty.end() && it->second.determined && !it->second.stddev.empty()) (*v)["sigma_shift_u"] = it->second.stddev[0];
+  if (it != est.uncertainty.end() && !it->second.stddev.empty() && it->second.stddev[0] > 0) (*v)["sigma_shift_u"] = it->second.stddev[0];
 }
 
 }  // namespace

@@ -40,7 +40,7 @@ cv::Mat1f OpenCvRegister(const RigCalibration& rig, const Rectification& rect, c
   thread_local cv::Mat out;  // reused across frames, as a streaming caller would
   cv::rgbd::registerDepth(K_depth, K_rect, cv::Mat::zeros(1, 5, CV_64F), Rt, corrected, rect.size, out, dilation);
   cv::Mat1f mm;
-  out.convertTo(mm, CV_32F, rig.depth->unit_mm);
+  out.convertTo(mm, CV_32F);  // CorrectDepthMap writes millimetres
   return mm;
 }
 
@@ -88,7 +88,7 @@ void Bench(const std::string& scenario_name, int min_frames) {
     double filled = 0, sq = 0, q2 = 0;
     for (size_t i = 0; i < maps.size(); ++i) {
       const RegisteredDepthAgreement a =
-          CompareRegisteredDepth(m.run(*maps[i]), sim.view_truth.at("rectified_left").at(stems[i]), sc.depth, sc.rig.depth->unit_mm, radius);
+          CompareRegisteredDepth(m.run(*maps[i]), sim.view_truth.at("rectified_left").at(stems[i]), sc.depth, sc.rig.depth->measurement.unit_mm, radius);
       if (a.pixels == 0) continue;
       const double f = a.filled * a.pixels;
       pixels += a.pixels, filled += f, stray += a.stray, filled_total += a.filled_total;

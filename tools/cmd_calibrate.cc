@@ -22,10 +22,10 @@ DEFINE_double(depth_sigma_mm, 0.3, "depth noise: sigma = depth_sigma_mm + depth_
 DEFINE_double(depth_sigma_mm_at_1m, 1.0, "depth noise growing with Z^2, mm at 1 m");
 DEFINE_int32(depth_step_px, 2, "use every n-th depth pixel in rows and columns (1 = all)");
 DEFINE_int32(d_cell_px, 16, "resolution of D: 1 = one value per depth pixel (use with --depth_step_px 1), n = grid nodes every n px, bilinear");
-DEFINE_string(hold, "shift_v", "comma-separated blocks held constant: left,right,ir,T_left_right,T_left_ir,shift,shift_v,W,D,board_poses,wall_planes");
+DEFINE_string(hold, "none", "comma-separated blocks held constant: left,right,ir,T_left_right,T_left_ir,shift,shift_u,shift_v,W,D,board_poses,wall_planes");
 DEFINE_bool(estimate_noise, true, "estimate each residual type's noise from the first solution and solve again with it");
-DEFINE_double(d_prior_mm, 20.0, "weak prior on D nodes towards their start, mm of f(2 m) D (0 = off)");
-DEFINE_double(w_prior, 1.0, "weak prior on the shape of f(Z) towards a depth-independent f, per metre (0 = off)");
+DEFINE_double(d_regularisation, 0.01, "strength of D's smoothness prior as a fraction of a typical D node's information from the data (0 = off)");
+DEFINE_bool(hold_undetermined, true, "hold the shift and the depth model's shape where the data leave them undetermined, and keep D's free modes in place");
 DEFINE_int32(max_iterations, 50, "Ceres iterations at most");
 DEFINE_bool(covariance, true, "compute uncertainties with ceres::Covariance");
 DEFINE_bool(full_report, false, "log Ceres' full report");
@@ -54,8 +54,8 @@ int RunCalibrate(const std::vector<std::string>& args) {
   jo.d_cell_px = FLAGS_d_cell_px;
   jo.max_iterations = FLAGS_max_iterations;
   jo.estimate_noise = FLAGS_estimate_noise;
-  jo.d_prior_mm = FLAGS_d_prior_mm;
-  jo.w_prior = FLAGS_w_prior;
+  jo.d_regularisation = FLAGS_d_regularisation;
+  jo.hold_undetermined = FLAGS_hold_undetermined;
   jo.covariance = FLAGS_covariance;
   jo.threads = FLAGS_threads;
   jo.hold = ParseHoldList(FLAGS_hold);
@@ -106,7 +106,7 @@ const CommandRegistrar kRegister({"calibrate", "detect, run the staged procedure
                                   "per-pixel D, from corner and depth residuals with robust losses. Writes CALIB with\n"
                                   "uncertainties and a report (CALIB.report.md) with the staged result beside it.",
                                   {"corner_loss", "corner_loss_scale_px", "depth_loss", "depth_loss_scale_mm", "corner_sigma_px",
-                                   "depth_sigma_mm", "depth_sigma_mm_at_1m", "depth_step_px", "d_cell_px", "hold", "estimate_noise", "d_prior_mm", "w_prior", "max_iterations",
+                                   "depth_sigma_mm", "depth_sigma_mm_at_1m", "depth_step_px", "d_cell_px", "hold", "estimate_noise", "d_regularisation", "hold_undetermined", "max_iterations",
                                    "covariance", "full_report", "out", "report", "detector", "redetect", "threads"},
                                   RunCalibrate});
 

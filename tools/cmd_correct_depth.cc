@@ -41,9 +41,10 @@ int RunCorrectDepth(const std::vector<std::string>& args) {
   return failed > 0 ? 1 : 0;
 }
 
-const CommandRegistrar kRegister({"correct-depth", "apply the depth correction Z' = Z + f(Z) D(u, v) to depth maps",
+const CommandRegistrar kRegister({"correct-depth", "apply the calibration's depth model (e.g. Z' = Z + f(Z) D(u, v)) to depth maps",
                                   "usage: rigcal correct-depth CALIB DEPTH... --out DIR\n\n"
-                                  "Writes DIR/<name>.png, 16-bit in the calibration's depth unit; 0 stays 0. A map that\n"
+                                  "Raw values (depth in the calibration's unit, or Kinect disparity) become corrected depth.\n"
+                                  "Writes DIR/<name>.png, 16-bit millimetres; no measurement is 0. A map that\n"
                                   "cannot be read or has the wrong size is reported and skipped (exit status 1).",
                                   {"out", "threads"}, RunCorrectDepth});
 

@@ -44,7 +44,6 @@ int RunRegister(const std::vector<std::string>& args) {
   MakeDirectories((out / "depth").string());
   MakeDirectories((out / "disparity").string());
   WriteRectification((out / "rectification.yaml").string(), reg->rect());
-  const double unit = calib.depth->unit_mm;
   const std::vector<std::string> maps(args.begin() + 1, args.end());
   const auto t0 = std::chrono::steady_clock::now();
   const int failed = ForEachInputFile("register", maps, [&](int i) {
@@ -54,7 +53,7 @@ int RunRegister(const std::vector<std::string>& args) {
     cv::Mat1w depth(depth_mm.size(), uint16_t(0));
     for (int y = 0; y < depth.rows; ++y)
       for (int x = 0; x < depth.cols; ++x)
-        if (depth_mm(y, x) > 0) depth(y, x) = cv::saturate_cast<uint16_t>(std::round(depth_mm(y, x) / unit));
+        if (depth_mm(y, x) > 0) depth(y, x) = cv::saturate_cast<uint16_t>(std::round(depth_mm(y, x)));
     WriteImageAtomically((out / "depth" / name).replace_extension(".png").string(), depth);
     WriteImageAtomically((out / "disparity" / name).replace_extension(".tiff").string(), reg->Disparity(depth_mm));
   });
@@ -67,12 +66,12 @@ int RunRegister(const std::vector<std::string>& args) {
 
 const CommandRegistrar kRegister({"register", "register corrected depth maps into the rectified left view, with disparity",
                                   "usage: rigcal register CALIB DEPTH... --out DIR [--balance B] [--fov_scale F]\n\n"
-                                  "Each depth map is corrected (Z' = Z + f(Z) D), taken through the shift and the IR model\n"
+                                  "Each depth map is corrected by the calibration's depth model, taken through the shift and the IR model\n"
                                   "into 3D, moved into the rectified left camera (T_left_ir, R1) and projected with P1.\n"
                                   "The depth image is resampled as a surface (two triangles per 2x2 pixels, the nearest\n"
                                   "surface wins, no triangle across a step larger than --max_step).\n"
-                                  "Writes DIR/rectification.yaml, DIR/depth/<name>.png (16-bit, the calibration's depth\n"
-                                  "unit, 0 = none) and DIR/disparity/<name>.tiff (32-bit float, f B / Z in px, 0 = none).\n"
+                                  "Writes DIR/rectification.yaml, DIR/depth/<name>.png (16-bit, millimetres,\n"
+                                  "0 = none) and DIR/disparity/<name>.tiff (32-bit float, f B / Z in px, 0 = none).\n"
                                   "A map that cannot be read or has the wrong size is reported and skipped (exit status 1).",
                                   {"out", "threads", "balance", "fov_scale", "max_step", "fill_holes"}, RunRegister});
 

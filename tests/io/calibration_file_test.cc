@@ -21,16 +21,19 @@ RigCalibration FullRig() {
   DepthCalibration d;
   d.shift_u_px = 3.1;
   d.shift_v_px = -0.05;
-  d.W[0] = 0.4;
-  d.W[1] = 5e-4;
-  d.W[2] = 1.3e-6;
+  d.params = {0.4, 5e-4, 1.3e-6};
   d.distortion_map = cv::Mat1f(48, 64);
   cv::randu(d.distortion_map, -1.0f, 1.0f);
-  d.unit_mm = 0.5;
+  d.measurement.unit_mm = 0.5;
   c.depth = d;
   c.uncertainty["left"] = {{"fx", "fy"}, {0.05, 0.06}, true, ""};
   c.uncertainty["depth"] = {{"shift_u", "shift_v"}, {0.01, 0.4}, false, "no tilted boards"};
   c.provenance["tool"] = "rigcal test";
+  CovarianceMatrix cov;
+  cov.names = {"left.fx", "left.fy", "T_ir_left.tx"};
+  cov.matrix = (Eigen::Matrix3d() << 0.0025, 1e-4, -2e-5, 1e-4, 0.0036, 3e-6, -2e-5, 3e-6, 0.01).finished();
+  cov.note = "test";
+  c.covariance = cov;
   return c;
 }
 
@@ -53,8 +56,14 @@ TEST(CalibrationFile, RoundTripKeepsEveryValue) {
   ASSERT_TRUE(r.depth);
   EXPECT_DOUBLE_EQ(r.depth->shift_u_px, 3.1);
   EXPECT_DOUBLE_EQ(r.depth->shift_v_px, -0.05);
-  EXPECT_DOUBLE_EQ(r.depth->W[2], 1.3e-6);
-  EXPECT_DOUBLE_EQ(r.depth->unit_mm, 0.5);
+  EXPECT_EQ(r.depth->model, "polynomial");
+  ASSERT_EQ(r.depth->params.size(), 3u);
+  for (int i = 0; i < 3; ++i) EXPECT_DOUBLE_EQ(r.depth->params[i], c.depth->params[i]) << "W" << i;
+  EXPECT_DOUBLE_EQ(r.depth->measurement.unit_mm, 0.5);
+  EXPECT_EQ(r.depth->measurement.encoding, DepthEncoding::kDepthMm);
+  ASSERT_TRUE(r.covariance);
+  EXPECT_EQ(r.covariance->names, c.covariance->names);
+  EXPECT_EQ((r.covariance->matrix - c.covariance->matrix).cwiseAbs().maxCoeff(), 0.0);
   ASSERT_EQ(r.depth->distortion_map.size(), c.depth->distortion_map.size());
   EXPECT_EQ(cv::norm(r.depth->distortion_map, c.depth->distortion_map, cv::NORM_INF), 0.0);
   EXPECT_FALSE(r.uncertainty.at("depth").determined);
@@ -64,7 +73,8 @@ TEST(CalibrationFile, RoundTripKeepsEveryValue) {
 
 TEST(CalibrationFile, ReadableByPythonCv2FileStorageAlone) {
   const std::string python = "/usr/bin/python3";
-  if (test::Run(python + " -c 'import cv2'").exit_code != 0) GTEST_SKIP() << "python3-opencv not installed";
+  // scripts/setup.sh installs python3-opencv: without it the machine is broken, and this test fails.
+  ASSERT_EQ(test::Run(python + " -c 'import cv2'").exit_code, 0) << "python3-opencv is missing (scripts/setup.sh installs it)";
   test::TempDir dir;
   WriteCalibration(dir / "calib.yaml", FullRig());
   const std::string script =
@@ -130,6 +140,19 @@ TEST(CalibrationFile, RejectsMalformedFilesWithTheKeyNamed) {
                   "T_left_right must be given");
   ExpectReadError(std::string(kLeftOnly) + T, "rotation part is not orthonormal");
   ExpectReadError(std::string(kLeftOnly) + "depth: { shift_u: 3., shift_v: 0., unit_mm: 1., W: [1, 2, 3] }\n", "depth");
+  const std::string ir =
+      "ir:\n  model: pinhole\n  image_width: 640\n  image_height: 480\n"
+      "  camera_matrix: !!opencv-matrix\n    rows: 3\n    cols: 3\n    dt: d\n    data: [ 570., 0., 320., 0., 570., 240., 0., 0., 1. ]\n"
+      "  distortion_coefficients: !!opencv-matrix\n    rows: 1\n    cols: 5\n    dt: d\n    data: [ 0., 0., 0., 0., 0. ]\n"
+      "T_left_ir: !!opencv-matrix\n  rows: 4\n  cols: 4\n  dt: d\n  data: [ 1., 0., 0., 25., 0., 1., 0., 0., 0., 0., 1., 0., 0., 0., 0., 1. ]\n";
+  const std::string rig = std::string(kLeftOnly) + ir;
+  const std::string W = "W: !!opencv-matrix\n    rows: 1\n    cols: 3\n    dt: d\n    data: [ 0., 1e-3, 0. ]\n";
+  test::WriteText(dir / "depth.yaml", rig + "depth:\n  shift_u: 3.\n  shift_v: 0.\n  unit_mm: 1.\n  " + W);
+  EXPECT_EQ(ReadCalibration(dir / "depth.yaml").depth->model, "polynomial");  // a file without depth.model
+  ExpectReadError(rig + "depth:\n  model: spline\n  shift_u: 3.\n  shift_v: 0.\n  unit_mm: 1.\n  " + W, "'depth.model' is 'spline'");
+  ExpectReadError(rig + "depth:\n  encoding: tof\n  shift_u: 3.\n  shift_v: 0.\n  unit_mm: 1.\n  " + W, "'depth.encoding' is 'tof'");
+  ExpectReadError(rig + "depth:\n  encoding: kinect_disparity\n  shift_u: 3.\n  shift_v: 0.\n  unit_mm: 1.\n  " + W, "'depth.c0'");
+  ExpectReadError(rig + "depth:\n  shift_u: 3.\n  shift_v: .nan\n  unit_mm: 1.\n  " + W, "shift_v");
   ExpectReadError("%YAML:1.0\n---\nleft: [ 1, 2 ]\n", "'left' is not a map");
   ExpectReadError("this is not yaml {{{ [", "bad.yaml");
   try {

@@ -54,7 +54,9 @@ TEST(Simulate, TrueCorrectionRecoversTrueDepthToNoiseLevel) {
   Scenario sc = ReadScenario(ScenarioPath("default"));
   const RigCalibration& rig = sc.rig;
   const DepthCalibration& dm = *rig.depth;
-  ASSERT_GT(std::abs(dm.W[2]), 0.0);
+  ASSERT_EQ(dm.model, "polynomial");
+  const std::vector<double>& W = dm.params;
+  ASSERT_GT(std::abs(W[2]), 0.0);
   for (double dist : {1200.0, 2600.0}) {
     const Eigen::Vector4d wall(0.05, -0.03, std::sqrt(1 - 0.05 * 0.05 - 0.03 * 0.03), dist);
     cv::Mat1b id;
@@ -65,13 +67,14 @@ TEST(Simulate, TrueCorrectionRecoversTrueDepthToNoiseLevel) {
     for (int v = 0; v < raw.rows; ++v) {
       for (int u = 0; u < raw.cols; ++u) {
         if (raw(v, u) == 0) continue;
-        const double z = raw(v, u) * dm.unit_mm;
-        const double e = CorrectDepth(dm.W, z, dm.D(u, v)) - truth(v, u);
+        const double z = raw(v, u) * dm.measurement.unit_mm;
+        // The contract's correction written out here, not the code's: Z' = Z + (W0 + W1 Z + W2 Z^2) D.
+        const double e = z + (W[0] + W[1] * z + W[2] * z * z) * dm.D(u, v) - truth(v, u);
         const double sigma = sc.depth.SigmaMm(truth(v, u));
         sum += e;
         sum2 += e * e;
         raw_err2 += (z - truth(v, u)) * (z - truth(v, u));
-        expected_var += sigma * sigma + dm.unit_mm * dm.unit_mm / 12;  // noise plus quantisation
+        expected_var += sigma * sigma + dm.measurement.unit_mm * dm.measurement.unit_mm / 12;  // noise plus quantisation
         ++n;
       }
     }
@@ -207,7 +210,7 @@ TEST(Simulate, GroundTruthHasTheContractKeysAndInfoReadsTheDataset) {
   EXPECT_EQ(ds.Sensor("wall")->files.size(), 3u);
   const auto r = test::Run(test::RigcalBinary() + " info " + (dir / "ds"));
   EXPECT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_NE(r.output.find("depth: unit 1 mm, 4 board maps (640x480), 3 wall maps"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("depth: depth_mm, unit 1 mm, invalid value 0, 4 board maps (640x480), 3 wall maps"), std::string::npos) << r.output;
 }
 
 TEST(Simulate, ScenarioErrorsNameTheKey) {
@@ -284,7 +287,7 @@ TEST(Simulate, ViewTruthIsConsistentAcrossViewsAndWritten) {
         const uint16_t d = raw(static_cast<int>(std::lround(q.y())), static_cast<int>(std::lround(q.x())));
         if (d == 0) continue;
         ++seen_with_depth;
-        EXPECT_NEAR(d * sim.truth.depth->unit_mm, p_ir.z(), 0.03 * p_ir.z()) << stem << " " << x << "," << y;
+        EXPECT_NEAR(d * sim.truth.depth->measurement.unit_mm, p_ir.z(), 0.03 * p_ir.z()) << stem << " " << x << "," << y;
       }
     }
     EXPECT_GT(checked, 100) << stem;

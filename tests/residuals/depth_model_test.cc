@@ -1,21 +1,131 @@
+// The depth models against the contract's equations computed by hand (docs/conventions.md, "Depth"),
+// their solve parametrisation against the file's, and their derivatives against central differences.
 #include "residuals/depth_model.h"
+
+#include <cmath>
 
 #include <gtest/gtest.h>
 
 namespace rigcal {
 namespace {
 
-TEST(DepthModel, UncorrectInvertsCorrectOverTheRange) {
-  // W of the paper's size: a few mm at 1 m, about 15 mm at 3 m for |D| ~ 1.
-  const double W[3] = {0.5, 0.0005, 1.3e-6};
-  for (double z = 400; z <= 4000; z += 100) {
-    for (double d : {-1.5, -0.3, 0.0, 0.8, 2.0}) {
-      double zm;
-      ASSERT_TRUE(UncorrectDepth(W, z, d, &zm));
-      EXPECT_NEAR(CorrectDepth(W, zm, d), z, 1e-9);
+const DepthModel& Polynomial() {
+  const DepthModel* m = FindDepthModel("polynomial");
+  EXPECT_NE(m, nullptr);
+  return *m;
+}
+
+TEST(DepthModel, RegistryKnowsPolynomialAndRejectsUnknownNames) {
+  ASSERT_NE(FindDepthModel("polynomial"), nullptr);
+  EXPECT_EQ(FindDepthModel("quadratic"), nullptr);
+  EXPECT_EQ(Polynomial().FileParamNames(DepthEncoding::kDepthMm), (std::vector<std::string>{"W0", "W1", "W2"}));
+  EXPECT_EQ(Polynomial().FileParamNames(DepthEncoding::kKinectDisparity),
+            (std::vector<std::string>{"W0", "W1", "W2", "c0", "c1"}));
+}
+
+// Z' = Z + (W0 + W1 Z + W2 Z^2) D with W = [0.5, 5e-4, 1.3e-6], Z = 1000 mm, D = 0.8:
+// f = 0.5 + 0.5 + 1.3 = 2.3 mm, Z' = 1000 + 2.3 * 0.8 = 1001.84 mm (by hand).
+TEST(DepthModel, PolynomialCorrectsAsThePaperWrites) {
+  const DepthCorrector c(Polynomial(), DepthEncoding::kDepthMm, {0.5, 5e-4, 1.3e-6});
+  double z;
+  ASSERT_TRUE(c.Corrected(0.8, 1000.0, &z));
+  EXPECT_NEAR(z, 1001.84, 1e-9);
+  // Z = 3000: f = 0.5 + 1.5 + 11.7 = 13.7; D = -1.5: Z' = 3000 - 20.55 = 2979.45.
+  ASSERT_TRUE(c.Corrected(-1.5, 3000.0, &z));
+  EXPECT_NEAR(z, 2979.45, 1e-9);
+  // The inverse: the raw depth the sensor reports for true depth 1001.84 at D = 0.8 is 1000.
+  double m;
+  ASSERT_TRUE(c.Measured(0.8, 1001.84, &m));
+  EXPECT_NEAR(m, 1000.0, 1e-6);
+  ASSERT_TRUE(c.Measured(-1.5, 2979.45, &m));
+  EXPECT_NEAR(m, 3000.0, 1e-6);
+  // No correction: W = 0.
+  const DepthCorrector none(Polynomial(), DepthEncoding::kDepthMm, {0, 0, 0});
+  ASSERT_TRUE(none.Corrected(2.0, 1234.5, &z));
+  EXPECT_DOUBLE_EQ(z, 1234.5);
+}
+
+// Kinect disparity: Z = 1000 / (c1 d + c0) mm. c0 = 3.1, c1 = -0.0029, d = 724:
+// c1 d + c0 = 3.1 - 2.0996 = 1.0004, Z = 999.6002 mm (by hand); with W = [1, 0, 0] and D = 2, +2 mm.
+TEST(DepthModel, PolynomialOnKinectDisparity) {
+  const DepthCorrector c(Polynomial(), DepthEncoding::kKinectDisparity, {0, 0, 0, 3.1, -0.0029});
+  double z;
+  ASSERT_TRUE(c.Corrected(0.0, 724.0, &z));
+  EXPECT_NEAR(z, 1000.0 / 1.0004, 1e-9);
+  EXPECT_NEAR(z, 999.6002, 1e-4);
+  const DepthCorrector w(Polynomial(), DepthEncoding::kKinectDisparity, {1, 0, 0, 3.1, -0.0029});
+  ASSERT_TRUE(w.Corrected(2.0, 724.0, &z));
+  EXPECT_NEAR(z, 1000.0 / 1.0004 + 2.0, 1e-9);
+  double d;
+  ASSERT_TRUE(w.Measured(2.0, 1000.0 / 1.0004 + 2.0, &d));
+  EXPECT_NEAR(d, 724.0, 1e-6);
+}
+
+// Only f(Z) D is determined: the file parameters of any D scale k describe the same correction.
+TEST(DepthModel, SolveParametrisationKeepsTheCorrectionForAnyScale) {
+  const DepthModel& m = Polynomial();
+  const std::vector<double> W = {0.4, 1.5e-3, 6e-7};
+  const DepthGauge g = m.MakeGauge(W, DepthEncoding::kDepthMm);
+  double s[2], k;
+  m.ToSolve(g, W, s, &k);
+  // k = f(Z_ref = 2 m) = 0.4 + 3 + 2.4 = 5.8 mm.
+  EXPECT_NEAR(k, 5.8, 1e-12);
+  for (double scale : {1.0, 2.5, -3.0}) {
+    // D_solve = k D_file: the file parameters for D_file' = D_solve / (k scale) = D_file / scale.
+    const std::vector<double> back = m.FromSolve(g, s, k * scale);
+    for (double z : {500.0, 1000.0, 2000.0, 3500.0}) {
+      const double f_orig = W[0] + W[1] * z + W[2] * z * z;
+      const double f_back = back[0] + back[1] * z + back[2] * z * z;
+      // f' D' = f D with D' = D / scale, so f' = f scale.
+      EXPECT_NEAR(f_back, f_orig * scale, 1e-9 * std::abs(f_orig * scale)) << "scale " << scale << " z " << z;
     }
   }
-  EXPECT_NEAR(DepthMagnitude(W, 1000.0), 0.5 + 0.5 + 1.3, 1e-12);
+}
+
+TEST(DepthModel, MeasuredDerivativesMatchCentralDifferences) {
+  const DepthModel& m = Polynomial();
+  for (DepthEncoding e : {DepthEncoding::kDepthMm, DepthEncoding::kKinectDisparity}) {
+    const std::vector<double> file = e == DepthEncoding::kDepthMm ? std::vector<double>{0.3, 1.2e-3, 8e-7}
+                                                                   : std::vector<double>{0.3, 1.2e-3, 8e-7, 3.1, -0.0029};
+    const DepthGauge g = m.MakeGauge(file, e);
+    std::vector<double> s(m.NumSolveParams(e));
+    double k;
+    m.ToSolve(g, file, s.data(), &k);
+    const double d = 1.7, z = 2345.0;
+    double v, dz, dd, ds[4];
+    ASSERT_TRUE(m.Measured(g, s.data(), d, z, &v, &dz, &dd, ds));
+    auto at = [&](std::vector<double> sv, double dv, double zv) {
+      double out;
+      EXPECT_TRUE(m.Measured(g, sv.data(), dv, zv, &out, nullptr, nullptr, nullptr));
+      return out;
+    };
+    EXPECT_NEAR(dz, (at(s, d, z + 1e-3) - at(s, d, z - 1e-3)) / 2e-3, 1e-6 * std::max(1.0, std::abs(dz)));
+    EXPECT_NEAR(dd, (at(s, d + 1e-5, z) - at(s, d - 1e-5, z)) / 2e-5, 1e-5 * std::max(1.0, std::abs(dd)));
+    for (size_t i = 0; i < s.size(); ++i) {
+      const double h = 1e-7 * std::max(1.0, std::abs(s[i]));
+      std::vector<double> a = s, b = s;
+      a[i] += h, b[i] -= h;
+      EXPECT_NEAR(ds[i], (at(a, d, z) - at(b, d, z)) / (2 * h), 1e-4 * std::max(1.0, std::abs(ds[i]))) << "param " << i;
+    }
+    // The prediction is the inverse of the correction.
+    double back;
+    ASSERT_TRUE(m.Corrected(g, s.data(), d, v, &back));
+    EXPECT_NEAR(back, z, 1e-6);
+  }
+}
+
+TEST(DepthModel, MeasurementEncodings) {
+  DepthMeasurement mm;
+  mm.unit_mm = 0.5;
+  EXPECT_FALSE(mm.IsMeasurement(0));
+  EXPECT_TRUE(mm.IsMeasurement(1));
+  EXPECT_DOUBLE_EQ(mm.Value(2000), 1000.0);
+  DepthMeasurement kinect;
+  kinect.encoding = DepthEncoding::kKinectDisparity;
+  kinect.invalid = 2047;
+  EXPECT_TRUE(kinect.IsMeasurement(0));
+  EXPECT_FALSE(kinect.IsMeasurement(2047));
+  EXPECT_DOUBLE_EQ(kinect.Value(724), 724.0);
 }
 
 TEST(DepthModel, DepthPixelRaySeesTheShiftedIrPixel) {
@@ -25,6 +135,10 @@ TEST(DepthModel, DepthPixelRaySeesTheShiftedIrPixel) {
   ASSERT_TRUE((DepthPixelRay<PinholeModel>(ir, shift, 317.0, 240.0, ray)));
   EXPECT_NEAR(ray[0], 0.0, 1e-15);
   EXPECT_NEAR(ray[1], 0.0, 1e-15);
+  // Depth pixel (0, 0) sees IR pixel (3, 0): x = (3 - 320) / 570, y = -240 / 570.
+  ASSERT_TRUE((DepthPixelRay<PinholeModel>(ir, shift, 0.0, 0.0, ray)));
+  EXPECT_NEAR(ray[0], -317.0 / 570.0, 1e-14);
+  EXPECT_NEAR(ray[1], -240.0 / 570.0, 1e-14);
 }
 
 }  // namespace

@@ -92,7 +92,7 @@ void CheckRegistrationOnScenario(const std::string& scenario) {
     for (const auto& [stem, raw] : sim.images.at(sensor)) {
       const cv::Mat1f out = reg.Register(raw);
       const ViewDepthTruth& truth = sim.view_truth.at("rectified_left").at(stem);
-      const RegisteredDepthAgreement a = CompareRegisteredDepth(out, truth, sc.depth, sc.rig.depth->unit_mm, radius);
+      const RegisteredDepthAgreement a = CompareRegisteredDepth(out, truth, sc.depth, sc.rig.depth->measurement.unit_mm, radius);
       if (a.pixels == 0) continue;  // the board is outside the depth sensor's view
       pixels += a.pixels;
       filled += static_cast<int>(std::lround(a.filled * a.pixels));
@@ -247,7 +247,7 @@ namespace {
 // No measurement stays no measurement, even where f(0) = W0 is not zero.
 TEST(Register, MissingDepthStaysMissing) {
   Scenario sc = ReadScenario(test::ScenarioPath("default"));
-  sc.rig.depth->W[0] = 50.0;
+  sc.rig.depth->params[0] = 50.0;
   const DepthRegistration reg(sc.rig, ComputeRectification(sc.rig));
   const cv::Mat1w none(480, 640, uint16_t(0));
   EXPECT_EQ(cv::countNonZero(reg.Register(none)), 0);

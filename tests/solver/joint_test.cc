@@ -194,11 +194,12 @@ TEST_F(JointDefault, CorrectedDepthResidualIsAtTheNoiseLevel) {
           for (int dv = -4; dv <= 4 && !edge; dv += 4)
             for (int du = -4; du <= 4 && !edge; du += 4) edge = id(v + dv, u + du) != id(v, u);
           if (edge) continue;
-          const double z = raw(v, u) * dm.unit_mm;
-          const double e = CorrectDepth(dm.W, z, static_cast<double>(dm.D(u, v))) - truth(v, u);
+          const double z = raw(v, u) * dm.measurement.unit_mm;
+          const std::vector<double>& W = dm.params;  // the contract's correction, written out
+          const double e = z + (W[0] + W[1] * z + W[2] * z * z) * dm.D(u, v) - truth(v, u);
           const double sigma = ns.SigmaMm(truth(v, u));
           sq += e * e;
-          expected += sigma * sigma + dm.unit_mm * dm.unit_mm / 12;
+          expected += sigma * sigma + dm.measurement.unit_mm * dm.measurement.unit_mm / 12;
           ++n;
         }
     }
@@ -219,7 +220,7 @@ TEST_F(JointDefault, RegistrationWithTheJointCalibrationMeetsTheNoise) {
   for (const char* kind : {"depth", "wall"}) {
     for (const auto& [stem, raw] : sim_->images.at(kind)) {
       const RegisteredDepthAgreement a = CompareRegisteredDepth(reg.Register(raw), sim_->view_truth.at("rectified_left").at(stem), ns,
-                                                                sim_->truth.depth->unit_mm, 3);
+                                                                sim_->truth.depth->measurement.unit_mm, 3);
       if (a.pixels == 0) continue;
       pixels += a.pixels;
       filled += a.filled * a.pixels;
@@ -235,7 +236,7 @@ TEST_F(JointDefault, RegistrationWithTheJointCalibrationMeetsTheNoise) {
 
 TEST_F(JointDefault, UncertaintiesAreWrittenAndCoverTheErrors) {
   const RigCalibration& c = joint_->calib;
-  for (const char* block : {"left", "right", "ir", "T_left_right", "T_left_ir", "depth", "W"}) {
+  for (const char* block : {"left", "right", "ir", "T_left_right", "T_left_ir", "depth", "depth_model"}) {
     ASSERT_TRUE(c.uncertainty.count(block)) << block;
     EXPECT_TRUE(c.uncertainty.at(block).determined) << block;
   }

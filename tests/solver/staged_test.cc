@@ -100,7 +100,7 @@ TEST_F(StagedDefault, DepthShiftAndCorrection) {
   // a little (0.86x measured): wall planes absorb D's mean and tilt, which the staged method cannot
   // recover; the joint refinement's board frames can.
   DepthCalibration none = *result_->calib.depth;
-  none.W[0] = none.W[1] = none.W[2] = 0;
+  none.params = {0, 0, 0};
   for (double z : {1000.0, 2500.0})
     EXPECT_LT(DepthCorrectionRms(*sim_->truth.depth, *result_->calib.depth, z),
               0.95 * DepthCorrectionRms(*sim_->truth.depth, none, z)) << z;

@@ -1,0 +1,100 @@
+// The paper's depth model (Rzeszotarski & Strumillo, Eq. 9-10): Z' = Z + f(Z) D(u, v) with
+// f(Z) = W0 + W1 Z + W2 Z^2 (Z in mm), on depth in mm or, for Kinect-style disparity d, on
+// Z = 1 / (c1 d + c0) (docs/conventions.md, "Depth").
+//
+// Solve parametrisation (docs/joint.md, "Gauge"): only f(Z) D is determined, so f(Z_ref) is held at 1,
+// f(Z) = 1 + w0 (Z - Z_ref) / 1 m + w1 (Z^2 - Z_ref^2) / 1 m^2, and D_solve = f_file(Z_ref) D_file carries
+// millimetres at Z_ref. w is per metre so that its Jacobian columns are of the others' size.
+#pragma once
+
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "residuals/depth_model.h"
+
+namespace rigcal {
+
+struct PolynomialDepthModel {
+  static constexpr const char* kName = "polynomial";
+  static constexpr int kMaxSolve = 4;  // w0, w1 (+ c0, c1 for disparity)
+  static constexpr bool kNegativeScale = true;  // D -> -D, W -> -W changes nothing
+
+  static bool HasPattern() { return true; }
+  static bool Supports(DepthEncoding) { return true; }
+  static bool Disparity(DepthEncoding e) { return e == DepthEncoding::kKinectDisparity; }
+  static std::vector<DepthParamKey> FileKeys(DepthEncoding e) {
+    std::vector<DepthParamKey> k = {{"W", {"W0", "W1", "W2"}}};
+    if (Disparity(e)) k.push_back({"c0", {"c0"}}), k.push_back({"c1", {"c1"}});
+    return k;
+  }
+  static std::vector<double> Identity(DepthEncoding e) {
+    std::vector<double> p = {0.0, 0.0, 0.0};
+    if (Disparity(e)) p.push_back(3.1), p.push_back(-0.0029);
+    return p;
+  }
+  static std::vector<std::string> SolveParamNames(DepthEncoding e) {
+    std::vector<std::string> n = {"w0", "w1"};
+    if (Disparity(e)) n.push_back("c0"), n.push_back("c1");
+    return n;
+  }
+  static std::vector<int> AlwaysHeld(DepthEncoding) { return {}; }
+  static std::vector<int> ShapeParams(DepthEncoding) { return {0, 1}; }
+  static DepthGauge MakeGauge(const std::vector<double>&, DepthEncoding e) {
+    DepthGauge g;
+    g.encoding = e;
+    g.z_ref_mm = 2000.0;
+    return g;
+  }
+  static void ToSolve(const DepthGauge& g, const std::vector<double>& file, double* s, double* k) {
+    const double zr = g.z_ref_mm;
+    *k = file[0] + zr * (file[1] + zr * file[2]);  // f_file(Z_ref)
+    if (std::abs(*k) < 1e-12) {
+      *k = 0.0;  // no correction: D_solve = 0, f flat
+      s[0] = s[1] = 0.0;
+    } else {
+      s[0] = file[1] * 1e3 / *k;
+      s[1] = file[2] * 1e6 / *k;
+    }
+    if (Disparity(g.encoding)) s[2] = file[3], s[3] = file[4];
+  }
+  static std::vector<double> FromSolve(const DepthGauge& g, const double* s, double k) {
+    const double zr = g.z_ref_mm * 1e-3;
+    std::vector<double> f = {k * (1.0 - s[0] * zr - s[1] * zr * zr), k * s[0] * 1e-3, k * s[1] * 1e-6};
+    if (Disparity(g.encoding)) f.push_back(s[2]), f.push_back(s[3]);
+    return f;
+  }
+
+  // f_solve(Z), Z in mm.
+  template <typename T>
+  static T Magnitude(const DepthGauge& g, const T* s, const T& z_mm) {
+    const T zm = z_mm * T(1e-3), zr = T(g.z_ref_mm * 1e-3);
+    return T(1.0) + s[0] * (zm - zr) + s[1] * (zm * zm - zr * zr);
+  }
+  template <typename T>
+  static bool Corrected(const DepthGauge& g, const T* s, const T& d, const T& m, T* z) {
+    const T raw_mm = Disparity(g.encoding) ? DisparityToMm(m, s[2], s[3]) : m;
+    if (!(raw_mm > T(0))) return false;
+    *z = raw_mm + Magnitude(g, s, raw_mm) * d;
+    return *z > T(0);
+  }
+  // The raw depth Z whose correction is z_true: Newton on Z + f(Z) d = z_true from z_true. A fixed
+  // number of steps, so that Jet derivatives converge with the value (implicit function theorem).
+  template <typename T>
+  static bool Measured(const DepthGauge& g, const T* s, const T& d, const T& z_true, T* m) {
+    using std::abs;
+    if (!(z_true > T(0))) return false;
+    T z = z_true;
+    for (int i = 0; i < 8; ++i) {
+      const T zm = z * T(1e-3);
+      const T dg = T(1.0) + (s[0] + T(2.0) * s[1] * zm) * T(1e-3) * d;
+      if (!(dg > T(0.1))) return false;  // the correction folds over: no unique raw depth
+      z -= (z + Magnitude(g, s, z) * d - z_true) / dg;
+    }
+    if (!(abs(z + Magnitude(g, s, z) * d - z_true) < T(1e-6) * z_true) || !(z > T(0))) return false;
+    *m = Disparity(g.encoding) ? MmToDisparity(z, s[2], s[3]) : z;
+    return true;
+  }
+};
+
+}  // namespace rigcal

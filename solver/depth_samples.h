@@ -1,0 +1,28 @@
+// Which depth pixels enter the joint problem (docs/joint.md, "Residuals"): every depth_step-th pixel
+// with a measurement whose ray, at the start, meets the board inside its outline (kept
+// board_edge_inset_px inside, so that the edge's dropout and mixed pixels stay out), and every such
+// pixel of a wall frame, whose starting plane is a fit to the start's corrected depth.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "io/calibration_input.h"
+#include "solver/joint_blocks.h"
+#include "solver/staged.h"
+
+namespace rigcal {
+
+struct DepthSample {
+  int u = 0, v = 0;
+  double measured = 0;  // the measurement (mm, or disparity units)
+  int frame = 0;        // board: index into JointBlocks::stems; wall: into JointBlocks::wall_stems
+  bool wall = false;
+};
+
+// Fills blocks->wall_stems and wall_m with the walls that have a starting plane; frames left out are
+// named in `log`.
+std::vector<DepthSample> ChooseDepthSamples(const CalibrationInput& in, const StagedResult& start, const JointOptions& o,
+                                            JointBlocks* blocks, std::vector<std::string>* log);
+
+}  // namespace rigcal

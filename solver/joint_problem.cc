@@ -1,0 +1,446 @@
+#include "solver/joint_problem.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <glog/logging.h>
+
+#include "io/error.h"
+#include "io/parallel.h"
+#include "residuals/cost_functions.h"
+#include "residuals/depth_residual.h"
+
+namespace rigcal {
+
+const char* ResidualKindName(ResidualKind k) {
+  switch (k) {
+    case ResidualKind::kLeft: return "left corners";
+    case ResidualKind::kRight: return "right corners";
+    case ResidualKind::kIr: return "ir corners";
+    case ResidualKind::kBoardDepth: return "board depth";
+    case ResidualKind::kWallDepth: return "wall depth";
+  }
+  return "";
+}
+
+namespace {
+
+ceres::LossFunction* MakeLoss(const LossOptions& o, double sigma) {
+  // The scale is given in the residual's unit; residuals are divided by sigma.
+  const double s = o.scale / sigma;
+  switch (o.type) {
+    case LossType::kNone: return nullptr;
+    case LossType::kHuber: return new ceres::HuberLoss(s);
+    case LossType::kCauchy: return new ceres::CauchyLoss(s);
+  }
+  return nullptr;
+}
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return NAN;
+  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+  return v[v.size() / 2];
+}
+
+// w (a - 2 b + c) * scale: D's second difference between three neighbouring nodes. Its null space is
+// D's mean and linear (and bilinear) shape, which it leaves to the data (docs/joint.md, "Priors").
+struct SecondDifference {
+  SecondDifference(double w, const double* scale) : w(w), scale(scale) {}
+  template <typename T>
+  bool operator()(const T* a, const T* b, const T* c, T* r) const {
+    r[0] = (a[0] - T(2.0) * b[0] + c[0]) * T(w * *scale);
+    return true;
+  }
+  double w;
+  const double* scale;
+};
+
+// w x * scale: the per-pixel detail of D shrunk towards the grid.
+struct DetailPrior {
+  DetailPrior(double w, const double* scale) : w(w), scale(scale) {}
+  template <typename T>
+  bool operator()(const T* x, T* r) const {
+    r[0] = x[0] * T(w * *scale);
+    return true;
+  }
+  double w;
+  const double* scale;
+};
+
+// D's low-order modes (least-squares coefficients of 1, x, y, x y over the data nodes) held near
+// their value when the prior was set: only for modes the data leave free.
+class ModePrior : public ceres::CostFunction {
+ public:
+  ModePrior(std::vector<Eigen::RowVectorXd> rows, std::vector<double> c0, double w) : rows_(std::move(rows)), c0_(std::move(c0)), w_(w) {
+    set_num_residuals(static_cast<int>(rows_.size()));
+    for (int i = 0; i < rows_.front().size(); ++i) mutable_parameter_block_sizes()->push_back(1);
+  }
+  bool Evaluate(double const* const* p, double* r, double** J) const override {
+    const int n = static_cast<int>(rows_.front().size());
+    for (size_t m = 0; m < rows_.size(); ++m) {
+      double c = 0;
+      for (int i = 0; i < n; ++i) c += rows_[m](i) * p[i][0];
+      r[m] = (c - c0_[m]) * w_;
+    }
+    if (J)
+      for (int i = 0; i < n; ++i)
+        if (J[i])
+          for (size_t m = 0; m < rows_.size(); ++m) J[i][m] = rows_[m](i) * w_;
+    return true;
+  }
+
+ private:
+  std::vector<Eigen::RowVectorXd> rows_;
+  std::vector<double> c0_;
+  double w_;
+};
+
+}  // namespace
+
+// Losses shared between residuals of (about) the same sigma: one object per 1% sigma bin. They are
+// wrappers, so that a new noise scale of the type can reset them without touching the residuals.
+class JointProblem::LossBank {
+ public:
+  explicit LossBank(LossOptions o) : o_(o) {}
+  ceres::LossFunction* Get(double sigma) {
+    if (o_.type == LossType::kNone) return nullptr;
+    const int bin = static_cast<int>(std::lround(std::log(sigma) * 100));
+    auto it = bank_.find(bin);
+    if (it != bank_.end()) return it->second.get();
+    auto* l = new ceres::LossFunctionWrapper(MakeLoss(o_, std::exp(bin / 100.0) * scale_), ceres::TAKE_OWNERSHIP);
+    bank_[bin].reset(l);
+    return l;
+  }
+  void Rescale(double scale) {
+    scale_ = scale;
+    for (auto& [bin, l] : bank_) l->Reset(MakeLoss(o_, std::exp(bin / 100.0) * scale_), ceres::TAKE_OWNERSHIP);
+  }
+
+ private:
+  LossOptions o_;
+  double scale_ = 1.0;
+  std::map<int, std::unique_ptr<ceres::LossFunctionWrapper>> bank_;
+};
+
+JointProblem::JointProblem(const CalibrationInput& in, const JointOptions& o, JointBlocks* b, std::vector<DepthSample> samples)
+    : in_(in), o_(o), b_(b), samples_(std::move(samples)) {
+  for (const LossOptions& l : {o.corner_loss, o.corner_loss, o.corner_loss, o.board_depth_loss, o.wall_depth_loss})
+    losses_.push_back(std::make_unique<LossBank>(l));
+}
+
+JointProblem::~JointProblem() = default;
+
+void JointProblem::BuildProblem() {
+  ceres::Problem::Options popts;
+  popts.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  if (b_->has_depth && !samples_.empty()) {
+    std::vector<Eigen::Vector2i> pixels;
+    std::vector<char> used(static_cast<size_t>(b_->dmap.width) * b_->dmap.height, 0);
+    for (const auto& s : samples_) used[static_cast<size_t>(s.v) * b_->dmap.width + s.u] = 1;
+    for (int v = 0; v < b_->dmap.height; ++v)
+      for (int u = 0; u < b_->dmap.width; ++u)
+        if (used[static_cast<size_t>(v) * b_->dmap.width + u]) pixels.emplace_back(u, v);
+    std::vector<BoardPlaneBlocks> boards;
+    for (const auto& stem : b_->stems) {
+      const PoseBlocks& p = b_->left_board.at(stem);
+      boards.push_back({b_->ir_left.q_wxyz, b_->ir_left.t_mm, p.q_wxyz, p.t_mm});
+    }
+    cache_ = std::make_unique<DepthGeometryCache>(b_->models.at("ir"), b_->intr.at("ir").data(), b_->shift, pixels,
+                                                  boards, o_.threads);
+    popts.evaluation_callback = cache_.get();
+  }
+  problem_ = std::make_unique<ceres::Problem>(popts);
+  AddCornerResiduals();
+  AddDepthResiduals();
+  AddDRegularisation();
+  for (PoseBlocks* p : {&b_->right_left, &b_->ir_left})
+    if (problem_->HasParameterBlock(p->q_wxyz)) problem_->SetManifold(p->q_wxyz, new ceres::QuaternionManifold);
+  for (auto& [stem, p] : b_->left_board)
+    if (problem_->HasParameterBlock(p.q_wxyz)) problem_->SetManifold(p.q_wxyz, new ceres::QuaternionManifold);
+  if (infos_.empty()) throw Error("the joint problem has no residuals (no corners with a board pose)");
+}
+
+void JointProblem::AddCornerResiduals() {
+  const std::vector<Eigen::Vector3d> X = in_.spec.board.Corners();
+  for (const auto& ob : in_.corners) {
+    const int frame = b_->StemIndex(ob.stem);
+    if (frame < 0 || !b_->intr.count(ob.camera)) continue;
+    PoseBlocks& pose = b_->left_board.at(ob.stem);
+    double* intr = b_->intr.at(ob.camera).data();
+    const ResidualKind kind = ob.camera == "left" ? ResidualKind::kLeft : ob.camera == "right" ? ResidualKind::kRight : ResidualKind::kIr;
+    const int k = static_cast<int>(kind);
+    PoseBlocks* rig = ob.camera == "right" ? &b_->right_left : &b_->ir_left;
+    for (size_t i = 0; i < ob.points.size(); ++i) {
+      ceres::CostFunction* cf = DispatchModel(b_->models.at(ob.camera), [&](auto m) -> ceres::CostFunction* {
+        using Model = decltype(m);
+        if (kind == ResidualKind::kLeft) return LeftCornerResidual<Model>::Create(X[ob.ids[i]], ob.points[i], o_.corner_sigma_px, &inv_noise_scale_[k]);
+        return RigCornerResidual<Model>::Create(X[ob.ids[i]], ob.points[i], o_.corner_sigma_px, &inv_noise_scale_[k]);
+      });
+      ceres::LossFunction* loss = losses_[k]->Get(o_.corner_sigma_px);
+      const ceres::ResidualBlockId id =
+          kind == ResidualKind::kLeft
+              ? problem_->AddResidualBlock(cf, loss, intr, pose.q_wxyz, pose.t_mm)
+              : problem_->AddResidualBlock(cf, loss, intr, rig->q_wxyz, rig->t_mm, pose.q_wxyz, pose.t_mm);
+      ResidualInfo info;
+      info.id = id, info.kind = kind, info.frame = frame, info.sigma = o_.corner_sigma_px, info.where = ob.points[i];
+      infos_.push_back(info);
+    }
+  }
+}
+
+void JointProblem::AddDepthResiduals() {
+  if (!cache_) return;
+  const DepthModel& model = *b_->depth_model;
+  const DepthMeasurement& meas = in_.spec.depth;
+  const int n_model = static_cast<int>(b_->depth_params.size());
+  std::vector<double> node_info(b_->dmap.nodes.size(), 0.0), pixel_info;
+  if (b_->dmap.detail) pixel_info.assign(b_->dmap.fine.size(), 0.0);
+  int skipped = 0;
+  for (const DepthSample& s : samples_) {
+    const int pixel = cache_->Find(s.u, s.v);
+    if (pixel < 0 || !cache_->rays().valid[pixel]) continue;
+    double z_start = s.measured;
+    if (meas.encoding == DepthEncoding::kKinectDisparity) {
+      double z;
+      z_start = b_->depth_model->Corrected(b_->gauge, b_->depth_params.data(), 0.0, s.measured, &z) ? z : NAN;
+    }
+    const double sigma = meas.encoding == DepthEncoding::kKinectDisparity
+                             ? o_.disparity_sigma
+                             : o_.depth_sigma_mm + o_.depth_sigma_mm_at_1m * (s.measured / 1000.0) * (s.measured / 1000.0);
+    const ResidualKind kind = s.wall ? ResidualKind::kWallDepth : ResidualKind::kBoardDepth;
+    const int k = static_cast<int>(kind);
+    DepthSampleSetup setup;
+    setup.rays = &cache_->rays();
+    setup.pixel = pixel;
+    setup.planes = s.wall ? nullptr : &cache_->planes();
+    setup.frame = s.frame;
+    setup.model = &model;
+    setup.gauge = &b_->gauge;
+    setup.measured = s.measured;
+    setup.inv_sigma = 1.0 / sigma;
+    setup.inv_scale = &inv_noise_scale_[k];
+    std::vector<double*> params = {b_->intr.at("ir").data(), b_->shift, b_->depth_params.data()};
+    double* d_blocks[5];
+    if (model.HasPattern()) {
+      setup.num_d = b_->dmap.Blocks(s.u, s.v, d_blocks, setup.d_weight);
+      params.insert(params.end(), d_blocks, d_blocks + setup.num_d);
+    }
+    if (s.wall) {
+      params.push_back(b_->wall_m.at(b_->wall_stems[s.frame]).data());
+    } else {
+      PoseBlocks& pose = b_->left_board.at(b_->stems[s.frame]);
+      params.insert(params.end(), {b_->ir_left.q_wxyz, b_->ir_left.t_mm, pose.q_wxyz, pose.t_mm});
+    }
+    auto* cost = new DepthResidual(setup, n_model);
+    double z_plane, m_pred, dm_dd;
+    double d = 0;
+    for (int j = 0; j < setup.num_d; ++j) d += setup.d_weight[j] * *d_blocks[j];
+    if (!cost->Predict(params.data(), &z_plane, &m_pred) ||
+        !model.Measured(b_->gauge, b_->depth_params.data(), d, z_plane, &m_pred, nullptr, &dm_dd, nullptr)) {
+      delete cost;
+      ++skipped;
+      continue;
+    }
+    ResidualInfo info;
+    info.id = problem_->AddResidualBlock(cost, losses_[k]->Get(sigma), params);
+    info.kind = kind, info.frame = s.frame, info.sigma = sigma, info.where = Eigen::Vector2d(s.u, s.v), info.z_mm = z_start;
+    infos_.push_back(info);
+    // Each node's information about D from the data (for the regularisation's size).
+    const double g2 = dm_dd * dm_dd / (sigma * sigma);
+    const int grid_nodes = setup.num_d - (b_->dmap.detail ? 1 : 0);
+    for (int j = 0; j < grid_nodes; ++j)
+      node_info[d_blocks[j] - b_->dmap.nodes.data()] += setup.d_weight[j] * setup.d_weight[j] * g2;
+    if (b_->dmap.detail && setup.num_d > 0) pixel_info[d_blocks[setup.num_d - 1] - b_->dmap.fine.data()] += g2;
+  }
+  if (skipped > 0) LOG(INFO) << "joint: " << skipped << " depth samples have no prediction at the start; left out";
+  std::vector<double> infos;
+  for (size_t i = 0; i < node_info.size(); ++i)
+    if (node_info[i] > 0) data_nodes_.push_back(static_cast<int>(i)), infos.push_back(node_info[i]);
+  node_information_ = infos.empty() ? 0.0 : Median(infos);
+  if (b_->dmap.detail) {
+    // The per-pixel detail is shrunk towards the grid by a prior worth one typical pixel's data.
+    std::vector<double> p;
+    for (double x : pixel_info)
+      if (x > 0) p.push_back(x);
+    const double w = p.empty() ? 1.0 : std::sqrt(Median(p));
+    for (size_t i = 0; i < b_->dmap.fine.size(); ++i)
+      if (problem_->HasParameterBlock(&b_->dmap.fine[i]))
+        regularisers_.push_back(problem_->AddResidualBlock(
+            new ceres::AutoDiffCostFunction<DetailPrior, 1, 1>(new DetailPrior(w, &reg_inv_scale_)), nullptr, &b_->dmap.fine[i]));
+  }
+  const int board = Count(ResidualKind::kBoardDepth), wall = Count(ResidualKind::kWallDepth);
+  LOG(INFO) << "joint: " << board << " board and " << wall << " wall depth residuals";
+}
+
+void JointProblem::AddDRegularisation() {
+  if (!b_->has_depth || !b_->depth_model->HasPattern() || o_.d_regularisation <= 0 || node_information_ <= 0) return;
+  DepthMapBlocks& m = b_->dmap;
+  const double w = std::sqrt(o_.d_regularisation * node_information_);
+  auto in = [&](int i, int j) { return i >= 0 && j >= 0 && i < m.nx && j < m.ny && problem_->HasParameterBlock(&m.nodes[j * m.nx + i]); };
+  for (int j = 0; j < m.ny; ++j)
+    for (int i = 0; i < m.nx; ++i) {
+      if (in(i - 1, j) && in(i, j) && in(i + 1, j))
+        regularisers_.push_back(problem_->AddResidualBlock(
+            new ceres::AutoDiffCostFunction<SecondDifference, 1, 1, 1, 1>(new SecondDifference(w, &reg_inv_scale_)), nullptr,
+            &m.nodes[j * m.nx + i - 1], &m.nodes[j * m.nx + i], &m.nodes[j * m.nx + i + 1]));
+      if (in(i, j - 1) && in(i, j) && in(i, j + 1))
+        regularisers_.push_back(problem_->AddResidualBlock(
+            new ceres::AutoDiffCostFunction<SecondDifference, 1, 1, 1, 1>(new SecondDifference(w, &reg_inv_scale_)), nullptr,
+            &m.nodes[(j - 1) * m.nx + i], &m.nodes[j * m.nx + i], &m.nodes[(j + 1) * m.nx + i]));
+    }
+}
+
+void JointProblem::SetModePriors(const std::vector<int>& modes) {
+  for (auto id : mode_priors_) problem_->RemoveResidualBlock(id);
+  mode_priors_.clear();
+  if (modes.empty() || data_nodes_.size() < 8) return;
+  DepthMapBlocks& m = b_->dmap;
+  const int n = static_cast<int>(data_nodes_.size());
+  Eigen::MatrixXd B(n, 4);
+  for (int i = 0; i < n; ++i) {
+    const Eigen::Vector2d p = m.NodePosition(data_nodes_[i]);
+    B.row(i) << 1.0, p.x(), p.y(), p.x() * p.y();
+  }
+  const Eigen::MatrixXd P = (B.transpose() * B).ldlt().solve(B.transpose());  // coefficients = P nodes
+  std::vector<Eigen::RowVectorXd> rows;
+  std::vector<double> c0;
+  std::vector<double*> blocks;
+  for (int i = 0; i < n; ++i) blocks.push_back(&m.nodes[data_nodes_[i]]);
+  for (int mode : modes) {
+    rows.push_back(P.row(mode));
+    double c = 0;
+    for (int i = 0; i < n; ++i) c += P(mode, i) * *blocks[i];
+    c0.push_back(c);
+  }
+  // As strong as the data of all nodes together would be on a mode: it holds the mode in place.
+  const double w = std::sqrt(node_information_ * n);
+  mode_priors_.push_back(problem_->AddResidualBlock(new ModePrior(rows, c0, w), nullptr, blocks));
+}
+
+void JointProblem::SetHolds(const Holds& h) {
+  holds_ = h;
+  ceres::Problem& p = *problem_;
+  auto set = [&](double* block, bool hold) {
+    if (!p.HasParameterBlock(block)) return;
+    if (hold) p.SetParameterBlockConstant(block);
+    else p.SetParameterBlockVariable(block);
+  };
+  const auto& named = h.blocks;
+  for (auto& [name, v] : b_->intr) set(v.data(), named.count(name) > 0);
+  for (double* q : {b_->right_left.q_wxyz, b_->right_left.t_mm}) set(q, named.count("T_left_right") > 0);
+  for (double* q : {b_->ir_left.q_wxyz, b_->ir_left.t_mm}) set(q, named.count("T_left_ir") > 0);
+  for (auto& [stem, pose] : b_->left_board) set(pose.q_wxyz, named.count("board_poses") > 0), set(pose.t_mm, named.count("board_poses") > 0);
+  for (auto& [stem, m] : b_->wall_m) set(m.data(), named.count("wall_planes") > 0);
+  if (b_->has_depth) {
+    if (p.HasParameterBlock(b_->shift)) {
+      const bool hu = h.shift_u || named.count("shift") || named.count("shift_u");
+      const bool hv = h.shift_v || named.count("shift") || named.count("shift_v");
+      p.SetManifold(b_->shift, hu != hv ? new ceres::SubsetManifold(2, {hu ? 0 : 1}) : nullptr);
+      set(b_->shift, hu && hv);
+    }
+    double* dp = b_->depth_params.data();
+    if (p.HasParameterBlock(dp)) {
+      std::set<int> held(h.depth_params.begin(), h.depth_params.end());
+      for (int i : b_->depth_model->AlwaysHeld(b_->gauge.encoding)) held.insert(i);
+      const int n = static_cast<int>(b_->depth_params.size());
+      const bool all = named.count("W") || static_cast<int>(held.size()) >= n;
+      p.SetManifold(dp, !all && !held.empty() ? new ceres::SubsetManifold(n, std::vector<int>(held.begin(), held.end())) : nullptr);
+      set(dp, all);
+    }
+    for (double& d : b_->dmap.nodes) set(&d, named.count("D") > 0);
+    for (double& d : b_->dmap.fine) set(&d, named.count("D") > 0);
+    SetModePriors(named.count("D") ? std::vector<int>() : h.d_modes);
+  }
+}
+
+ceres::Solver::Options JointProblem::SolverOptions() const {
+  ceres::Solver::Options so;
+  so.max_num_iterations = o_.max_iterations;
+  so.num_threads = WorkerThreads(o_.threads);
+  so.function_tolerance = 1e-10;
+  so.parameter_tolerance = 1e-10;
+  so.gradient_tolerance = 1e-12;
+  so.linear_solver_type = ceres::SPARSE_SCHUR;
+  so.minimizer_progress_to_stdout = false;
+  so.logging_type = ceres::SILENT;
+  // A per-pixel detail of D enters each depth residual once: eliminated first, it leaves the reduced
+  // system of the grid, intrinsics, extrinsics, poses and planes. Otherwise Ceres picks the e-blocks
+  // (board poses and wall planes).
+  if (b_->dmap.detail) {
+    auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
+    std::vector<double*> all;
+    problem_->GetParameterBlocks(&all);
+    for (double* p : all) {
+      const bool fine = !b_->dmap.fine.empty() && p >= b_->dmap.fine.data() && p < b_->dmap.fine.data() + b_->dmap.fine.size();
+      ordering->AddElementToGroup(p, fine ? 0 : 1);
+    }
+    so.linear_solver_ordering = ordering;
+  }
+  return so;
+}
+
+std::vector<ceres::ResidualBlockId> JointProblem::DataResidualIds() const {
+  std::vector<ceres::ResidualBlockId> ids;
+  for (const auto& i : infos_) ids.push_back(i.id);
+  return ids;
+}
+
+std::vector<ceres::ResidualBlockId> JointProblem::RegulariserIds() const {
+  std::vector<ceres::ResidualBlockId> ids = regularisers_;
+  ids.insert(ids.end(), mode_priors_.begin(), mode_priors_.end());
+  return ids;
+}
+
+std::vector<double> JointProblem::Residuals() {
+  if (cache_) cache_->Update();
+  ceres::Problem::EvaluateOptions eo;
+  eo.apply_loss_function = false;
+  eo.num_threads = WorkerThreads(o_.threads);
+  eo.residual_blocks = DataResidualIds();
+  std::vector<double> r;
+  problem_->Evaluate(eo, nullptr, &r, nullptr, nullptr);
+  return r;
+}
+
+void JointProblem::SetNoiseScale(ResidualKind kind, double scale) {
+  const int k = static_cast<int>(kind);
+  noise_scale_[k] = scale;
+  inv_noise_scale_[k] = 1.0 / scale;
+  losses_[k]->Rescale(scale);
+  // The regularisers follow the depth type with the most residuals.
+  const ResidualKind main = Count(ResidualKind::kWallDepth) > Count(ResidualKind::kBoardDepth) ? ResidualKind::kWallDepth
+                                                                                                  : ResidualKind::kBoardDepth;
+  reg_inv_scale_ = inv_noise_scale_[static_cast<int>(main)];
+}
+
+int JointProblem::Count(ResidualKind k) const {
+  int n = 0;
+  for (const auto& i : infos_) n += i.kind == k;
+  return n;
+}
+
+cv::Mat1b JointProblem::EstimatedDPixels() const {
+  const DepthMapBlocks& m = b_->dmap;
+  cv::Mat1b has(m.height, m.width, uchar(0));
+  if (!b_->has_depth || !b_->depth_model->HasPattern()) return has;
+  DepthMapBlocks& mm = const_cast<DepthMapBlocks&>(m);
+  for (int v = 0; v < m.height; ++v)
+    for (int u = 0; u < m.width; ++u) {
+      double* blocks[5];
+      double w[5];
+      const int n = mm.Blocks(u, v, blocks, w);
+      bool any = false;
+      for (int k = 0; k < n && !any; ++k) any = w[k] > 0 && problem_->HasParameterBlock(blocks[k]);
+      has(v, u) = any ? 1 : 0;
+    }
+  return has;
+}
+
+int JointProblem::NumDParameters() const {
+  int n = 0;
+  for (const double& d : b_->dmap.nodes) n += problem_->HasParameterBlock(const_cast<double*>(&d));
+  for (const double& d : b_->dmap.fine) n += problem_->HasParameterBlock(const_cast<double*>(&d));
+  return n;
+}
+
+}  // namespace rigcal

@@ -1,0 +1,122 @@
+#include "solver/rig_geometry.h"
+
+#include <cmath>
+#include <stdexcept>
+
+#include <opencv2/calib3d.hpp>
+
+#include "io/rectification.h"
+#include "residuals/rigid.h"
+
+namespace rigcal {
+
+std::vector<cv::Point3d> BoardObjectPoints(const BoardSpec& board) {
+  std::vector<cv::Point3d> pts;
+  for (const auto& p : board.Corners()) pts.emplace_back(p.x(), p.y(), p.z());
+  return pts;
+}
+
+std::vector<cv::Point2d> ToCvPoints(const std::vector<Eigen::Vector2d>& pts) {
+  std::vector<cv::Point2d> out;
+  for (const auto& p : pts) out.emplace_back(p.x(), p.y());
+  return out;
+}
+
+Eigen::Matrix4d TransformFromCv(const cv::Mat& R_in, const cv::Mat& t_in) {
+  cv::Mat R, t;
+  R_in.convertTo(R, CV_64F);
+  t_in.convertTo(t, CV_64F);
+  if (R.total() == 3) cv::Rodrigues(R.clone(), R);
+  Eigen::Matrix3d Re;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) Re(r, c) = R.at<double>(r, c);
+  return MakeTransform(Re, Eigen::Vector3d(t.at<double>(0), t.at<double>(1), t.at<double>(2)));
+}
+
+Camera CameraFromCv(CameraModelType model, cv::Size size, const cv::Mat& K_in, const cv::Mat& D_in) {
+  cv::Mat K, D;
+  K_in.convertTo(K, CV_64F);
+  D_in.convertTo(D, CV_64F);
+  std::vector<double> dist(D.begin<double>(), D.end<double>());
+  dist.resize(NumDistortion(model), 0.0);
+  Camera c = Camera::Make(model, size.width, size.height, K.at<double>(0, 0), K.at<double>(1, 1), K.at<double>(0, 2),
+                          K.at<double>(1, 2), dist);
+  for (double p : c.params)
+    if (!std::isfinite(p)) throw std::runtime_error("non-finite intrinsics");
+  if (!(c.fx() > 0) || !(c.fy() > 0)) throw std::runtime_error("non-positive focal length");
+  return c;
+}
+
+void Table1Geometry(const RigCalibration& calib, const CalibrationInput& in, Table1Row* row) {
+  if (!calib.Has("right")) return;
+  const Rectification rect = ComputeRectification(calib);
+  const Camera& left = calib.cameras.at("left");
+  const Camera& right = calib.cameras.at("right");
+  // Eq. 6: mean |y_L - y_R| of corners after rectification.
+  double sum = 0;
+  int n = 0;
+  for (const auto& s : in.StemsWith({"left", "right"})) {
+    const auto& a = in.Find("left", s)->points;
+    const auto& b = in.Find("right", s)->points;
+    for (size_t i = 0; i < a.size(); ++i) {
+      Eigen::Vector2d pa, pb;
+      if (!RectifyPoint(left, rect.R1, rect.P1, a[i], &pa) || !RectifyPoint(right, rect.R2, rect.P2, b[i], &pb)) continue;
+      sum += std::abs(pa.y() - pb.y());
+      ++n;
+    }
+  }
+  row->delta_y = n ? sum / n : NAN;
+  if (!calib.Has("ir")) return;
+  // Eq. 7: corners triangulated by the rectified stereo pair (Eq. 1), reprojected into IR.
+  const Camera& ir = calib.cameras.at("ir");
+  Eigen::Matrix3d R1;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) R1(i, j) = rect.R1.at<double>(i, j);
+  const Eigen::Matrix4d T_ir_rect = InverseTransform(*calib.T_left_ir) * MakeTransform(R1.transpose(), Eigen::Vector3d::Zero());
+  const double f = rect.P1.at<double>(0, 0), fy = rect.P1.at<double>(1, 1), cx = rect.P1.at<double>(0, 2), cy = rect.P1.at<double>(1, 2);
+  const double fB = -rect.P2.at<double>(0, 3);  // P2(0, 3) = -f B
+  sum = 0;
+  n = 0;
+  for (const auto& s : in.StemsWith({"left", "right", "ir"})) {
+    const auto& a = in.Find("left", s)->points;
+    const auto& b = in.Find("right", s)->points;
+    const auto& c = in.Find("ir", s)->points;
+    for (size_t i = 0; i < a.size(); ++i) {
+      Eigen::Vector2d pa, pb, pi;
+      if (!RectifyPoint(left, rect.R1, rect.P1, a[i], &pa) || !RectifyPoint(right, rect.R2, rect.P2, b[i], &pb)) continue;
+      const double disparity = pa.x() - pb.x();
+      if (!(disparity > 0)) continue;
+      const double Z = fB / disparity;
+      const Eigen::Vector3d X_rect(Z * (pa.x() - cx) / f, Z * (pa.y() - cy) / fy, Z);
+      if (!ir.Project(ApplyTransform(T_ir_rect, X_rect), &pi)) continue;
+      sum += (pi - c[i]).norm();
+      ++n;
+    }
+  }
+  row->delta_lri = n ? sum / n : NAN;
+}
+
+bool BoardPoseFromCorners(const Camera& cam, const BoardSpec& board, const std::vector<Eigen::Vector2d>& pts,
+                          Eigen::Matrix4d* T_cam_board) {
+  std::vector<cv::Point3d> obj;
+  std::vector<cv::Point2d> norm;
+  for (size_t i = 0; i < pts.size(); ++i) {
+    Eigen::Vector3d ray;
+    if (!cam.Unproject(pts[i], &ray)) continue;
+    const Eigen::Vector3d X = board.Corner(static_cast<int>(i));
+    obj.emplace_back(X.x(), X.y(), X.z());
+    norm.emplace_back(ray.x(), ray.y());
+  }
+  if (obj.size() < 6) return false;
+  cv::Mat rvec, tvec;
+  try {
+    if (!cv::solvePnP(obj, norm, cv::Mat::eye(3, 3, CV_64F), cv::Mat(), rvec, tvec, false, cv::SOLVEPNP_ITERATIVE)) return false;
+  } catch (const cv::Exception&) {
+    return false;
+  }
+  if (!cv::checkRange(rvec) || !cv::checkRange(tvec)) return false;
+  *T_cam_board = TransformFromCv(rvec, tvec);
+  return (*T_cam_board)(2, 3) > 0;
+}
+
+}  // namespace rigcal
