@@ -155,7 +155,7 @@ std::vector<MarginalRequest> DModeRequests(JointProblem& p) {
 // (the shift and shape at their neutral start) or, for D's modes, kept in place by a prior.
 Holds DecideHolds(JointProblem* p, const JointBlocks& start, const JointOptions& o, JointResult* res) {
   Holds h = p->holds();
-  JointBlocks& b = const_cast<JointBlocks&>(p->blocks());
+  JointBlocks& b = p->mutable_blocks();
   if (!b.has_depth || !o.hold_undetermined) return h;
   struct Candidate {
     MarginalRequest request;
@@ -168,6 +168,7 @@ Holds DecideHolds(JointProblem* p, const JointBlocks& start, const JointOptions&
     if (t >= 0) cands.push_back({MarginalRequest::Coordinate(name, block, t), threshold, std::move(hold)});
   };
   coordinate("shift_u", b.shift, 0, o.undetermined_shift_px, [&] { h.shift_u = true, b.shift[0] = start.shift[0]; });
+  // (the start of the shift: the staged search's, or 0 for shift_v, the contract's horizontal misalignment)
   coordinate("shift_v", b.shift, 1, o.undetermined_shift_px, [&] { h.shift_v = true, b.shift[1] = start.shift[1]; });
   const auto names = b.depth_model->SolveParamNames(b.gauge.encoding);
   const auto shape = b.depth_model->ShapeParams(b.gauge.encoding);
@@ -182,13 +183,13 @@ Holds DecideHolds(JointProblem* p, const JointBlocks& start, const JointOptions&
   if (b.depth_model->HasPattern() && !h.blocks.count("D")) {
     const std::vector<MarginalRequest> modes = DModeRequests(*p);
     // D's modes are in the depth measurement's unit at the gauge's reference: undetermined when the
-    // data know them no better than one measurement's noise there.
+    // data know them no better than undetermined_d_mode measurements' noise there.
     const double z = b.gauge.z_ref_mm;
     const double noise = p->measurement().encoding == DepthEncoding::kKinectDisparity
                              ? o.disparity_sigma
                              : o.depth_sigma_mm + o.depth_sigma_mm_at_1m * (z / 1000) * (z / 1000);
     for (size_t m = 0; m < modes.size(); ++m)
-      cands.push_back({modes[m], noise, [&, m] { h.d_modes.push_back(static_cast<int>(m)); }});
+      cands.push_back({modes[m], o.undetermined_d_mode * noise, [&, m] { h.d_modes.push_back(static_cast<int>(m)); }});
   }
   if (cands.empty()) return h;
   std::vector<MarginalRequest> reqs;
@@ -211,6 +212,43 @@ Holds DecideHolds(JointProblem* p, const JointBlocks& start, const JointOptions&
     cands[i].hold();
   }
   return h;
+}
+
+// The cameras from their corners alone: the same blocks in a problem without depth residuals.
+void RefineCamerasFromCorners(const CalibrationInput& in, const JointOptions& o, JointBlocks* b) {
+  JointOptions co = o;
+  co.max_iterations = std::max(o.max_iterations, 1);
+  JointProblem corners(in, co, b, {});
+  corners.BuildProblem();
+  Holds h;
+  h.blocks = o.hold;
+  corners.SetHolds(h);
+  SolveStep(&corners, "cameras from corners");
+}
+
+// The staged depth steps again (shift, W, D, board margin) on the refined cameras: the staged start's
+// depth model absorbed the staged cameras' errors. Returns the refreshed start for the depth samples.
+StagedResult RefreshDepthStart(const CalibrationInput& in, const StagedResult& init, const JointOptions& o, JointBlocks* b,
+                               JointResult* res) {
+  StagedResult start = init;
+  start.calib = CalibrationFromBlocks(*b, init.calib, cv::Mat1b());
+  start.calib.depth = init.calib.depth;  // the blocks' depth is the staged one: keep its exact form
+  start.T_left_board.clear();
+  for (const auto& [stem, pose] : b->left_board) start.T_left_board[stem] = pose.ToMatrix();
+  StagedOptions so;
+  so.threads = o.threads;
+  DepthCalibration depth;
+  std::vector<std::string> log;
+  try {
+    start.depth = EstimateDepthModel(in, start.calib, start.T_left_board, so, &depth, &log);
+  } catch (const std::exception& e) {
+    res->log.push_back(std::string("depth start on the refined cameras failed (") + e.what() + "); the staged depth start is kept");
+    return init;
+  }
+  start.calib.depth = depth;
+  SetDepthStart(in, depth, o, b);
+  for (const auto& l : log) res->log.push_back("depth start on the refined cameras: " + l);
+  return start;
 }
 
 // Uncertainty blocks and the covariance matrix of the calibration (docs/conventions.md,
@@ -280,9 +318,18 @@ JointResult RunJoint(const CalibrationInput& in, const StagedResult& init, const
   const auto t0 = std::chrono::steady_clock::now();
   JointResult res;
 
-  // Blocks, samples, problem.
+  // Blocks; with depth, the cameras from their corners and the staged depth steps on them first.
   JointBlocks b = BlocksFromStart(in, init, o, &res.log);
-  std::vector<DepthSample> samples = ChooseDepthSamples(in, init, o, &b, &res.log);
+  StagedResult refined = init;
+  const bool staged_depth = init.depth && (init.depth->shift_estimated || init.depth->distortion_estimated);
+  if (o.refine_start && b.has_depth && !in.corners.empty()) {
+    RefineCamerasFromCorners(in, o, &b);
+    if (staged_depth && b.depth_model->Name() == std::string("polynomial") &&
+        in.spec.depth.encoding == DepthEncoding::kDepthMm)
+      refined = RefreshDepthStart(in, init, o, &b, &res);
+  }
+  // Samples, problem.
+  std::vector<DepthSample> samples = ChooseDepthSamples(in, refined, o, &b, &res.log);
   const JointBlocks start = b;
   JointProblem p(in, o, &b, std::move(samples));
   p.BuildProblem();
@@ -300,14 +347,16 @@ JointResult RunJoint(const CalibrationInput& in, const StagedResult& init, const
   // First solve, what the data determine, noise, second solve.
   const auto ts = std::chrono::steady_clock::now();
   ceres::Solver::Summary summary = SolveStep(&p, "first solve");
-  const Holds decided = DecideHolds(&p, start, o, &res);
-  const bool holds_changed = decided.shift_u != holds.shift_u || decided.shift_v != holds.shift_v ||
-                             decided.depth_params != holds.depth_params || decided.d_modes != holds.d_modes;
-  if (holds_changed) p.SetHolds(decided);
+  // The noise first: what the data determine is judged with sigmas in the data's own scale (with the
+  // noise model's 0.1 px against 0.3 px corners, a shift known to 1.5 px looked known to 0.5 px).
   if (o.estimate_noise) {
     res.noise = EstimateNoise(&p, o.corner_sigma_px);
     for (const auto& n : res.noise) LOG(INFO) << "joint: " << n;
   }
+  const Holds decided = DecideHolds(&p, start, o, &res);
+  const bool holds_changed = decided.shift_u != holds.shift_u || decided.shift_v != holds.shift_v ||
+                             decided.depth_params != holds.depth_params || decided.d_modes != holds.d_modes;
+  if (holds_changed) p.SetHolds(decided);
   if (o.estimate_noise || holds_changed) {
     const ceres::Solver::Summary second = SolveStep(&p, "second solve");
     summary.iterations.insert(summary.iterations.end(), second.iterations.begin() + 1, second.iterations.end());

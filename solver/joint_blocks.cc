@@ -77,7 +77,9 @@ void StartBoardPoses(const CalibrationInput& in, const StagedResult& start, Join
   }
 }
 
-void StartDepthModel(const CalibrationInput& in, const DepthCalibration& d0, const JointOptions& o, JointBlocks* b) {
+}  // namespace
+
+void SetDepthStart(const CalibrationInput& in, const DepthCalibration& d0, const JointOptions& o, JointBlocks* b) {
   b->has_depth = true;
   b->shift[0] = d0.shift_u_px;
   b->shift[1] = d0.shift_v_px;
@@ -109,8 +111,6 @@ void StartDepthModel(const CalibrationInput& in, const DepthCalibration& d0, con
     for (int u = 0; u < size.width; ++u) m.fine[static_cast<size_t>(v) * size.width + u] = k * d0.D(u, v) - m.At(u, v);
 }
 
-}  // namespace
-
 JointBlocks BlocksFromStart(const CalibrationInput& in, const StagedResult& start, const JointOptions& o,
                             std::vector<std::string>* log) {
   JointBlocks b;
@@ -119,7 +119,7 @@ JointBlocks BlocksFromStart(const CalibrationInput& in, const StagedResult& star
   if (c0.Has("right")) b.right_left = PoseBlocks::FromMatrix(InverseTransform(*c0.T_left_right));
   if (c0.Has("ir")) b.ir_left = PoseBlocks::FromMatrix(InverseTransform(*c0.T_left_ir));
   StartBoardPoses(in, start, &b, log);
-  if (c0.depth && c0.Has("ir")) StartDepthModel(in, *c0.depth, o, &b);
+  if (c0.depth && c0.Has("ir")) SetDepthStart(in, *c0.depth, o, &b);
   return b;
 }
 

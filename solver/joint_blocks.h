@@ -62,6 +62,9 @@ struct JointBlocks {
 JointBlocks BlocksFromStart(const CalibrationInput& in, const StagedResult& start, const JointOptions& options,
                             std::vector<std::string>* log);
 
+// The depth blocks (shift, model, D) from a depth calibration, replacing what the blocks held.
+void SetDepthStart(const CalibrationInput& in, const DepthCalibration& depth, const JointOptions& options, JointBlocks* blocks);
+
 // The calibration the blocks hold: intrinsics, T_left_right and T_left_ir (inverses of the solved
 // directions), shift, and the depth model's file parameters with D renormalised to RMS 1 over the
 // pixels whose D was estimated (`estimated`, depth image size) and mean >= 0 where the model allows

@@ -41,7 +41,8 @@ std::string JointOptions::Validate() const {
   if (d_cell_px < 1 || d_cell_px > 640) return "d_cell_px must be in 1..640";
   if (!(board_edge_inset_px >= 0)) return "board_edge_inset_px must be >= 0";
   if (!(d_regularisation >= 0 && d_regularisation <= 1)) return "d_regularisation must be in [0, 1] (0 = off)";
-  if (!(undetermined_shift_px > 0) || !(undetermined_shape > 0)) return "undetermined thresholds must be positive";
+  if (!(undetermined_shift_px > 0) || !(undetermined_shape > 0) || !(undetermined_d_mode > 0))
+    return "undetermined thresholds must be positive";
   if (max_iterations < 0 || max_iterations > 100000) return "max_iterations must be in 0..100000";
   for (const auto& h : hold)
     if (!HoldableBlocks().count(h)) return "unknown block to hold: '" + h + "'";

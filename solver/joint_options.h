@@ -44,11 +44,20 @@ struct JointOptions {
   // the data, so that they decide only where the data leave D free. 0 switches both off.
   double d_regularisation = 0.01;
   // Parameters the data may not determine (the depth shift, the shape of the depth model's magnitude
-  // f(Z)) are tested after the first solve and held when their data-only sigma exceeds these
-  // (docs/joint.md, "What the data determine"). hold_undetermined = false estimates them regardless.
+  // f(Z), D's low-order modes) are tested after the first solve and held when the data leave them
+  // free or their data-only sigma exceeds these (docs/joint.md, "What the data determine"). A weakly
+  // determined parameter stays free: held at a wrong start it would bias the others unseen.
+  // hold_undetermined = false estimates them regardless.
   bool hold_undetermined = true;
-  double undetermined_shift_px = 0.5;
-  double undetermined_shape = 0.5;      // f(Z)'s relative slope (w0) or curvature (w1), per metre
+  double undetermined_shift_px = 2.0;
+  double undetermined_shape = 2.0;      // f(Z)'s relative slope (w0) or curvature (w1), per metre
+  // D's modes, in units of one measurement's noise at Z_ref (held where they are: no bias, but
+  // reported as undetermined).
+  double undetermined_d_mode = 1.0;
+  // Before the whole problem: the cameras from their corners alone, then the staged depth steps again
+  // on those cameras (a poor staged start, e.g. 12 boards at 0.3 px, otherwise leads the whole problem
+  // into a local minimum with D absorbing the cameras' errors).
+  bool refine_start = true;
   // Blocks held constant: left, right, ir, T_left_right, T_left_ir, shift, shift_u, shift_v, W (the
   // depth model's parameters), D, board_poses, wall_planes.
   std::set<std::string> hold;

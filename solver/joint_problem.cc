@@ -25,9 +25,15 @@ const char* ResidualKindName(ResidualKind k) {
 
 namespace {
 
+// A robust loss never acts within this many sigmas of the noise: a Cauchy loss at 1 sigma takes half
+// the weight off ordinary residuals, which costs efficiency and makes the covariance (which sees the
+// loss's curvature, not the scatter it causes) too large (pinhole-stereo at 1 px: predicted sigma of
+// cy 1.6x the spread over 20 realizations with a 1 px Cauchy scale).
+constexpr double kMinLossSigmas = 3.0;
+
 ceres::LossFunction* MakeLoss(const LossOptions& o, double sigma) {
   // The scale is given in the residual's unit; residuals are divided by sigma.
-  const double s = o.scale / sigma;
+  const double s = std::max(o.scale / sigma, kMinLossSigmas);
   switch (o.type) {
     case LossType::kNone: return nullptr;
     case LossType::kHuber: return new ceres::HuberLoss(s);

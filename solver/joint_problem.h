@@ -62,6 +62,7 @@ class JointProblem {
 
   ceres::Problem& problem() { return *problem_; }
   const JointBlocks& blocks() const { return *b_; }
+  JointBlocks& mutable_blocks() { return *b_; }  // holds reset values in place
   const std::vector<ResidualInfo>& infos() const { return infos_; }
   std::vector<ceres::ResidualBlockId> DataResidualIds() const;     // corners and depth
   std::vector<ceres::ResidualBlockId> RegulariserIds() const;      // D smoothness, detail and mode priors

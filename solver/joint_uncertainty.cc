@@ -62,9 +62,54 @@ Columns CollectColumns(ceres::Problem& problem, const std::vector<ceres::Residua
   return c;
 }
 
-// The information J^T J over the dense columns, with the diagonal blocks marginalised exactly:
-// H_dd - sum_p b_p b_p^T / h_p, b_p = J_d^T j_p over the rows of diagonal column p.
-Eigen::MatrixXd ReducedInformation(const ceres::CRSMatrix& J, int dense, int threads) {
+// A residual block's expected information (a) and score variance (b) per unit of J^T J, for residuals
+// that are the noise itself (r ~ N(0, I_k) after weighting) under the block's robust loss rho(s),
+// s = |r|^2 (Ceres' cost is rho(s) / 2):
+//   k = 1: a = E[rho' + 2 rho'' s], b = E[rho'^2 s];  k = 2: a = E[rho'] + E[rho'' s], b = E[rho'^2 s] / 2.
+// Without a loss a = b = 1. The covariance of an M-estimator is H^-1 G H^-1 (H = sum a J^T J,
+// G = sum b J^T J): for a Cauchy loss at 3 sigma its sigmas are 0.89x those of H^-1 alone, at
+// 1.5 sigma 0.76x, at 1 sigma 0.67x (computed from the loss; the pinhole-stereo scatter at 1 px was
+// 0.6-0.64x the prediction before). ceres::Covariance predicted 1.07x the scatter of a Cauchy loss at
+// 1.5 sigma, this 1.01x (tests/solver/joint_uncertainty_test.cc, RobustLossesGetTheSandwich).
+struct LossWeights {
+  double a = 1, b = 1;
+};
+LossWeights ExpectedLossWeights(const ceres::LossFunction* loss, int k) {
+  LossWeights w;
+  if (!loss || (k != 1 && k != 2)) return w;
+  double a = 0, b = 0, mass = 0;
+  const int n = 6000;
+  if (k == 1) {
+    const double lim = 12.0, h = 2 * lim / n;
+    for (int i = 0; i < n; ++i) {
+      const double r = -lim + (i + 0.5) * h, p = std::exp(-0.5 * r * r) / std::sqrt(2 * M_PI) * h, sq = r * r;
+      double rho[3];
+      loss->Evaluate(sq, rho);
+      a += p * (rho[1] + 2 * rho[2] * sq), b += p * rho[1] * rho[1] * sq, mass += p;
+    }
+  } else {
+    const double lim = 150.0, h = lim / n;  // s ~ chi-square with 2 degrees of freedom: density exp(-s/2) / 2
+    for (int i = 0; i < n; ++i) {
+      const double sq = (i + 0.5) * h, p = 0.5 * std::exp(-0.5 * sq) * h;
+      double rho[3];
+      loss->Evaluate(sq, rho);
+      a += p * (rho[1] + rho[2] * sq), b += p * rho[1] * rho[1] * sq / 2, mass += p;
+    }
+  }
+  w.a = a / mass, w.b = b / mass;
+  return w;
+}
+
+struct Reduced {
+  Eigen::MatrixXd S;  // the information H over the dense columns, diagonal blocks marginalised
+  Eigen::MatrixXd M;  // the score variance G, reduced alongside (the sandwich's middle)
+};
+
+// H = sum a_i j_i j_i^T and G = sum b_i j_i j_i^T over the rows, dense columns only, with the
+// diagonal blocks p marginalised exactly: S = H_dd - sum h_p h_p^T / H_pp,
+// M = G_dd - sum (g_p h_p^T + h_p g_p^T) / H_pp + sum h_p h_p^T G_pp / H_pp^2, so that the dense
+// block of H^-1 G H^-1 is S^-1 M S^-1.
+Reduced ReducedInformation(const ceres::CRSMatrix& J, const std::vector<LossWeights>& row_weight, int dense, int threads) {
   const int n = dense;
   std::vector<std::pair<int, int>> diag_rows;  // (diagonal column, row)
   std::vector<int> plain_rows;
@@ -83,50 +128,66 @@ Eigen::MatrixXd ReducedInformation(const ceres::CRSMatrix& J, int dense, int thr
     groups.emplace_back(static_cast<int>(i), static_cast<int>(j));
     i = j;
   }
+  const bool sandwich = std::any_of(row_weight.begin(), row_weight.end(), [](const LossWeights& w) { return w.a != w.b; });
   const int workers = std::max(1, std::min(WorkerThreads(threads), 4));
-  std::vector<Eigen::MatrixXd> partial(workers, Eigen::MatrixXd::Zero(n, n));
+  std::vector<Eigen::MatrixXd> ph(workers, Eigen::MatrixXd::Zero(n, n)), pg(sandwich ? workers : 0, Eigen::MatrixXd::Zero(n, n));
   ParallelFor(workers, [&](int w) {
-    Eigen::MatrixXd& H = partial[w];
-    std::vector<int> cols;
-    std::vector<double> vals;
+    Eigen::MatrixXd& H = ph[w];
+    auto add_outer = [&](Eigen::MatrixXd& X, int r, double weight) {
+      for (int a = J.rows[r]; a < J.rows[r + 1]; ++a) {
+        const int ca = J.cols[a];
+        if (ca >= n || J.values[a] == 0.0) continue;
+        const double va = weight * J.values[a];
+        for (int b = J.rows[r]; b < J.rows[r + 1]; ++b)
+          if (J.cols[b] < n) X(ca, J.cols[b]) += va * J.values[b];
+      }
+    };
     for (size_t i = w; i < plain_rows.size(); i += workers) {
       const int r = plain_rows[i];
-      for (int a = J.rows[r]; a < J.rows[r + 1]; ++a) {
-        const double va = J.values[a];
-        if (va == 0.0) continue;
-        const int ca = J.cols[a];
-        for (int b = J.rows[r]; b < J.rows[r + 1]; ++b) H(ca, J.cols[b]) += va * J.values[b];
-      }
+      add_outer(H, r, row_weight[r].a);
+      if (sandwich) add_outer(pg[w], r, row_weight[r].b);
     }
-    std::vector<double> acc(n, 0.0);
+    std::vector<double> hv(n, 0.0), gv(n, 0.0);
     std::vector<int> touched;
+    std::vector<char> is_touched(n, 0);
     for (size_t g = w; g < groups.size(); g += workers) {
-      double h = 0;
+      double hpp = 0, gpp = 0;
       touched.clear();
       for (int i = groups[g].first; i < groups[g].second; ++i) {
         const int r = diag_rows[i].second;
+        const LossWeights& lw = row_weight[r];
         double jp = 0;
         for (int k = J.rows[r]; k < J.rows[r + 1]; ++k)
           if (J.cols[k] >= n) jp = J.values[k];
-        h += jp * jp;
+        hpp += lw.a * jp * jp, gpp += lw.b * jp * jp;
         for (int a = J.rows[r]; a < J.rows[r + 1]; ++a) {
           const int ca = J.cols[a];
           if (ca >= n) continue;
-          if (acc[ca] == 0.0) touched.push_back(ca);
-          acc[ca] += jp * J.values[a];
-          for (int b = J.rows[r]; b < J.rows[r + 1]; ++b)
-            if (J.cols[b] < n) H(ca, J.cols[b]) += J.values[a] * J.values[b];
+          if (!is_touched[ca]) is_touched[ca] = 1, touched.push_back(ca);
+          hv[ca] += lw.a * jp * J.values[a];
+          gv[ca] += lw.b * jp * J.values[a];
         }
+        add_outer(H, r, lw.a);
+        if (sandwich) add_outer(pg[w], r, lw.b);
       }
-      if (h > 0)
+      if (hpp > 0) {
         for (int a : touched)
-          for (int b : touched) H(a, b) -= acc[a] * acc[b] / h;
-      for (int a : touched) acc[a] = 0.0;
+          for (int b : touched) {
+            H(a, b) -= hv[a] * hv[b] / hpp;
+            if (sandwich) pg[w](a, b) += -(gv[a] * hv[b] + hv[a] * gv[b]) / hpp + hv[a] * hv[b] * gpp / (hpp * hpp);
+          }
+      }
+      for (int a : touched) hv[a] = gv[a] = 0.0, is_touched[a] = 0;
     }
   }, workers);
-  for (int w = 1; w < workers; ++w) partial[0] += partial[w];
-  Eigen::MatrixXd H = 0.5 * (partial[0] + partial[0].transpose());
-  return H;
+  for (int w = 1; w < workers; ++w) ph[0] += ph[w];
+  Reduced out;
+  out.S = 0.5 * (ph[0] + ph[0].transpose());
+  if (sandwich) {
+    for (int w = 1; w < workers; ++w) pg[0] += pg[w];
+    out.M = 0.5 * (pg[0] + pg[0].transpose());
+  }
+  return out;
 }
 
 std::string DescribeDirection(const Eigen::VectorXd& v, const std::vector<int>& live, const Columns& c,
@@ -162,14 +223,26 @@ MarginalCovariance ComputeMarginalCovariance(ceres::Problem& problem, const std:
   ceres::Problem::EvaluateOptions eo;
   eo.parameter_blocks = c.order;
   eo.residual_blocks = residuals;
-  eo.apply_loss_function = true;
+  eo.apply_loss_function = false;  // the losses enter through their expected weights (ExpectedLossWeights)
   eo.num_threads = WorkerThreads(o.threads);
   ceres::CRSMatrix J;
   if (!problem.Evaluate(eo, nullptr, nullptr, nullptr, &J)) {
     out.method = "the Jacobian could not be evaluated";
     return out;
   }
-  const Eigen::MatrixXd H = ReducedInformation(J, c.dense, o.threads);
+  std::vector<LossWeights> row_weight;
+  row_weight.reserve(J.num_rows);
+  std::map<std::pair<const ceres::LossFunction*, int>, LossWeights> cache;
+  for (ceres::ResidualBlockId id : residuals) {
+    const int k = problem.GetCostFunctionForResidualBlock(id)->num_residuals();
+    const ceres::LossFunction* loss = problem.GetLossFunctionForResidualBlock(id);
+    auto it = cache.find({loss, k});
+    if (it == cache.end()) it = cache.emplace(std::make_pair(loss, k), ExpectedLossWeights(loss, k)).first;
+    for (int j = 0; j < k; ++j) row_weight.push_back(it->second);
+  }
+  const Reduced red = ReducedInformation(J, row_weight, c.dense, o.threads);
+  const Eigen::MatrixXd& H = red.S;
+  const bool sandwich = red.M.size() > 0;
 
   // Requests as columns in the dense coordinates (a request on a diagonal block is not supported:
   // those are marginalised).
@@ -190,10 +263,14 @@ MarginalCovariance ComputeMarginalCovariance(ceres::Problem& problem, const std:
   for (int i = 0; i < c.dense; ++i) (H(i, i) > 0 && std::isfinite(H(i, i)) ? live : dead).push_back(i);
   const int n = static_cast<int>(live.size());
   Eigen::VectorXd s(n);
-  Eigen::MatrixXd Hs(n, n), As(n, q);
+  Eigen::MatrixXd Hs(n, n), As(n, q), Ms;
   for (int i = 0; i < n; ++i) s(i) = 1.0 / std::sqrt(H(live[i], live[i]));
+  if (sandwich) Ms.resize(n, n);
   for (int i = 0; i < n; ++i) {
-    for (int k = 0; k < n; ++k) Hs(i, k) = H(live[i], live[k]) * s(i) * s(k);
+    for (int k = 0; k < n; ++k) {
+      Hs(i, k) = H(live[i], live[k]) * s(i) * s(k);
+      if (sandwich) Ms(i, k) = red.M(live[i], live[k]) * s(i) * s(k);
+    }
     As.row(i) = A.row(live[i]) * s(i);
   }
   for (int i : dead) {
@@ -206,9 +283,10 @@ MarginalCovariance ComputeMarginalCovariance(ceres::Problem& problem, const std:
   Eigen::LLT<Eigen::MatrixXd> llt(Hs);
   if (llt.info() == Eigen::Success && llt.rcond() > 1e-13) {
     const Eigen::MatrixXd X = llt.solve(As);
-    C = As.transpose() * X;
+    C = sandwich ? Eigen::MatrixXd(X.transpose() * Ms * X) : Eigen::MatrixXd(As.transpose() * X);
     out.rank = n;
-    out.method = "Cholesky of the Jacobi-scaled reduced information (" + std::to_string(n) + " parameters)";
+    out.method = "Cholesky of the Jacobi-scaled reduced information (" + std::to_string(n) + " parameters)" +
+                 std::string(sandwich ? ", sandwich for the robust losses" : "");
   } else {
     Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(Hs);
     const Eigen::VectorXd& lambda = es.eigenvalues();
@@ -217,9 +295,17 @@ MarginalCovariance ComputeMarginalCovariance(ceres::Problem& problem, const std:
     while (null < n && lambda(null) < o.null_threshold * lmax) ++null;
     const Eigen::MatrixXd V = es.eigenvectors();
     Eigen::MatrixXd VtA = V.transpose() * As;
-    Eigen::MatrixXd W = VtA.bottomRows(n - null);
-    for (int k = 0; k < n - null; ++k) W.row(k) /= std::sqrt(lambda(null + k));
-    C = W.transpose() * W;
+    if (sandwich) {
+      // S^+ A on the determined subspace, then (S^+ A)^T M (S^+ A).
+      Eigen::MatrixXd W = VtA.bottomRows(n - null);
+      for (int k = 0; k < n - null; ++k) W.row(k) /= lambda(null + k);
+      const Eigen::MatrixXd X = V.rightCols(n - null) * W;
+      C = X.transpose() * Ms * X;
+    } else {
+      Eigen::MatrixXd W = VtA.bottomRows(n - null);
+      for (int k = 0; k < n - null; ++k) W.row(k) /= std::sqrt(lambda(null + k));
+      C = W.transpose() * W;
+    }
     for (int k = 0; k < null; ++k) out.null_directions.push_back(DescribeDirection(V.col(k), live, c, o.block_name));
     for (int j = 0; j < q; ++j) {
       const double norm = As.col(j).norm();
@@ -230,6 +316,7 @@ MarginalCovariance ComputeMarginalCovariance(ceres::Problem& problem, const std:
     m << "eigen decomposition of the Jacobi-scaled reduced information: rank " << out.rank << " of " << c.dense;
     out.method = m.str();
   }
+  C = (0.5 * (C + C.transpose())).eval();  // the sandwich's products are symmetric only to rounding
   for (int j = 0; j < q; ++j) {
     out.determined[j] = valid[j];
     if (!valid[j]) continue;

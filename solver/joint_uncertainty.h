@@ -1,6 +1,7 @@
 // What the data determine, and how well (docs/joint.md, "Uncertainty"): the marginal covariance of
-// chosen parameters at the solution, from the Jacobian of chosen residual blocks (robust losses
-// applied, as ceres::Covariance does), every other parameter block marginalised. Never all or
+// chosen parameters at the solution, from the Jacobian of chosen residual blocks, every other
+// parameter block marginalised. Robust losses enter as an M-estimator's sandwich H^-1 G H^-1 with
+// each loss's expected weights for residuals that are the (estimated) noise. Never all or
 // nothing: when the information is rank-deficient, the null space is found (eigen decomposition of
 // the Jacobi-scaled reduced information), parameters that it touches are reported as undetermined
 // with the blocks their null directions involve, and the rest get their covariance from the

@@ -40,43 +40,53 @@ std::string Region(int rx, int ry, int w, int h, const ModelCheckOptions& o) {
 
 }  // namespace
 
-ModelCheck CheckModel(const JointProblem& p, const ResidualValues& v, const ModelCheckOptions& o) {
+ModelCheck CheckResiduals(const std::vector<CheckedResidual>& residuals, const ModelCheckOptions& o) {
   ModelCheck out;
-  const JointBlocks& b = p.blocks();
-  // (type, region or frame) -> pool; corners pool their u and v components separately.
+  // (type, region or frame) -> pool.
   std::map<std::pair<std::string, std::string>, Pool> pools;
-  for (size_t i = 0; i < p.infos().size(); ++i) {
-    const ResidualInfo& info = p.infos()[i];
-    const bool depth = IsDepthKind(info.kind);
-    cv::Size size(b.dmap.width, b.dmap.height);
-    std::string type = "depth";
-    if (!depth) {
-      const char* cam = info.kind == ResidualKind::kLeft ? "left" : info.kind == ResidualKind::kRight ? "right" : "ir";
-      auto it = p.input().image_sizes.find(cam);
-      size = it != p.input().image_sizes.end() ? it->second : cv::Size();
-      type = ResidualKindName(info.kind);
-    }
-    const std::string frame = info.kind == ResidualKind::kWallDepth ? "wall " + b.wall_stems[info.frame] : "frame " + b.stems[info.frame];
+  for (const CheckedResidual& r : residuals) {
     std::string region;
-    if (size.width > 0 && size.height > 0) {
-      const int rx = std::clamp(static_cast<int>(info.where.x() * o.regions_x / size.width), 0, o.regions_x - 1);
-      const int ry = std::clamp(static_cast<int>(info.where.y() * o.regions_y / size.height), 0, o.regions_y - 1);
-      region = Region(rx, ry, size.width, size.height, o);
+    if (r.image.width > 0 && r.image.height > 0) {
+      const int rx = std::clamp(static_cast<int>(r.where.x() * o.regions_x / r.image.width), 0, o.regions_x - 1);
+      const int ry = std::clamp(static_cast<int>(r.where.y() * o.regions_y / r.image.height), 0, o.regions_y - 1);
+      region = Region(rx, ry, r.image.width, r.image.height, o);
     }
-    for (int j = 0; j < (depth ? 1 : 2); ++j) {
-      const double r = std::clamp(v.normalised[v.first[i] + j], -o.clip, o.clip);
-      const double phys = v.physical[v.first[i] + j];
-      const std::string t = depth ? type : type + (j == 0 ? " (u)" : " (v)");
-      for (const std::string& where : {frame, region}) {
-        if (where.empty()) continue;
-        Pool& pool = pools[{t, where}];
-        pool.sum_n += r, pool.sum_p += phys, ++pool.n;
-      }
+    const double clipped = std::clamp(r.normalised, -o.clip, o.clip);
+    for (const std::string& where : {r.frame, region}) {
+      if (where.empty()) continue;
+      Pool& pool = pools[{r.type, where}];
+      pool.sum_n += clipped, pool.sum_p += r.physical, ++pool.n;
     }
   }
   for (const auto& [key, pool] : pools) Test(key.first, key.second, pool, o, &out);
   std::sort(out.flags.begin(), out.flags.end(), [](const auto& a, const auto& b) { return std::abs(a.z) > std::abs(b.z); });
   return out;
+}
+
+ModelCheck CheckModel(const JointProblem& p, const ResidualValues& v, const ModelCheckOptions& o) {
+  const JointBlocks& b = p.blocks();
+  std::vector<CheckedResidual> all;
+  for (size_t i = 0; i < p.infos().size(); ++i) {
+    const ResidualInfo& info = p.infos()[i];
+    const bool depth = IsDepthKind(info.kind);
+    CheckedResidual r;
+    r.where = info.where;
+    r.frame = info.kind == ResidualKind::kWallDepth ? "wall " + b.wall_stems[info.frame] : "frame " + b.stems[info.frame];
+    if (depth) {
+      r.image = cv::Size(b.dmap.width, b.dmap.height);
+    } else {
+      const char* cam = info.kind == ResidualKind::kLeft ? "left" : info.kind == ResidualKind::kRight ? "right" : "ir";
+      auto it = p.input().image_sizes.find(cam);
+      if (it != p.input().image_sizes.end()) r.image = it->second;
+    }
+    for (int j = 0; j < (depth ? 1 : 2); ++j) {
+      r.type = depth ? "depth" : std::string(ResidualKindName(info.kind)) + (j == 0 ? " (u)" : " (v)");
+      r.normalised = v.normalised[v.first[i] + j];
+      r.physical = v.physical[v.first[i] + j];
+      all.push_back(r);
+    }
+  }
+  return CheckResiduals(all, o);
 }
 
 }  // namespace rigcal

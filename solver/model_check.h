@@ -8,6 +8,9 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+
 #include "solver/joint_residuals.h"
 
 namespace rigcal {
@@ -33,6 +36,18 @@ struct ModelCheck {
   int pools = 0;  // how many pools were tested
 };
 
+// One residual component as the check sees it.
+struct CheckedResidual {
+  std::string type;      // pools are per type: "left corners (u)", "depth", ...
+  std::string frame;     // "frame 014", "wall w003"
+  Eigen::Vector2d where; // pixel (in the camera's or the depth image)
+  cv::Size image;        // the image `where` lies in (regions divide it)
+  double normalised = 0; // in units of the estimated noise
+  double physical = 0;   // in px or the depth unit
+};
+
+ModelCheck CheckResiduals(const std::vector<CheckedResidual>& residuals, const ModelCheckOptions& options = {});
+// The joint problem's residuals as CheckedResiduals, then CheckResiduals.
 ModelCheck CheckModel(const JointProblem& problem, const ResidualValues& values, const ModelCheckOptions& options = {});
 
 }  // namespace rigcal

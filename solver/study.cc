@@ -209,7 +209,7 @@ std::vector<std::string> SignedColumns(const RigCalibration& rig) {
     for (const char* f : kCameraFields) c.push_back(name + "_" + f);
   for (const auto& t : Transforms(rig))
     for (const char* f : kPoseFields) c.push_back(t + "_" + f);
-  if (rig.depth) c.push_back("shift_u");
+  if (rig.depth) c.push_back("shift_u"), c.push_back("shift_v");
   return c;
 }
 
@@ -235,6 +235,7 @@ std::map<std::string, double> ErrorValues(const RigCalibration& truth, const Rig
   }
   if (truth.depth && est.depth) {
     v["shift_u"] = est.depth->shift_u_px - truth.depth->shift_u_px;
+    v["shift_v"] = est.depth->shift_v_px - truth.depth->shift_v_px;
     for (int m = 1; m <= 3; ++m) v["fD_" + std::to_string(m) + "m"] = DepthCorrectionRms(*truth.depth, *est.depth, m * 1000.0);
   }
   return v;
@@ -254,7 +255,9 @@ void PredictedSigmas(const RigCalibration& est, std::map<std::string, double>* v
   for (const auto& [name, cam] : est.cameras) put(name, name, {"fx", "fy", "cx", "cy"});
   for (const auto& t : Transforms(est)) put(t, t, {"tx", "ty", "tz", "rx", "ry", "rz"});
   auto it = est.uncertainty.find("depth");
-  if (it != est.uncertainty.end() && !it->second.stddev.empty() && it->second.stddev[0] > 0) (*v)["sigma_shift_u"] = it->second.stddev[0];
+  if (it != est.uncertainty.end())
+    for (size_t i = 0; i < it->second.stddev.size() && i < 2; ++i)
+      if (it->second.stddev[i] > 0) (*v)[i == 0 ? "sigma_shift_u" : "sigma_shift_v"] = it->second.stddev[i];
 }
 
 }  // namespace
@@ -271,6 +274,7 @@ std::vector<std::string> StudyValueColumns(const RigCalibration& rig) {
   }
   if (rig.depth) {
     c.push_back("shift_u");
+    c.push_back("shift_v");
     for (const char* f : {"fD_1m", "fD_2m", "fD_3m"}) c.push_back(f);
   }
   for (const auto& s : SignedColumns(rig)) c.push_back("sigma_" + s);

@@ -4,7 +4,7 @@ include(GoogleTest)
 # One gtest binary per library folder, mirroring the source tree.
 # Suites whose fixture builds a whole calibration (SetUpTestSuite) run as one ctest entry, so that
 # the fixture is built once instead of once per test process.
-set(RIGCAL_SHARED_FIXTURES StagedDefault JointDefault)
+set(RIGCAL_SHARED_FIXTURES StagedDefault JointDefault VerticalShift)
 
 function(rigcal_test name)
   add_executable(${name} ${ARGN})
@@ -31,7 +31,8 @@ endfunction()
 rigcal_test(residuals_test
   residuals/camera_models_test.cc
   residuals/rigid_test.cc
-  residuals/depth_model_test.cc)
+  residuals/depth_model_test.cc
+  residuals/depth_residual_test.cc)
 rigcal_test(io_test
   test_util.cc
   io/calibration_file_test.cc
@@ -42,10 +43,13 @@ rigcal_test(solver_test
   test_util.cc
   solver/staged_test.cc
   solver/joint_test.cc
+  solver/joint_uncertainty_test.cc
+  solver/joint_parts_test.cc
+  solver/joint_targets_test.cc
   solver/apply_test.cc
   solver/study_test.cc)
 add_dependencies(solver_test rigcal)
-rigcal_fixture_tests(solver_test StagedDefault JointDefault)
+rigcal_fixture_tests(solver_test StagedDefault JointDefault VerticalShift)
 rigcal_test(tools_test
   test_util.cc
   tools/cli_test.cc)

@@ -54,4 +54,14 @@ std::string ScenarioPath(const std::string& name) {
   return std::string(RIGCAL_SOURCE_DIR) + "/datasets/scenarios/" + name + ".yaml";
 }
 
+StagedResult TruthAsStart(const SimulatedDataset& sim) {
+  StagedResult s;
+  s.calib = sim.truth;
+  for (size_t i = 0; i < sim.board_stems.size(); ++i) s.T_left_board[sim.board_stems[i]] = sim.board_poses[i];
+  StagedDepth d;
+  d.board_margin_mm = sim.scenario.board.margin_mm;
+  s.depth = d;
+  return s;
+}
+
 }  // namespace rigcal::test

@@ -3,6 +3,9 @@
 
 #include <string>
 
+#include "io/simulate.h"
+#include "solver/staged.h"
+
 namespace rigcal::test {
 
 // A fresh directory under /tmp, removed with its contents when the object goes.
@@ -32,5 +35,7 @@ CommandResult Run(const std::string& command_line);
 std::string RigcalBinary();
 // Path of a shipped scenario, datasets/scenarios/<name>.yaml.
 std::string ScenarioPath(const std::string& name);
+// A start at the truth: the simulation's calibration, board poses and board margin.
+StagedResult TruthAsStart(const SimulatedDataset& sim);
 
 }  // namespace rigcal::test

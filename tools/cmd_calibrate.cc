@@ -88,6 +88,12 @@ int RunCalibrate(const std::vector<std::string>& args) {
     images.push_back(FLAGS_out + ".residuals_" + cam + ".png");
     WriteResidualVectors(images.back(), in.image_sizes.at(cam), res, cam + " corners");
   }
+  for (const auto& p : joint.projection) {
+    if (!p.ok) continue;
+    images.push_back(FLAGS_out + ".projection_sigma_" + p.camera + ".png");
+    WriteMapPanels(images.back(), p.maps, {"1 m", "3 m", "infinity"},
+                   p.camera + ": 1-sigma projection uncertainty [px], worst direction");
+  }
   images.push_back(FLAGS_out + ".frames.png");
   WriteFrameBars(images.back(), joint.frame_rms);
   const std::string report_path = FLAGS_report.empty() ? FLAGS_out + ".report.md" : FLAGS_report;

@@ -1,36 +1,38 @@
-// The joint refinement: residuals at the truth are noise, and it beats the staged result.
+// The joint refinement on the default rig: residuals at the truth are the simulated noise, it stays
+// near the truth, beats the staged result with absolute bounds, its uncertainties cover the errors
+// without being inflated, robust losses resist outliers, what the data cannot determine is held and
+// named, and an IR camera of any model works.
 #include "solver/joint.h"
 
+#include <iostream>
 #include <random>
 
 #include <gtest/gtest.h>
 
-#include "io/simulate.h"
-#include "residuals/depth_model.h"
-#include "residuals/rigid.h"
 #include "io/calibration_file.h"
+#include "io/simulate.h"
+#include "residuals/rigid.h"
 #include "solver/apply.h"
 #include "solver/compare.h"
+#include "solver/depth_samples.h"
+#include "solver/joint_blocks.h"
+#include "solver/joint_problem.h"
+#include "solver/joint_residuals.h"
+#include "tests/solver/group_errors.h"
 #include "tests/test_util.h"
 
 namespace rigcal {
 namespace {
 
+using test::Errors;
+using test::GroupErrors;
 using test::ScenarioPath;
+using test::TruthAsStart;
 
-// A start at the truth: the calibration, the board poses and the board margin of the simulation.
-StagedResult TruthAsStart(const SimulatedDataset& sim) {
-  StagedResult s;
-  s.calib = sim.truth;
-  for (size_t i = 0; i < sim.board_stems.size(); ++i) s.T_left_board[sim.board_stems[i]] = sim.board_poses[i];
-  StagedDepth d;
-  d.board_margin_mm = sim.scenario.board.margin_mm;
-  s.depth = d;
-  return s;
-}
-
-// At the true parameters the depth residuals are the simulated noise: zero mean per frame, RMS at
-// the noise level. A model that disagreed with the simulator anywhere would show here first.
+// At the true parameters every residual is the simulated noise: corners at 0.3 px per coordinate,
+// depth at the scenario's sigma(Z) with the unit's rounding (both ratios two-sided within 5%), and
+// no frame's mean depth residual off zero. A model that disagreed with the simulator anywhere (the
+// ray, the shift's direction, the plane, the depth model) would show here first.
 TEST(Joint, ResidualsAtTheTruthAreNoise) {
   Scenario sc = ReadScenario(ScenarioPath("default"));
   sc.level = SimulationLevel::kObservations;
@@ -39,29 +41,44 @@ TEST(Joint, ResidualsAtTheTruthAreNoise) {
   const SimulatedDataset sim = Simulate(sc, 3);
   const CalibrationInput in = InputFromSimulation(sim);
   JointOptions o;
-  o.max_iterations = 0;
-  o.covariance = false;
   o.depth_step_px = 2;
-  const JointResult r = RunJoint(in, TruthAsStart(sim), o);
-  for (const auto& s : r.before) {
-    if (s.unit == "px") {
-      EXPECT_NEAR(s.rms, sc.pixel_noise_px * std::sqrt(2.0), 0.1 * sc.pixel_noise_px) << s.name;
-    } else {
-      EXPECT_LT(s.rms, 6.0) << s.name;  // noise of 0.8 mm (Z / 1 m)^2 at 0.5-3 m
+  std::vector<std::string> log;
+  const StagedResult start = TruthAsStart(sim);
+  JointBlocks b = BlocksFromStart(in, start, o, &log);
+  JointProblem p(in, o, &b, ChooseDepthSamples(in, start, o, &b, &log));
+  p.BuildProblem();
+  p.SetHolds({});
+  const ResidualValues v = EvaluateResiduals(&p);
+  double corner_sq = 0, depth_q = 0;
+  int corners = 0, depths = 0;
+  std::map<std::string, std::pair<double, int>> frame_mean;
+  for (size_t i = 0; i < p.infos().size(); ++i) {
+    const ResidualInfo& info = p.infos()[i];
+    if (!IsDepthKind(info.kind)) {
+      for (int j = 0; j < 2; ++j) corner_sq += v.physical[v.first[i] + j] * v.physical[v.first[i] + j], ++corners;
+      continue;
     }
+    const double r = v.physical[v.first[i]];
+    const double s = sc.depth.SigmaMm(info.z_mm);
+    depth_q += r * r / (s * s + 1.0 / 12), ++depths;
+    auto& f = frame_mean[(info.kind == ResidualKind::kWallDepth ? "wall " : "board ") + std::to_string(info.frame)];
+    f.first += r, f.second += 1;
   }
-  for (const auto& [kind, frames] : r.frame_rms)
-    for (const auto& [stem, rms] : frames) EXPECT_TRUE(std::isfinite(rms)) << kind << " " << stem;
-  for (const auto& [stem, mean] : r.frame_mean.at("board depth")) EXPECT_LT(std::abs(mean), 0.3) << "board " << stem << " mean residual [mm]";
-  for (const auto& [stem, mean] : r.frame_mean.at("wall depth")) EXPECT_LT(std::abs(mean), 0.3) << "wall " << stem << " mean residual [mm]";
+  ASSERT_GT(depths, 100000);
+  const double corner_rms = std::sqrt(corner_sq / corners);
+  EXPECT_GT(corner_rms, 0.95 * sc.pixel_noise_px);
+  EXPECT_LT(corner_rms, 1.05 * sc.pixel_noise_px);
+  const double depth_ratio = std::sqrt(depth_q / depths);
+  EXPECT_GT(depth_ratio, 0.95) << "depth residual RMS / simulated noise";
+  EXPECT_LT(depth_ratio, 1.05) << "depth residual RMS / simulated noise";
+  for (const auto& [frame, acc] : frame_mean) EXPECT_LT(std::abs(acc.first / acc.second), 0.3) << frame << " mean residual [mm]";
 }
 
-}  // namespace
-}  // namespace rigcal
-
-namespace rigcal {
-namespace {
-
+// From the truth with detector-level noise the joint stays near the truth: every focal length and
+// principal point within 3 of its sigmas (measured: at most 2.1), and every group within about twice
+// its measured error (seed 3: ir fx 0.19 px, T_left_ir 0.11 mm / 0.046 deg, f(Z) D 1.4 mm at 3 m).
+// Correcting the measured depth instead of predicting it (the biased residual) moved the focal
+// lengths by 7-20 px here; the first version's D prior per node moved them 0.3-1 px.
 TEST(Joint, FromTheTruthStaysNearTheTruth) {
   Scenario sc = ReadScenario(ScenarioPath("default"));
   sc.level = SimulationLevel::kObservations;
@@ -69,67 +86,25 @@ TEST(Joint, FromTheTruthStaysNearTheTruth) {
   const SimulatedDataset sim = Simulate(sc, 3);
   const CalibrationInput in = InputFromSimulation(sim);
   JointOptions o;
-  o.covariance = false;
   o.depth_step_px = 4;
   o.max_iterations = 30;
   const JointResult r = RunJoint(in, TruthAsStart(sim), o);
-  // Measured (seed 3): focal errors <= 0.14 px, f(Z) D within 1.3 mm at 3 m. Correcting the measured
-  // depth instead of predicting it (the biased residual) moved the focal lengths by 7-20 px here.
   for (const char* name : {"left", "right", "ir"}) {
-    const CameraError e = CompareCamera(sim.truth.cameras.at(name), r.calib.cameras.at(name));
-    EXPECT_LT(e.fx_px, 0.5) << name;
-    EXPECT_LT(e.aligned_rms_px, 0.3) << name;
+    const Uncertainty& u = r.calib.uncertainty.at(name);
+    for (int i = 0; i < 4; ++i)
+      EXPECT_LT(std::abs(r.calib.cameras.at(name).params[i] - sim.truth.cameras.at(name).params[i]), 3 * u.stddev[i]) << name << " " << u.names[i];
+    EXPECT_LT(CompareCamera(sim.truth.cameras.at(name), r.calib.cameras.at(name)).aligned_rms_px, 0.3) << name;
   }
-  EXPECT_LT(CompareTransform(*sim.truth.T_left_ir, *r.calib.T_left_ir).translation_mm, 0.5);
-  EXPECT_LT(DepthCorrectionRms(*sim.truth.depth, *r.calib.depth, 3000.0), 2.5);
-}
-
-}  // namespace
-}  // namespace rigcal
-
-namespace rigcal {
-namespace {
-
-// Per group errors, the figures the issue names.
-struct GroupErrors {
-  std::map<std::string, double> intrinsics_px;  // RMS of |dfx|, |dfy|, |dcx|, |dcy| per camera
-  std::map<std::string, double> distortion_px;  // projection difference after the best rotation
-  double lr_rot_deg = 0, lr_t_mm = 0, li_rot_deg = 0, li_t_mm = 0, shift_px = 0, depth_mm = 0;
-};
-
-GroupErrors Errors(const RigCalibration& truth, const RigCalibration& est) {
-  GroupErrors g;
-  for (const auto& [name, cam] : truth.cameras) {
-    const CameraError e = CompareCamera(cam, est.cameras.at(name));
-    g.intrinsics_px[name] = std::sqrt((e.fx_px * e.fx_px + e.fy_px * e.fy_px + e.cx_px * e.cx_px + e.cy_px * e.cy_px) / 4);
-    g.distortion_px[name] = e.aligned_rms_px;
-  }
-  if (truth.T_left_right) {
-    const TransformError e = CompareTransform(*truth.T_left_right, *est.T_left_right);
-    g.lr_rot_deg = e.rotation_deg, g.lr_t_mm = e.translation_mm;
-  }
-  if (truth.T_left_ir) {
-    const TransformError e = CompareTransform(*truth.T_left_ir, *est.T_left_ir);
-    g.li_rot_deg = e.rotation_deg, g.li_t_mm = e.translation_mm;
-  }
-  if (truth.depth) {
-    g.shift_px = std::hypot(truth.depth->shift_u_px - est.depth->shift_u_px, truth.depth->shift_v_px - est.depth->shift_v_px);
-    for (double z : {1000.0, 2000.0, 3000.0}) g.depth_mm += DepthCorrectionRms(*truth.depth, *est.depth, z) / 3;
-  }
-  return g;
-}
-
-void ExpectJointBeatsStaged(const GroupErrors& joint, const GroupErrors& staged) {
-  for (const auto& [name, e] : joint.intrinsics_px) {
-    EXPECT_LT(e, staged.intrinsics_px.at(name)) << name << " focal length and principal point";
-    EXPECT_LT(joint.distortion_px.at(name), staged.distortion_px.at(name)) << name << " distortion";
-  }
-  EXPECT_LE(joint.lr_rot_deg, staged.lr_rot_deg);
-  EXPECT_LE(joint.lr_t_mm, staged.lr_t_mm);
-  EXPECT_LE(joint.li_rot_deg, staged.li_rot_deg);
-  EXPECT_LE(joint.li_t_mm, staged.li_t_mm);
-  EXPECT_LE(joint.shift_px, staged.shift_px);
-  EXPECT_LE(joint.depth_mm, staged.depth_mm);
+  const TransformError li = CompareTransform(*sim.truth.T_left_ir, *r.calib.T_left_ir);
+  const TransformError lr = CompareTransform(*sim.truth.T_left_right, *r.calib.T_left_right);
+  EXPECT_LT(li.translation_mm, 0.25);
+  EXPECT_LT(li.rotation_deg, 0.1);
+  EXPECT_LT(lr.translation_mm, 0.08);
+  EXPECT_LT(lr.rotation_deg, 0.015);
+  EXPECT_LT(std::abs(r.calib.depth->shift_u_px - 3.0), 3 * r.calib.uncertainty.at("depth").stddev[0]);
+  EXPECT_LT(std::abs(r.calib.depth->shift_v_px), 3 * r.calib.uncertainty.at("depth").stddev[1]);
+  EXPECT_LT(DepthCorrectionRms(*sim.truth.depth, *r.calib.depth, 3000.0), 2.8);
+  EXPECT_TRUE(r.held.empty()) << r.held.front();
 }
 
 // The default scenario at image level: rendered, detected, staged, joint (shared by the tests below).
@@ -159,10 +134,25 @@ CalibrationInput* JointDefault::in_ = nullptr;
 StagedResult* JointDefault::staged_ = nullptr;
 JointResult* JointDefault::joint_ = nullptr;
 
-TEST_F(JointDefault, BeatsStagedInEveryGroup) {
-  ExpectJointBeatsStaged(Errors(sim_->truth, joint_->calib), Errors(sim_->truth, staged_->calib));
+// Better than staged in every group, and within absolute bounds of about twice the measured errors
+// (seed 1: T_left_right 0.009 mm / 0.001 deg, T_left_ir 0.013 mm / 0.009 deg, shift 0.005 px,
+// f(Z) D 0.10 / 0.26 / 0.46 mm at 1 / 2 / 3 m, intrinsics RMS 0.03-0.06 px).
+TEST_F(JointDefault, BeatsStagedInEveryGroupAndMeetsAbsoluteBounds) {
+  const GroupErrors j = Errors(sim_->truth, joint_->calib);
+  test::ExpectBetterInEveryGroup(j, Errors(sim_->truth, staged_->calib), sim_->truth);
+  for (const auto& [name, e] : j.intrinsics_px) EXPECT_LT(e, 0.15) << name;
+  for (const auto& [name, e] : j.distortion_px) EXPECT_LT(e, 0.2) << name;
+  EXPECT_LT(j.lr_t_mm, 0.03);
+  EXPECT_LT(j.lr_rot_deg, 0.005);
+  EXPECT_LT(j.li_t_mm, 0.05);
+  EXPECT_LT(j.li_rot_deg, 0.03);
+  EXPECT_LT(j.shift_px, 0.03);
+  EXPECT_LT(DepthCorrectionRms(*sim_->truth.depth, *joint_->calib.depth, 3000.0), 1.0);
   EXPECT_TRUE(joint_->converged) << joint_->brief_report;
   EXPECT_NE(joint_->linear_solver.find("SCHUR"), std::string::npos) << joint_->linear_solver;
+  EXPECT_TRUE(joint_->held.empty()) << joint_->held.front();
+  EXPECT_TRUE(joint_->null_directions.empty());
+  EXPECT_TRUE(joint_->model_check.flags.empty()) << joint_->model_check.flags.front().Describe("");
 }
 
 // After correction, the depth residual on board and wall pixels is the simulated noise (within 10%):
@@ -232,48 +222,75 @@ TEST_F(JointDefault, RegistrationWithTheJointCalibrationMeetsTheNoise) {
   std::cout << "joint calibration: filled " << filled / pixels << ", error std / noise " << std::sqrt(q2 / filled) << "\n";
   EXPECT_GE(filled / pixels, 0.99);
   EXPECT_LT(std::sqrt(q2 / filled), 1.2);
+  EXPECT_GT(std::sqrt(q2 / filled), 0.6);  // the noise itself is there: a registration that smoothed it away would be wrong
 }
 
-TEST_F(JointDefault, UncertaintiesAreWrittenAndCoverTheErrors) {
+// The uncertainties cover the errors and are not inflated: each error within 3 sigma, and the mean
+// squared normalised error of the 12 focal lengths and principal points within [0.25, 2.5] (its 99%
+// range for 12 independent values is about [0.3, 2.2]; measured 0.87). The covariance matrix in the
+// file agrees with the blocks and is symmetric positive semi-definite.
+TEST_F(JointDefault, UncertaintiesCoverTheErrorsWithoutInflation) {
   const RigCalibration& c = joint_->calib;
   for (const char* block : {"left", "right", "ir", "T_left_right", "T_left_ir", "depth", "depth_model"}) {
     ASSERT_TRUE(c.uncertainty.count(block)) << block;
     EXPECT_TRUE(c.uncertainty.at(block).determined) << block;
   }
-  // Errors within 4 predicted sigma (the noise model's 0.1 px exceeds the detector's 0.06 px).
+  double chi2 = 0;
+  int n = 0;
   for (const char* cam : {"left", "right", "ir"}) {
     const Uncertainty& u = c.uncertainty.at(cam);
-    for (int i = 0; i < 4; ++i)
-      EXPECT_LT(std::abs(c.cameras.at(cam).params[i] - sim_->truth.cameras.at(cam).params[i]), 4 * u.stddev[i]) << cam << " " << u.names[i];
+    for (int i = 0; i < 4; ++i) {
+      const double e = c.cameras.at(cam).params[i] - sim_->truth.cameras.at(cam).params[i];
+      EXPECT_LT(std::abs(e), 3 * u.stddev[i]) << cam << " " << u.names[i];
+      EXPECT_GT(u.stddev[i], 0.0);
+      chi2 += (e / u.stddev[i]) * (e / u.stddev[i]), ++n;
+    }
   }
-  EXPECT_LT(std::abs(c.depth->shift_u_px - sim_->truth.depth->shift_u_px), 4 * c.uncertainty.at("depth").stddev[0]);
+  EXPECT_GT(chi2 / n, 0.25) << "sigmas inflated";
+  EXPECT_LT(chi2 / n, 2.5) << "sigmas too small";
+  for (int k = 0; k < 2; ++k) {
+    const double e = (k == 0 ? c.depth->shift_u_px - sim_->truth.depth->shift_u_px : c.depth->shift_v_px - sim_->truth.depth->shift_v_px);
+    EXPECT_LT(std::abs(e), 3 * c.uncertainty.at("depth").stddev[k]) << (k == 0 ? "shift_u" : "shift_v");
+  }
+  ASSERT_TRUE(c.covariance);
+  const CovarianceMatrix& m = *c.covariance;
+  const int i = static_cast<int>(std::find(m.names.begin(), m.names.end(), "ir.cx") - m.names.begin());
+  ASSERT_LT(i, static_cast<int>(m.names.size()));
+  EXPECT_NEAR(std::sqrt(m.matrix(i, i)), c.uncertainty.at("ir").stddev[2], 1e-12);
+  EXPECT_LT((m.matrix - m.matrix.transpose()).cwiseAbs().maxCoeff(), 1e-12 * m.matrix.cwiseAbs().maxCoeff());
+  EXPECT_GT(Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(m.matrix).eigenvalues().minCoeff(), -1e-12 * m.matrix.cwiseAbs().maxCoeff());
   test::TempDir dir;
   WriteCalibration(dir / "c.yaml", c);
   const RigCalibration back = ReadCalibration(dir / "c.yaml");
   EXPECT_NEAR(back.uncertainty.at("left").stddev[0], c.uncertainty.at("left").stddev[0], 1e-12);
+  ASSERT_TRUE(back.covariance);
+  EXPECT_EQ(back.covariance->names, m.names);
 }
 
-// Corners only (no IR, no depth): both methods are near the noise floor here, so one realization
-// can go either way; the mean over three seeds is compared.
-TEST(Joint, BeatsStagedOnThePinholeStereoScenario) {
-  GroupErrors joint_mean, staged_mean;
-  const int seeds = 3;
-  auto accumulate = [&](GroupErrors* acc, const GroupErrors& e) {
-    for (const auto& [n, v] : e.intrinsics_px) acc->intrinsics_px[n] += v / seeds, acc->distortion_px[n] += e.distortion_px.at(n) / seeds;
-    acc->lr_rot_deg += e.lr_rot_deg / seeds;
-    acc->lr_t_mm += e.lr_t_mm / seeds;
-  };
-  for (int seed = 2; seed < 2 + seeds; ++seed) {
-    const SimulatedDataset sim = Simulate(ReadScenario(ScenarioPath("pinhole-stereo")), seed);
-    const CalibrationInput in = InputFromSimulation(sim);
-    StagedOptions so;
-    so.compare_models = false;
-    const StagedResult staged = RunStaged(in, so);
-    const JointResult joint = RunJoint(in, staged);
-    accumulate(&joint_mean, Errors(sim.truth, joint.calib));
-    accumulate(&staged_mean, Errors(sim.truth, staged.calib));
+// Projection uncertainty: at the image centre the left camera's sigma is its principal point's (the
+// ray is on the axis: fx, fy and distortion do not move it), between the larger of sigma(cx),
+// sigma(cy) and their root sum of squares; it grows towards the corners; the registered depth's
+// sigma is finite and small against the pixel.
+TEST_F(JointDefault, ProjectionUncertaintyFollowsTheCovariance) {
+  const Uncertainty& u = joint_->calib.uncertainty.at("left");
+  const CameraProjectionUncertainty* left = nullptr;
+  for (const auto& p : joint_->projection)
+    if (p.camera == "left") left = &p;
+  ASSERT_TRUE(left && left->ok);
+  for (double s : left->at.at("centre")) {
+    EXPECT_GT(s, 0.98 * std::max(u.stddev[2], u.stddev[3]));
+    EXPECT_LT(s, 1.02 * std::hypot(u.stddev[2], u.stddev[3]));
   }
-  ExpectJointBeatsStaged(joint_mean, staged_mean);
+  EXPECT_GT(left->at.at("top-left")[0], left->at.at("centre")[0]);
+  ASSERT_EQ(left->maps.size(), 3u);
+  EXPECT_EQ(left->maps[0].size(), cv::Size(1280, 800));
+  const RegisteredDepthUncertainty& r = joint_->registered_depth;
+  ASSERT_TRUE(r.ok) << r.problem;
+  for (const auto& [label, v] : r.at)
+    for (double s : v) {
+      EXPECT_GT(s, 0.0) << label;
+      EXPECT_LT(s, 0.2) << label;
+    }
 }
 
 // 5% of the corners moved by 5-20 px and 1% flying depth pixels: the robust losses keep the result
@@ -325,16 +342,10 @@ TEST(Joint, RobustLossesResistOutliers) {
   EXPECT_GT(score(e_plain), 1.5) << "no loss on data with outliers, relative to clean";
 }
 
-}  // namespace
-}  // namespace rigcal
-
-namespace rigcal {
-namespace {
-
 // Walls facing the IR camera squarely and no board depth: nothing fixes the shift (a fronto-parallel
-// plane has the same depth along every ray) nor the planar part of D. The result must say so
-// instead of giving confident numbers.
-TEST(Joint, UndeterminedParametersAreReportedAsSuch) {
+// plane has the same depth along every ray) nor D's mean and tilt (a wall's plane absorbs them). The
+// result holds them, says so, and still gives sigmas for everything else.
+TEST(Joint, WhatTheDataCannotDetermineIsHeldAndNamed) {
   Scenario sc = ReadScenario(ScenarioPath("default"));
   sc.level = SimulationLevel::kObservations;
   sc.pixel_noise_px = 0.06;
@@ -349,9 +360,53 @@ TEST(Joint, UndeterminedParametersAreReportedAsSuch) {
   JointOptions o;
   o.depth_step_px = 4;
   const JointResult r = RunJoint(in, staged, o);
+  std::string held;
+  for (const auto& h : r.held) held += h + "\n";
+  for (const char* what : {"shift_u", "shift_v", "D mean", "D slope in u", "D slope in v"})
+    EXPECT_NE(held.find(what), std::string::npos) << what << " should be held:\n" << held;
+  EXPECT_EQ(held.find("D saddle"), std::string::npos) << "a plane cannot absorb D's saddle:\n" << held;
   ASSERT_TRUE(r.calib.uncertainty.count("depth"));
   EXPECT_FALSE(r.calib.uncertainty.at("depth").determined) << r.calib.uncertainty.at("depth").note;
+  EXPECT_TRUE(std::isnan(r.calib.uncertainty.at("depth").stddev[0]));
   EXPECT_NE(DescribeCalibration(r.calib).find("warning: depth is not determined by the data"), std::string::npos);
+  for (const char* cam : {"left", "right", "ir"}) {
+    const Uncertainty& u = r.calib.uncertainty.at(cam);
+    EXPECT_TRUE(u.determined) << cam;
+    EXPECT_GT(u.stddev[0], 0.0) << cam;
+  }
+  EXPECT_NE(JointReport(r, staged, in).find("held: shift_v"), std::string::npos);
+}
+
+// An IR camera of the fisheye model: the staged start takes the board poses' mean, and the joint
+// calibrates it like a pinhole one (IR corners and depth through the fisheye model's rays).
+TEST(Joint, FisheyeIrCamera) {
+  Scenario sc = ReadScenario(ScenarioPath("default"));
+  sc.level = SimulationLevel::kObservations;
+  sc.pixel_noise_px = 0.1;
+  sc.board_frames.count = 20;
+  sc.wall_frames.count = 5;
+  sc.rig.cameras["ir"] = Camera::Make(CameraModelType::kFisheye, 640, 480, 350.0, 350.5, 318.4, 241.7, {0.02, -0.006, 0.001, -0.0001});
+  const SimulatedDataset sim = Simulate(sc, 6);
+  const CalibrationInput in = InputFromSimulation(sim);
+  ASSERT_EQ(in.spec.cameras.at("ir").model, CameraModelType::kFisheye);
+  StagedOptions so;
+  so.compare_models = false;
+  const StagedResult staged = RunStaged(in, so);
+  ASSERT_EQ(staged.calib.cameras.at("ir").model, CameraModelType::kFisheye);
+  JointOptions o;
+  o.depth_step_px = 4;
+  const JointResult r = RunJoint(in, staged, o);
+  const CameraError e = CompareCamera(sim.truth.cameras.at("ir"), r.calib.cameras.at("ir"));
+  const Uncertainty& u = r.calib.uncertainty.at("ir");
+  EXPECT_LT(e.fx_px, 3 * u.stddev[0]);
+  EXPECT_LT(e.cx_px, 3 * u.stddev[2]);
+  EXPECT_LT(e.aligned_rms_px, 0.1);
+  const TransformError li = CompareTransform(*sim.truth.T_left_ir, *r.calib.T_left_ir);
+  EXPECT_LT(li.translation_mm, 0.3);
+  EXPECT_LT(li.rotation_deg, 0.05);
+  EXPECT_LT(std::abs(r.calib.depth->shift_u_px - 3.0), 0.1);
+  EXPECT_LT(DepthCorrectionRms(*sim.truth.depth, *r.calib.depth, 2000.0), 2.0);  // measured 1.1
+  EXPECT_LT(Errors(sim.truth, r.calib).li_t_mm, Errors(sim.truth, staged.calib).li_t_mm);
 }
 
 }  // namespace

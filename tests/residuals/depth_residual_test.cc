@@ -1,0 +1,158 @@
+// The depth residual: its value against the geometry computed by hand, its analytic Jacobians against
+// central differences of the residual with the ray and plane caches recomputed at every perturbed
+// point (so the caches' linearisation is checked too), for pinhole and fisheye IR cameras, board and
+// wall planes, depth in mm and Kinect disparity.
+#include "residuals/depth_residual.h"
+
+#include <cmath>
+#include <vector>
+
+#include <ceres/rotation.h>
+#include <gtest/gtest.h>
+
+#include "residuals/rigid.h"
+
+namespace rigcal {
+namespace {
+
+struct Scene {
+  CameraModelType ir_model;
+  std::vector<double> ir;
+  double shift[2] = {3.1, -0.4};
+  PoseBlocks ir_left, left_board;
+  Eigen::Vector3d wall_m;
+  std::vector<double> depth_params;  // solve parameters
+  double d[4] = {0.8, 1.1, 0.9, 1.3};
+  double d_weight[4] = {0.2, 0.3, 0.1, 0.4};
+  int u = 210, v = 150;
+};
+
+Scene MakeScene(CameraModelType model, DepthEncoding enc) {
+  Scene s;
+  s.ir_model = model;
+  s.ir = model == CameraModelType::kPinhole ? std::vector<double>{570.3, 571.1, 318.4, 241.7, -0.06, 0.09, 0.0006, -0.0004, -0.04}
+                                            : std::vector<double>{330.0, 330.4, 321.6, 238.9, 0.025, -0.008, 0.0015, -0.0002};
+  s.ir_left = PoseBlocks::FromMatrix(MakeTransform(RotationFromAxisAngle(Eigen::Vector3d(0.01, -0.02, 0.005)), Eigen::Vector3d(-29, 33, 6)));
+  s.left_board = PoseBlocks::FromMatrix(MakeTransform(RotationFromAxisAngle(Eigen::Vector3d(0.3, -0.4, 0.1)), Eigen::Vector3d(-150, -80, 1400)));
+  s.wall_m = Eigen::Vector3d(0.05, -0.03, 1.0) / 1800.0;
+  s.depth_params = enc == DepthEncoding::kDepthMm ? std::vector<double>{0.3, 0.2} : std::vector<double>{0.3, 0.2, 3.1, -0.0029};
+  return s;
+}
+
+// Caches at the scene's current values, as solver/depth_geometry_cache.h fills them.
+struct Caches {
+  DepthRays rays;
+  BoardPlanes planes;
+};
+void Fill(const Scene& s, Caches* c) {
+  c->rays.ir_model = s.ir_model;
+  c->rays.n_theta = NumIntrinsics(s.ir_model) + 2;
+  c->rays.pixels = {Eigen::Vector2i(s.u, s.v)};
+  c->rays.theta0 = s.ir;
+  c->rays.theta0.push_back(s.shift[0]);
+  c->rays.theta0.push_back(s.shift[1]);
+  c->rays.ray.assign(2, 0.0);
+  c->rays.jac.assign(2 * c->rays.n_theta, 0.0);
+  c->rays.valid = {static_cast<char>(DepthRayWithJacobian(s.ir_model, s.ir.data(), s.shift, s.u, s.v, c->rays.ray.data(), c->rays.jac.data()))};
+  c->planes.plane.resize(1);
+  c->planes.jac.resize(1);
+  BoardPlaneWithJacobian(s.ir_left.q_wxyz, s.ir_left.t_mm, s.left_board.q_wxyz, s.left_board.t_mm, c->planes.plane[0].data(),
+                         c->planes.jac[0].data());
+}
+
+std::vector<double*> Blocks(Scene* s, bool wall) {
+  std::vector<double*> p = {s->ir.data(), s->shift, s->depth_params.data(), &s->d[0], &s->d[1], &s->d[2], &s->d[3]};
+  if (wall) p.push_back(s->wall_m.data());
+  else p.insert(p.end(), {s->ir_left.q_wxyz, s->ir_left.t_mm, s->left_board.q_wxyz, s->left_board.t_mm});
+  return p;
+}
+
+double Evaluate(Scene* s, DepthEncoding enc, bool wall, double measured, double* jac_out = nullptr, int block = -1) {
+  Caches c;
+  Fill(*s, &c);
+  const DepthModel* model = FindDepthModel("polynomial");
+  DepthGauge g;
+  g.encoding = enc;
+  const double inv_scale = 1.0;
+  DepthSampleSetup setup;
+  setup.rays = &c.rays;
+  setup.planes = wall ? nullptr : &c.planes;
+  setup.model = model;
+  setup.gauge = &g;
+  setup.measured = measured;
+  setup.inv_sigma = 0.5;
+  setup.inv_scale = &inv_scale;
+  setup.num_d = 4;
+  for (int k = 0; k < 4; ++k) setup.d_weight[k] = s->d_weight[k];
+  DepthResidual r(setup, static_cast<int>(s->depth_params.size()));
+  std::vector<double*> p = Blocks(s, wall);
+  double res;
+  std::vector<std::vector<double>> J(p.size());
+  std::vector<double*> jp(p.size(), nullptr);
+  for (size_t b = 0; b < p.size(); ++b) J[b].resize(r.parameter_block_sizes()[b]), jp[b] = J[b].data();
+  EXPECT_TRUE(r.Evaluate(p.data(), &res, jp.data()));
+  if (jac_out) std::copy(J[block].begin(), J[block].end(), jac_out);
+  return res;
+}
+
+void CheckJacobians(CameraModelType model, DepthEncoding enc, bool wall) {
+  Scene s = MakeScene(model, enc);
+  const double measured = enc == DepthEncoding::kDepthMm ? 1450.0 : 800.0;
+  const std::vector<double*> p = Blocks(&s, wall);
+  Caches c;
+  Fill(s, &c);
+  ASSERT_TRUE(c.rays.valid[0]);
+  const std::vector<int> sizes = [&] {
+    DepthGauge g;
+    DepthSampleSetup setup;
+    setup.rays = &c.rays, setup.planes = wall ? nullptr : &c.planes, setup.num_d = 4;
+    return DepthResidual(setup, static_cast<int>(s.depth_params.size())).parameter_block_sizes();
+  }();
+  for (size_t b = 0; b < p.size(); ++b) {
+    std::vector<double> analytic(sizes[b]);
+    Evaluate(&s, enc, wall, measured, analytic.data(), static_cast<int>(b));
+    for (int k = 0; k < sizes[b]; ++k) {
+      const double x0 = p[b][k];
+      const double h = 1e-6 * std::max(1.0, std::abs(x0));
+      p[b][k] = x0 + h;
+      const double plus = Evaluate(&s, enc, wall, measured);
+      p[b][k] = x0 - h;
+      const double minus = Evaluate(&s, enc, wall, measured);
+      p[b][k] = x0;
+      const double numeric = (plus - minus) / (2 * h);
+      EXPECT_NEAR(analytic[k], numeric, 1e-5 * std::max(1.0, std::abs(numeric)))
+          << "block " << b << " coordinate " << k << (wall ? " wall" : " board") << " model " << CameraModelName(model);
+    }
+  }
+}
+
+TEST(DepthResidual, JacobiansMatchCentralDifferencesPinholeBoard) { CheckJacobians(CameraModelType::kPinhole, DepthEncoding::kDepthMm, false); }
+TEST(DepthResidual, JacobiansMatchCentralDifferencesPinholeWall) { CheckJacobians(CameraModelType::kPinhole, DepthEncoding::kDepthMm, true); }
+TEST(DepthResidual, JacobiansMatchCentralDifferencesFisheyeBoard) { CheckJacobians(CameraModelType::kFisheye, DepthEncoding::kDepthMm, false); }
+TEST(DepthResidual, JacobiansMatchCentralDifferencesDisparityWall) { CheckJacobians(CameraModelType::kPinhole, DepthEncoding::kKinectDisparity, true); }
+
+// The value against the geometry written out: a distortion-free pinhole IR camera, depth pixel (u, v)
+// sees IR pixel (u + 3.1, v - 0.4), whose ray (x, y, 1) meets the board plane n . p = nd at
+// Z = nd / (n . (x, y, 1)); with no correction (D = 0) the sensor reports Z itself.
+TEST(DepthResidual, ValueIsTheMeasurementAgainstThePlaneDepthAlongTheShiftedRay) {
+  Scene s = MakeScene(CameraModelType::kPinhole, DepthEncoding::kDepthMm);
+  s.ir = {570, 572, 320, 240, 0, 0, 0, 0, 0};
+  for (double& d : s.d) d = 0.0;
+  const double x = (s.u + 3.1 - 320) / 570.0, y = (s.v - 0.4 - 240) / 572.0;
+  // The board plane in the ir frame from the two transforms: n = R_ir_left R_left_board e_z.
+  const Eigen::Matrix4d T_ir_board = s.ir_left.ToMatrix() * s.left_board.ToMatrix();
+  const Eigen::Vector3d n = T_ir_board.block<3, 1>(0, 2), o = T_ir_board.block<3, 1>(0, 3);
+  const double z_board = n.dot(o) / n.dot(Eigen::Vector3d(x, y, 1));
+  EXPECT_NEAR(Evaluate(&s, DepthEncoding::kDepthMm, false, 1500.0), (1500.0 - z_board) * 0.5, 1e-9);
+  const double z_wall = 1.0 / s.wall_m.dot(Eigen::Vector3d(x, y, 1));
+  EXPECT_NEAR(Evaluate(&s, DepthEncoding::kDepthMm, true, 1500.0), (1500.0 - z_wall) * 0.5, 1e-9);
+  // In disparity: the sensor reports d = (1000 / Z - c0) / c1 for the plane's Z.
+  Scene sd = MakeScene(CameraModelType::kPinhole, DepthEncoding::kKinectDisparity);
+  sd.ir = s.ir;
+  for (double& d : sd.d) d = 0.0;
+  const double d_wall = (1000.0 / z_wall - 3.1) / -0.0029;
+  EXPECT_NEAR(Evaluate(&sd, DepthEncoding::kKinectDisparity, true, 800.0), (800.0 - d_wall) * 0.5, 1e-7);
+}
+
+}  // namespace
+}  // namespace rigcal

@@ -1,0 +1,267 @@
+// The marginal covariance against straight-line regression, whose covariance is known in closed form,
+// with and without a direction the data leave free, and with per-observation nuisance parameters
+// eliminated exactly; then the model check on residuals of known structure, and the projection
+// uncertainty against its equations for a distortion-free pinhole camera.
+#include "solver/joint_uncertainty.h"
+
+#include <iostream>
+#include <random>
+
+#include <ceres/ceres.h>
+#include <gtest/gtest.h>
+
+#include "solver/model_check.h"
+#include "solver/projection_uncertainty.h"
+#include "residuals/rigid.h"
+
+namespace rigcal {
+namespace {
+
+// (y - (a + b x) - c - e) / sigma; c and e enter only when given.
+struct Line {
+  Line(double x, double y, double sigma) : x(x), y(y), sigma(sigma) {}
+  template <typename T>
+  bool operator()(const T* ab, T* r) const {
+    r[0] = (T(y) - ab[0] - ab[1] * T(x)) / T(sigma);
+    return true;
+  }
+  double x, y, sigma;
+};
+struct LineWithOffset : Line {
+  using Line::Line;
+  template <typename T>
+  bool operator()(const T* ab, const T* c, T* r) const {
+    r[0] = (T(y) - ab[0] - ab[1] * T(x) - c[0]) / T(sigma);
+    return true;
+  }
+};
+struct Prior {
+  explicit Prior(double tau) : tau(tau) {}
+  template <typename T>
+  bool operator()(const T* e, T* r) const {
+    r[0] = e[0] / T(tau);
+    return true;
+  }
+  double tau;
+};
+
+std::vector<double> Xs() {
+  std::vector<double> x;
+  for (int i = 0; i < 25; ++i) x.push_back(-3.0 + 0.37 * i);
+  return x;
+}
+
+// Closed form: Cov(a, b) = sigma^2 (X^T X)^-1 with rows [1, x].
+Eigen::Matrix2d LineCovariance(const std::vector<double>& x, double variance) {
+  Eigen::Matrix2d XtX = Eigen::Matrix2d::Zero();
+  for (double xi : x) XtX += Eigen::Vector2d(1, xi) * Eigen::RowVector2d(1, xi);
+  return variance * XtX.inverse();
+}
+
+TEST(MarginalCovariance, MatchesClosedFormRegression) {
+  ceres::Problem problem;
+  double ab[2] = {0.4, 1.2};
+  std::vector<ceres::ResidualBlockId> ids;
+  const double sigma = 0.3;
+  for (double x : Xs())
+    ids.push_back(problem.AddResidualBlock(new ceres::AutoDiffCostFunction<Line, 1, 2>(new Line(x, 0.4 + 1.2 * x, sigma)), nullptr, ab));
+  const std::vector<MarginalRequest> req = {MarginalRequest::Coordinate("a", ab, 0), MarginalRequest::Coordinate("b", ab, 1),
+                                            {"a+2b", {{{ab, 0}, 1.0}, {{ab, 1}, 2.0}}}};
+  const MarginalCovariance c = ComputeMarginalCovariance(problem, ids, req, {});
+  const Eigen::Matrix2d truth = LineCovariance(Xs(), sigma * sigma);
+  ASSERT_TRUE(c.determined[0] && c.determined[1] && c.determined[2]);
+  EXPECT_NEAR(c.covariance(0, 0), truth(0, 0), 1e-12);
+  EXPECT_NEAR(c.covariance(1, 1), truth(1, 1), 1e-12);
+  EXPECT_NEAR(c.covariance(0, 1), truth(0, 1), 1e-12);
+  EXPECT_NEAR(c.covariance(2, 2), truth(0, 0) + 4 * truth(1, 1) + 4 * truth(0, 1), 1e-12);
+  EXPECT_TRUE(c.null_directions.empty());
+  EXPECT_EQ(c.rank, 2);
+}
+
+// An offset c that is indistinguishable from a: a and c are not determined, b still is, with the
+// regression's variance of b (the line's slope does not depend on its offset).
+TEST(MarginalCovariance, NamesTheFreeDirectionAndKeepsTheRest) {
+  ceres::Problem problem;
+  double ab[2] = {0.4, 1.2}, c0[1] = {0.0};
+  std::vector<ceres::ResidualBlockId> ids;
+  const double sigma = 0.3;
+  for (double x : Xs())
+    ids.push_back(problem.AddResidualBlock(new ceres::AutoDiffCostFunction<LineWithOffset, 1, 2, 1>(
+                                               new LineWithOffset(x, 0.4 + 1.2 * x, sigma)), nullptr, ab, c0));
+  MarginalOptions o;
+  o.block_name = [&](const double* b) { return b == ab ? std::string("line") : std::string("offset"); };
+  const MarginalCovariance c = ComputeMarginalCovariance(
+      problem, ids, {MarginalRequest::Coordinate("a", ab, 0), MarginalRequest::Coordinate("b", ab, 1), MarginalRequest::Coordinate("c", c0, 0)}, o);
+  EXPECT_FALSE(c.determined[0]);
+  EXPECT_TRUE(c.determined[1]);
+  EXPECT_FALSE(c.determined[2]);
+  EXPECT_TRUE(std::isnan(c.Sigma(0)));
+  EXPECT_NEAR(c.covariance(1, 1), LineCovariance(Xs(), sigma * sigma)(1, 1), 1e-9);
+  ASSERT_EQ(c.null_directions.size(), 1u);
+  EXPECT_NE(c.null_directions[0].find("line"), std::string::npos) << c.null_directions[0];
+  EXPECT_NE(c.null_directions[0].find("offset"), std::string::npos) << c.null_directions[0];
+  EXPECT_EQ(c.rank, 2);
+  EXPECT_EQ(c.size, 3);
+}
+
+// Per-observation nuisance e_i with prior sigma tau, marginalised as diagonal blocks: the line's
+// covariance is the regression's with variance sigma^2 + tau^2 per observation.
+TEST(MarginalCovariance, DiagonalBlocksAreEliminatedExactly) {
+  ceres::Problem problem;
+  double ab[2] = {0.4, 1.2};
+  std::vector<double> e(Xs().size(), 0.0);
+  std::vector<ceres::ResidualBlockId> ids;
+  const double sigma = 0.3, tau = 0.4;
+  MarginalOptions o;
+  for (size_t i = 0; i < Xs().size(); ++i) {
+    const double x = Xs()[i];
+    ids.push_back(problem.AddResidualBlock(new ceres::AutoDiffCostFunction<LineWithOffset, 1, 2, 1>(
+                                               new LineWithOffset(x, 0.4 + 1.2 * x, sigma)), nullptr, ab, &e[i]));
+    ids.push_back(problem.AddResidualBlock(new ceres::AutoDiffCostFunction<Prior, 1, 1>(new Prior(tau)), nullptr, &e[i]));
+    o.diagonal_blocks.push_back(&e[i]);
+  }
+  const MarginalCovariance c = ComputeMarginalCovariance(problem, ids, {MarginalRequest::Coordinate("a", ab, 0), MarginalRequest::Coordinate("b", ab, 1)}, o);
+  const Eigen::Matrix2d truth = LineCovariance(Xs(), sigma * sigma + tau * tau);
+  ASSERT_TRUE(c.determined[0] && c.determined[1]);
+  EXPECT_NEAR(c.covariance(0, 0), truth(0, 0), 1e-10);
+  EXPECT_NEAR(c.covariance(1, 1), truth(1, 1), 1e-10);
+  EXPECT_NEAR(c.covariance(0, 1), truth(0, 1), 1e-10);
+}
+
+// A robust loss changes the estimator's scatter: a Cauchy loss at 1.5 sigma on Gaussian data. Over
+// 400 realizations the spread of the slope matches the predicted sigma (two-sided, within 3 standard
+// errors of a spread from 400 samples: 0.89-1.11; measured 1.015). Without the sandwich, the inverse
+// of the expected information alone would predict 1.31x the spread (computed from the loss), and ceres::Covariance 1.07x
+// (predicted / ceres 0.944, measured).
+TEST(MarginalCovariance, RobustLossesGetTheSandwich) {
+  std::mt19937_64 gen(11);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  std::vector<double> slopes;
+  double predicted = 0, naive = 0;
+  const double sigma = 0.5;
+  for (int run = 0; run < 400; ++run) {
+    ceres::Problem::Options po;
+    po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    ceres::Problem problem(po);
+    ceres::CauchyLoss loss(1.5);
+    double ab[2] = {0.0, 0.0};
+    std::vector<ceres::ResidualBlockId> ids;
+    for (int i = 0; i < 200; ++i) {
+      const double x = -2.0 + 0.02 * i, y = 0.4 + 1.2 * x + sigma * normal(gen);
+      ids.push_back(problem.AddResidualBlock(new ceres::AutoDiffCostFunction<Line, 1, 2>(new Line(x, y, sigma)), &loss, ab));
+    }
+    ceres::Solver::Options so;
+    ceres::Solver::Summary summary;
+    ceres::Solve(so, &problem, &summary);
+    slopes.push_back(ab[1]);
+    const MarginalCovariance c = ComputeMarginalCovariance(problem, ids, {MarginalRequest::Coordinate("b", ab, 1)}, {});
+    predicted += c.covariance(0, 0) / 400;
+    ceres::Covariance cov({});
+    const std::vector<std::pair<const double*, const double*>> blocks = {{ab, ab}};
+    ASSERT_TRUE(cov.Compute(blocks, &problem));
+    double C[4];
+    cov.GetCovarianceBlock(ab, ab, C);
+    naive += C[3] / 400;
+  }
+  double mean = 0, var = 0;
+  for (double b : slopes) mean += b / slopes.size();
+  for (double b : slopes) var += (b - mean) * (b - mean) / (slopes.size() - 1);
+  const double ratio = std::sqrt(var / predicted);
+  EXPECT_GT(ratio, 0.89);
+  EXPECT_LT(ratio, 1.11);
+  std::cout << "spread / predicted " << ratio << ", predicted / ceres::Covariance " << std::sqrt(predicted / naive) << "\n";
+  EXPECT_LT(std::sqrt(predicted / naive), 0.97);
+  EXPECT_GT(std::sqrt(predicted / naive), 0.9);
+}
+
+std::vector<CheckedResidual> Noise(int n, std::mt19937_64* gen) {
+  std::normal_distribution<double> normal(0.0, 1.0);
+  std::uniform_real_distribution<double> uni(0.0, 1.0);
+  std::vector<CheckedResidual> r;
+  for (int i = 0; i < n; ++i) {
+    CheckedResidual c;
+    c.type = "depth";
+    c.frame = "frame " + std::to_string(i % 10);
+    c.where = Eigen::Vector2d(uni(*gen) * 640, uni(*gen) * 480);
+    c.image = cv::Size(640, 480);
+    c.normalised = normal(*gen);
+    c.physical = 2.0 * c.normalised;
+    r.push_back(c);
+  }
+  return r;
+}
+
+TEST(ModelCheck, PureNoiseRaisesNoFlag) {
+  std::mt19937_64 gen(5);
+  const ModelCheck m = CheckResiduals(Noise(50000, &gen));
+  EXPECT_TRUE(m.flags.empty()) << m.flags.front().Describe("mm");
+  EXPECT_EQ(m.pools, 48 + 10);
+}
+
+// A third of the noise added in one region (about 1000 residuals: 10 standard errors) and half the
+// noise in one frame: both are flagged, named, with the mean in the physical unit.
+TEST(ModelCheck, StructureIsFlaggedWhereItIs) {
+  std::mt19937_64 gen(6);
+  std::vector<CheckedResidual> r = Noise(50000, &gen);
+  for (auto& c : r) {
+    if (c.where.x() < 80 && c.where.y() < 80) c.normalised += 0.33, c.physical += 0.66;
+    if (c.frame == "frame 3") c.normalised -= 0.5, c.physical -= 1.0;
+  }
+  const ModelCheck m = CheckResiduals(r);
+  bool region = false, frame = false;
+  for (const auto& f : m.flags) {
+    if (f.where == "region u 0-80, v 0-80") {
+      region = true;
+      EXPECT_NEAR(f.mean, 0.66 - 0.1, 0.2);  // a tenth of the region is frame 3 (-1.0); SE 0.06
+      EXPECT_GT(f.z, 5);
+    }
+    if (f.where == "frame 3") {
+      frame = true;
+      EXPECT_NEAR(f.mean, -1.0, 0.1);
+      EXPECT_LT(f.z, -5);
+    }
+  }
+  EXPECT_TRUE(region);
+  EXPECT_TRUE(frame);
+  // Nothing else: the other frames' and regions' pools hold pure noise (the frame-3 offset spreads
+  // over every region by 0.05 of the noise, under the 10% floor).
+  EXPECT_EQ(m.flags.size(), 2u) << m.flags.back().Describe("mm");
+}
+
+// A distortion-free pinhole: u = fx x / z + cx, so du/dfx = (u - cx) / fx and du/dcx = 1.
+TEST(ProjectionUncertainty, PinholeAgainstItsEquations) {
+  RigCalibration calib;
+  calib.cameras["left"] = Camera::Make(CameraModelType::kPinhole, 640, 480, 500, 500, 320, 240, {0, 0, 0, 0, 0});
+  calib.cameras["right"] = calib.cameras["left"];
+  calib.T_left_right = MakeTransform(Eigen::Matrix3d::Identity(), Eigen::Vector3d(60, 0, 0));
+  MarginalCovariance cov;
+  for (const char* cam : {"left", "right"})
+    for (const auto& n : IntrinsicNames(CameraModelType::kPinhole)) cov.names.push_back(std::string(cam) + "." + n);
+  for (const auto& n : TransformParameterNames("T_right_left")) cov.names.push_back(n);
+  const int q = static_cast<int>(cov.names.size());
+  cov.covariance = Eigen::MatrixXd::Zero(q, q);
+  cov.determined.assign(q, 1);
+  cov.covariance(cov.Find("left.fx"), cov.Find("left.fx")) = 0.1 * 0.1;
+  cov.covariance(cov.Find("right.cx"), cov.Find("right.cx")) = 0.05 * 0.05;
+  cov.covariance(cov.Find("T_right_left.tx"), cov.Find("T_right_left.tx")) = 0.2 * 0.2;
+  const CameraProjectionUncertainty left = ProjectionUncertainty(calib, "left", cov, 16);
+  ASSERT_TRUE(left.ok) << left.problem;
+  // Probe top-left at (0.05 * 640, 0.05 * 480) = (32, 24): |u - cx| / fx * 0.1 = 288 / 500 * 0.1.
+  for (double s : left.at.at("top-left")) EXPECT_NEAR(s, 288.0 / 500 * 0.1, 1e-9);
+  for (double s : left.at.at("centre")) EXPECT_NEAR(s, 0.5 * 0.1 / 500, 1e-9);  // the centre probe is at u = 319.5
+  // Right: cx shifts every pixel by 0.05; tx moves a point at distance Z by fx tx / Z px, nothing at infinity.
+  const CameraProjectionUncertainty right = ProjectionUncertainty(calib, "right", cov, 16);
+  ASSERT_TRUE(right.ok) << right.problem;
+  const std::vector<double>& c = right.at.at("centre");
+  EXPECT_NEAR(c[0], std::hypot(0.05, 500 * 0.2 / 1000.0), 1e-6);
+  EXPECT_NEAR(c[1], std::hypot(0.05, 500 * 0.2 / 3000.0), 1e-6);
+  EXPECT_NEAR(c[2], 0.05, 1e-9);
+  // An undetermined parameter: no numbers, and the reason.
+  cov.determined[cov.Find("left.k1")] = 0;
+  const CameraProjectionUncertainty none = ProjectionUncertainty(calib, "left", cov, 16);
+  EXPECT_FALSE(none.ok);
+  EXPECT_NE(none.problem.find("left.k1"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace rigcal
