@@ -2,8 +2,8 @@
 // observation, a templated operator() that calls the shared camera models, and a static Create().
 // The depth residuals, with analytic Jacobians, are in residuals/depth_residual.h.
 //
-// Transforms are parameter blocks named by direction: `q_cam_left, t_cam_left` maps left points
-// into a camera, `q_left_board, t_left_board` maps board points into left (quaternions [w,x,y,z]).
+// Transforms are parameter blocks named by direction: `cam_left` maps left points into a camera,
+// `left_board` maps board points into left (7 values [q, t], quaternions [w, x, y, z]).
 #pragma once
 
 #include <algorithm>
@@ -21,16 +21,17 @@
 namespace rigcal {
 
 // Corner reprojection in the left camera: board point -> left -> pixel, divided by sigma (px).
+// Poses are 7-value blocks [q, t] (residuals/rigid.h, PoseBlocks).
 template <typename Model>
 struct LeftCornerResidual {
   LeftCornerResidual(const Eigen::Vector3d& X_board, const Eigen::Vector2d& px, double sigma_px, const double* inv_scale)
       : X(X_board), obs(px), inv_sigma(1.0 / sigma_px), inv_scale(inv_scale) {}
 
   template <typename T>
-  bool operator()(const T* intr, const T* q_left_board, const T* t_left_board, T* r) const {
+  bool operator()(const T* intr, const T* left_board, T* r) const {
     const T Xb[3] = {T(X.x()), T(X.y()), T(X.z())};
     T p[3], px[2];
-    TransformPoint(q_left_board, t_left_board, Xb, p);
+    TransformPointByPose(left_board, Xb, p);
     if (!Model::Project(intr, p, px)) return false;
     r[0] = (px[0] - T(obs.x())) * T(inv_sigma * *inv_scale);
     r[1] = (px[1] - T(obs.y())) * T(inv_sigma * *inv_scale);
@@ -39,7 +40,7 @@ struct LeftCornerResidual {
 
   static ceres::CostFunction* Create(const Eigen::Vector3d& X_board, const Eigen::Vector2d& px, double sigma_px,
                                      const double* inv_scale) {
-    return new ceres::AutoDiffCostFunction<LeftCornerResidual, 2, Model::kNumParams, 4, 3>(
+    return new ceres::AutoDiffCostFunction<LeftCornerResidual, 2, Model::kNumParams, 7>(
         new LeftCornerResidual(X_board, px, sigma_px, inv_scale));
   }
 
@@ -56,12 +57,11 @@ struct RigCornerResidual {
       : X(X_board), obs(px), inv_sigma(1.0 / sigma_px), inv_scale(inv_scale) {}
 
   template <typename T>
-  bool operator()(const T* intr, const T* q_cam_left, const T* t_cam_left, const T* q_left_board,
-                  const T* t_left_board, T* r) const {
+  bool operator()(const T* intr, const T* cam_left, const T* left_board, T* r) const {
     const T Xb[3] = {T(X.x()), T(X.y()), T(X.z())};
     T pl[3], pc[3], px[2];
-    TransformPoint(q_left_board, t_left_board, Xb, pl);
-    TransformPoint(q_cam_left, t_cam_left, pl, pc);
+    TransformPointByPose(left_board, Xb, pl);
+    TransformPointByPose(cam_left, pl, pc);
     if (!Model::Project(intr, pc, px)) return false;
     r[0] = (px[0] - T(obs.x())) * T(inv_sigma * *inv_scale);
     r[1] = (px[1] - T(obs.y())) * T(inv_sigma * *inv_scale);
@@ -70,7 +70,7 @@ struct RigCornerResidual {
 
   static ceres::CostFunction* Create(const Eigen::Vector3d& X_board, const Eigen::Vector2d& px, double sigma_px,
                                      const double* inv_scale) {
-    return new ceres::AutoDiffCostFunction<RigCornerResidual, 2, Model::kNumParams, 4, 3, 4, 3>(
+    return new ceres::AutoDiffCostFunction<RigCornerResidual, 2, Model::kNumParams, 7, 7>(
         new RigCornerResidual(X_board, px, sigma_px, inv_scale));
   }
 

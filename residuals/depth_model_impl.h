@@ -3,6 +3,8 @@
 // equations once (residuals/depth_model_*.h) for values, Jacobians and every caller.
 #pragma once
 
+#include <type_traits>
+
 #include <ceres/jet.h>
 
 #include "residuals/depth_model.h"
@@ -13,6 +15,12 @@ namespace rigcal {
 // FileKeys(e), Identity(e), SolveParamNames(e), MakeGauge(file, e), ToSolve(g, file, solve, k),
 // FromSolve(g, solve, k), AlwaysHeld(e), ShapeParams(e), and the templated Corrected(g, s, d, m, z) and
 // Measured(g, s, d, z, m).
+// A model may give its derivatives in closed form (kAnalyticDerivatives, MeasuredDerivatives).
+template <class M, class = void>
+struct HasAnalytic : std::false_type {};
+template <class M>
+struct HasAnalytic<M, std::void_t<decltype(M::kAnalyticDerivatives)>> : std::true_type {};
+
 template <class M>
 class DepthModelAdapter : public DepthModel {
  public:
@@ -40,6 +48,9 @@ class DepthModelAdapter : public DepthModel {
   bool Measured(const DepthGauge& g, const double* solve, double d, double z_mm, double* m, double* dm_dz,
                 double* dm_dd, double* dm_dsolve) const override {
     if (!dm_dz && !dm_dd && !dm_dsolve) return M::Measured(g, solve, d, z_mm, m) && std::isfinite(*m);
+    if constexpr (HasAnalytic<M>::value) {
+      if (M::kAnalyticDerivatives) return M::MeasuredDerivatives(g, solve, d, z_mm, m, dm_dz, dm_dd, dm_dsolve) && std::isfinite(*m);
+    }
     using J = ceres::Jet<double, 2 + M::kMaxSolve>;
     const int n = NumSolveParams(g.encoding);
     J s[M::kMaxSolve];

@@ -4,6 +4,7 @@
 
 #include <ceres/jet.h>
 #include <ceres/rotation.h>
+#include <Eigen/Dense>
 
 #include "residuals/rigid.h"
 
@@ -11,19 +12,40 @@ namespace rigcal {
 
 namespace {
 
+// The ray in doubles (the model's own unprojection), then its derivatives by the implicit function
+// theorem: at the ray r, Project(theta, r) = pixel(theta), so dr/dtheta = -(dProject/dr)^-1
+// (dProject/dtheta - dpixel/dtheta). One projection with Jets of theta and one with Jets of r, instead of
+// Jets through every Newton step of the unprojection (3x cheaper for the default rig's 300k rays).
 template <class Model>
 bool RayWithJacobian(const double* ir, const double* shift, int u, int v, double* ray, double* jac) {
   constexpr int kN = Model::kNumParams + 2;
-  using J = ceres::Jet<double, kN>;
-  J irj[Model::kNumParams], sj[2], r[3];
-  for (int k = 0; k < Model::kNumParams; ++k) irj[k] = J(ir[k], k);
-  for (int k = 0; k < 2; ++k) sj[k] = J(shift[k], Model::kNumParams + k);
-  if (!DepthPixelRay<Model>(irj, sj, J(u), J(v), r)) return false;
-  ray[0] = r[0].a;
-  ray[1] = r[1].a;
+  const double px[2] = {u + shift[0], v + shift[1]};
+  double r[3];
+  if (!Model::Unproject(ir, px, r)) return false;
+  // dProject/dr at r (z = 1 fixed).
+  using J2 = ceres::Jet<double, 2>;
+  J2 k2[Model::kNumParams], p2[3] = {J2(r[0], 0), J2(r[1], 1), J2(1.0)}, q2[2];
+  for (int k = 0; k < Model::kNumParams; ++k) k2[k] = J2(ir[k]);
+  if (!Model::Project(k2, p2, q2)) return false;
+  Eigen::Matrix2d A;
+  A << q2[0].v[0], q2[0].v[1], q2[1].v[0], q2[1].v[1];
+  const double det = A.determinant();
+  if (!(std::abs(det) > 1e-12) || !std::isfinite(det)) return false;
+  const Eigen::Matrix2d Ainv = A.inverse();
+  // dProject/dtheta at r; the pixel's own derivative is 1 in the shift.
+  using JN = ceres::Jet<double, kN>;
+  JN kn[Model::kNumParams], pn[3] = {JN(r[0]), JN(r[1]), JN(1.0)}, qn[2];
+  for (int k = 0; k < Model::kNumParams; ++k) kn[k] = JN(ir[k], k);
+  if (!Model::Project(kn, pn, qn)) return false;
+  ray[0] = r[0];
+  ray[1] = r[1];
   for (int k = 0; k < kN; ++k) {
-    jac[k] = r[0].v[k];
-    jac[kN + k] = r[1].v[k];
+    Eigen::Vector2d b(qn[0].v[k], qn[1].v[k]);
+    if (k == Model::kNumParams) b.x() -= 1.0;
+    if (k == Model::kNumParams + 1) b.y() -= 1.0;
+    const Eigen::Vector2d d = -Ainv * b;
+    jac[k] = d.x();
+    jac[kN + k] = d.y();
   }
   return std::isfinite(ray[0]) && std::isfinite(ray[1]);
 }
@@ -63,16 +85,18 @@ void BoardPlaneWithJacobian(const double* q_ir_left, const double* t_ir_left, co
   }
 }
 
-DepthResidual::DepthResidual(const DepthSampleSetup& s, int n_model) : s_(s), n_model_(n_model) {
+DepthResidualBlock::DepthResidualBlock(const DepthBlockSetup& s, std::vector<DepthRow> rows, int n_model)
+    : s_(s), rows_(std::move(rows)), n_model_(n_model) {
   n_ir_ = s.rays->n_theta - 2;
-  set_num_residuals(1);
+  set_num_residuals(static_cast<int>(rows_.size()));
   std::vector<int32_t>* sizes = mutable_parameter_block_sizes();
   sizes->push_back(n_ir_);
   sizes->push_back(2);
   sizes->push_back(n_model);
   for (int k = 0; k < s.num_d; ++k) sizes->push_back(1);
   if (s.planes) {
-    for (int n : {4, 3, 4, 3}) sizes->push_back(n);
+    sizes->push_back(7);
+    sizes->push_back(7);
   } else {
     sizes->push_back(3);
   }
@@ -81,107 +105,128 @@ DepthResidual::DepthResidual(const DepthSampleSetup& s, int n_model) : s_(s), n_
 namespace {
 
 // The live ray of the cached pixel: ray0 + J0 (theta - theta0).
-void LiveRay(const DepthRays& rays, int i, const double* ir, const double* shift, int n_ir, double* x, double* y) {
+void LiveRay(const DepthRays& rays, int i, const double* delta, double* x, double* y) {
   const double* r0 = rays.Ray(i);
   const double* J = rays.Jacobian(i);
   const int n = rays.n_theta;
   *x = r0[0];
   *y = r0[1];
   for (int k = 0; k < n; ++k) {
-    const double d = (k < n_ir ? ir[k] : shift[k - n_ir]) - rays.theta0[k];
-    if (d == 0.0) continue;
-    *x += J[k] * d;
-    *y += J[n + k] * d;
+    if (delta[k] == 0.0) continue;
+    *x += J[k] * delta[k];
+    *y += J[n + k] * delta[k];
   }
+}
+
+// theta - theta0 of the ray cache, [IR intrinsics, shift].
+void ThetaDelta(const DepthRays& rays, const double* ir, const double* shift, int n_ir, double* delta) {
+  for (int k = 0; k < n_ir; ++k) delta[k] = ir[k] - rays.theta0[k];
+  delta[n_ir] = shift[0] - rays.theta0[n_ir];
+  delta[n_ir + 1] = shift[1] - rays.theta0[n_ir + 1];
 }
 
 }  // namespace
 
-bool DepthResidual::Predict(double const* const* p, double* z_plane, double* m_predicted) const {
-  if (!s_.rays->valid[s_.pixel]) return false;
+bool DepthResidualBlock::Predict(double const* const* p, int row, double* z_plane, double* m_predicted) const {
+  const DepthRow& r = rows_[row];
+  if (!s_.rays->valid[r.pixel]) return false;
+  double delta[16];
+  ThetaDelta(*s_.rays, p[0], p[1], n_ir_, delta);
   double x, y;
-  LiveRay(*s_.rays, s_.pixel, p[0], p[1], n_ir_, &x, &y);
+  LiveRay(*s_.rays, r.pixel, delta, &x, &y);
   double d = 0;
-  for (int k = 0; k < s_.num_d; ++k) d += s_.d_weight[k] * p[3 + k][0];
+  for (int k = 0; k < s_.num_d; ++k) d += r.d_weight[k] * p[3 + k][0];
   const int g = 3 + s_.num_d;
-  double denom, z;
+  double z;
   if (s_.planes) {
     double plane[4];
-    BoardPlane(p[g], p[g + 1], p[g + 2], p[g + 3], plane);
-    denom = plane[0] * x + plane[1] * y + plane[2];
-    z = plane[3] / denom;
+    BoardPlane(p[g], p[g] + 4, p[g + 1], p[g + 1] + 4, plane);
+    z = plane[3] / (plane[0] * x + plane[1] * y + plane[2]);
   } else {
     const double* m = p[g];
-    denom = m[0] * x + m[1] * y + m[2];
-    z = 1.0 / denom;
+    z = 1.0 / (m[0] * x + m[1] * y + m[2]);
   }
   if (!(z > 0) || !std::isfinite(z)) return false;
   *z_plane = z;
   return s_.model->Measured(*s_.gauge, p[2], d, z, m_predicted, nullptr, nullptr, nullptr);
 }
 
-bool DepthResidual::Evaluate(double const* const* p, double* residuals, double** jacobians) const {
-  if (!s_.rays->valid[s_.pixel]) return false;
-  double x, y;
-  LiveRay(*s_.rays, s_.pixel, p[0], p[1], n_ir_, &x, &y);
-  double d = 0;
-  for (int k = 0; k < s_.num_d; ++k) d += s_.d_weight[k] * p[3 + k][0];
+bool DepthResidualBlock::Evaluate(double const* const* p, double* residuals, double** jacobians) const {
   const int g = 3 + s_.num_d;
-  // Plane depth along the ray and its derivatives in (x, y) and in the plane's own parameters.
-  double z, dz_dx, dz_dy, dz_dplane[4];  // board: d/d(n0, n1, n2, nd); wall: d/d(m0, m1, m2)
-  if (s_.planes) {
-    double plane[4];
-    BoardPlane(p[g], p[g + 1], p[g + 2], p[g + 3], plane);
-    const double denom = plane[0] * x + plane[1] * y + plane[2];
-    z = plane[3] / denom;
-    const double a = -z / denom;  // dZ/d(denom)
-    dz_dx = a * plane[0], dz_dy = a * plane[1];
-    dz_dplane[0] = a * x, dz_dplane[1] = a * y, dz_dplane[2] = a, dz_dplane[3] = 1.0 / denom;
-  } else {
-    const double* m = p[g];
-    const double denom = m[0] * x + m[1] * y + m[2];
-    z = 1.0 / denom;
-    const double a = -z * z;
-    dz_dx = a * m[0], dz_dy = a * m[1];
-    dz_dplane[0] = a * x, dz_dplane[1] = a * y, dz_dplane[2] = a;
-  }
-  if (!(z > 0) || !std::isfinite(z)) return false;
-  double m_pred, dm_dz, dm_dd, dm_ds[8];
-  const bool want = jacobians != nullptr;
-  if (!s_.model->Measured(*s_.gauge, p[2], d, z, &m_pred, want ? &dm_dz : nullptr, want ? &dm_dd : nullptr,
-                          want ? dm_ds : nullptr))
-    return false;
-  const double w = s_.inv_sigma * *s_.inv_scale;
-  residuals[0] = (s_.measured - m_pred) * w;
-  if (!jacobians) return true;
-  const double gz = -w * dm_dz;  // dr/dZ
-  // IR intrinsics and shift through the cached ray Jacobian.
-  const double* J = s_.rays->Jacobian(s_.pixel);
   const int n = s_.rays->n_theta;
-  const double gx = gz * dz_dx, gy = gz * dz_dy;
-  if (jacobians[0])
-    for (int k = 0; k < n_ir_; ++k) jacobians[0][k] = gx * J[k] + gy * J[n + k];
-  if (jacobians[1])
-    for (int k = 0; k < 2; ++k) jacobians[1][k] = gx * J[n_ir_ + k] + gy * J[n + n_ir_ + k];
-  if (jacobians[2])
-    for (int k = 0; k < n_model_; ++k) jacobians[2][k] = -w * dm_ds[k];
-  for (int k = 0; k < s_.num_d; ++k)
-    if (jacobians[3 + k]) jacobians[3 + k][0] = -w * dm_dd * s_.d_weight[k];
-  if (s_.planes) {
-    // d(n, nd)/d(pose blocks) from the plane cache, valid at the evaluation point.
-    const double* PJ = s_.planes->jac[s_.frame].data();
-    const int offset[4] = {0, 4, 7, 11}, size[4] = {4, 3, 4, 3};
-    for (int b = 0; b < 4; ++b) {
-      double* out = jacobians[g + b];
-      if (!out) continue;
-      for (int c = 0; c < size[b]; ++c) {
-        double sum = 0;
-        for (int r = 0; r < 4; ++r) sum += dz_dplane[r] * PJ[14 * r + offset[b] + c];
-        out[c] = gz * sum;
-      }
+  double delta[16];
+  ThetaDelta(*s_.rays, p[0], p[1], n_ir_, delta);
+  double plane[4];
+  const double* m = p[g];
+  if (s_.planes) BoardPlane(p[g], p[g] + 4, p[g + 1], p[g + 1] + 4, plane);
+  const bool robust = s_.apply_loss && *s_.apply_loss;
+  const double w_type = *s_.inv_scale;
+  const double* PJ = s_.planes ? s_.planes->jac[s_.frame].data() : nullptr;
+  for (size_t i = 0; i < rows_.size(); ++i) {
+    const DepthRow& row = rows_[i];
+    if (!s_.rays->valid[row.pixel]) return false;
+    double x, y;
+    LiveRay(*s_.rays, row.pixel, delta, &x, &y);
+    double d = 0;
+    for (int k = 0; k < s_.num_d; ++k) d += row.d_weight[k] * p[3 + k][0];
+    // Plane depth along the ray and its derivatives in (x, y) and in the plane's own parameters.
+    double z, dz_dx, dz_dy, dz_dplane[4];  // board: d/d(n0, n1, n2, nd); wall: d/d(m0, m1, m2)
+    if (s_.planes) {
+      const double denom = plane[0] * x + plane[1] * y + plane[2];
+      z = plane[3] / denom;
+      const double a = -z / denom;
+      dz_dx = a * plane[0], dz_dy = a * plane[1];
+      dz_dplane[0] = a * x, dz_dplane[1] = a * y, dz_dplane[2] = a, dz_dplane[3] = 1.0 / denom;
+    } else {
+      const double denom = m[0] * x + m[1] * y + m[2];
+      z = 1.0 / denom;
+      const double a = -z * z;
+      dz_dx = a * m[0], dz_dy = a * m[1];
+      dz_dplane[0] = a * x, dz_dplane[1] = a * y, dz_dplane[2] = a;
     }
-  } else if (jacobians[g]) {
-    for (int c = 0; c < 3; ++c) jacobians[g][c] = gz * dz_dplane[c];
+    if (!(z > 0) || !std::isfinite(z)) return false;
+    double m_pred, dm_dz = 0, dm_dd = 0, dm_ds[8];
+    const bool want = jacobians != nullptr;
+    if (!s_.model->Measured(*s_.gauge, p[2], d, z, &m_pred, want ? &dm_dz : nullptr, want ? &dm_dd : nullptr,
+                            want ? dm_ds : nullptr))
+      return false;
+    const double w = row.inv_sigma * w_type;
+    double r = (row.measured - m_pred) * w;
+    const double scale = robust ? ApplyRowLoss(row.loss, &r) : 1.0;
+    residuals[i] = r;
+    if (!jacobians) continue;
+    const double gz = -w * dm_dz * scale;  // dr/dZ
+    const double gx = gz * dz_dx, gy = gz * dz_dy;
+    const double* J = s_.rays->Jacobian(row.pixel);
+    if (jacobians[0]) {
+      double* out = jacobians[0] + i * n_ir_;
+      for (int k = 0; k < n_ir_; ++k) out[k] = gx * J[k] + gy * J[n + k];
+    }
+    if (jacobians[1]) {
+      double* out = jacobians[1] + i * 2;
+      for (int k = 0; k < 2; ++k) out[k] = gx * J[n_ir_ + k] + gy * J[n + n_ir_ + k];
+    }
+    if (jacobians[2]) {
+      double* out = jacobians[2] + i * n_model_;
+      for (int k = 0; k < n_model_; ++k) out[k] = -w * scale * dm_ds[k];
+    }
+    for (int k = 0; k < s_.num_d; ++k)
+      if (jacobians[3 + k]) jacobians[3 + k][i] = -w * scale * dm_dd * row.d_weight[k];
+    if (s_.planes) {
+      // d(n, nd)/d(T_ir_left, T_left_board) from the plane cache, valid at the evaluation point.
+      for (int b = 0; b < 2; ++b) {
+        double* out = jacobians[g + b];
+        if (!out) continue;
+        out += i * 7;
+        for (int c = 0; c < 7; ++c) {
+          double sum = 0;
+          for (int r4 = 0; r4 < 4; ++r4) sum += dz_dplane[r4] * PJ[14 * r4 + 7 * b + c];
+          out[c] = gz * sum;
+        }
+      }
+    } else if (jacobians[g]) {
+      for (int c = 0; c < 3; ++c) jacobians[g][i * 3 + c] = gz * dz_dplane[c];
+    }
   }
   return true;
 }

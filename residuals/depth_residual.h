@@ -19,6 +19,7 @@
 
 #include "residuals/camera_models.h"
 #include "residuals/depth_model.h"
+#include "residuals/row_losses.h"
 
 namespace rigcal {
 
@@ -55,36 +56,48 @@ void BoardPlane(const double* q_ir_left, const double* t_ir_left, const double* 
 void BoardPlaneWithJacobian(const double* q_ir_left, const double* t_ir_left, const double* q_left_board,
                             const double* t_left_board, double plane[4], double jac[56]);
 
-// One depth sample: what the residual needs besides its parameter blocks.
-struct DepthSampleSetup {
-  const DepthRays* rays = nullptr;
-  int pixel = 0;                      // index into rays
-  const BoardPlanes* planes = nullptr;  // board frames: the plane cache; nullptr for a wall
-  int frame = 0;                      // index into planes
-  const DepthModel* model = nullptr;
-  const DepthGauge* gauge = nullptr;
-  double measured = 0;                // measurement: mm (depth_mm) or disparity units
-  double inv_sigma = 1;               // 1 / sigma in the measurement's unit
-  const double* inv_scale = nullptr;  // 1 / the residual type's estimated noise scale
-  int num_d = 0;                      // D blocks (size 1 each) and their weights: D = sum w_k d_k
-  double d_weight[5] = {0, 0, 0, 0, 0};
+// One depth sample, a row of a DepthResidualBlock.
+struct DepthRow {
+  int pixel = 0;                 // index into the rays
+  double measured = 0;           // measurement: mm (depth_mm) or disparity units
+  double inv_sigma = 1;          // 1 / sigma in the measurement's unit
+  double d_weight[5] = {0, 0, 0, 0, 0};  // on the block's D blocks: D = sum w_k d_k
+  const ceres::LossFunction* loss = nullptr;  // the row's robust loss, applied inside the block
 };
 
-// Parameter blocks, in order: IR intrinsics (n_ir), shift (2), depth model (solve parameters), the
-// num_d D blocks, then for a board q_ir_left (4), t_ir_left (3), q_left_board (4), t_left_board (3), or
-// for a wall m (3).
-class DepthResidual : public ceres::CostFunction {
- public:
-  DepthResidual(const DepthSampleSetup& s, int n_model);
-  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
-  const DepthSampleSetup& setup() const { return s_; }
+// What the rows of a block share.
+struct DepthBlockSetup {
+  const DepthRays* rays = nullptr;
+  const BoardPlanes* planes = nullptr;  // board frames: the plane cache; nullptr for a wall
+  int frame = 0;                        // index into planes
+  const DepthModel* model = nullptr;
+  const DepthGauge* gauge = nullptr;
+  const double* inv_scale = nullptr;    // 1 / the residual type's estimated noise scale
+  const bool* apply_loss = nullptr;     // the rows' losses on (solving) or off (statistics, covariance)
+  int num_d = 0;                        // D blocks (size 1 each)
+};
 
-  // The plane depth along the ray and the prediction, without Jacobians (for statistics and tests):
-  // false where the ray misses the plane or the model has no prediction.
-  bool Predict(double const* const* parameters, double* z_plane, double* m_predicted) const;
+// Rows of one frame that share their D blocks (the nodes of one grid cell), in one Ceres block: one
+// plane evaluation, one dense Jacobian and one Schur update for them all; each row keeps its own robust
+// loss (residuals/row_losses.h). Parameter blocks, in order: IR intrinsics (n_ir), shift (2), depth
+// model (solve parameters), the num_d D blocks, then for a board T_ir_left (7: [q, t]) and
+// T_left_board (7), or for a wall m (3).
+class DepthResidualBlock : public ceres::CostFunction, public RowLosses {
+ public:
+  DepthResidualBlock(const DepthBlockSetup& s, std::vector<DepthRow> rows, int n_model);
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+  // A row's plane depth along its ray and the predicted measurement, without Jacobians or loss: false
+  // where the ray misses the plane or the model has no prediction.
+  bool Predict(double const* const* parameters, int row, double* z_plane, double* m_predicted) const;
+
+  int NumRows() const override { return static_cast<int>(rows_.size()); }
+  const ceres::LossFunction* RowLoss(int row) const override { return rows_[row].loss; }
+  const DepthRow& row(int i) const { return rows_[i]; }
+  const DepthBlockSetup& setup() const { return s_; }
 
  private:
-  DepthSampleSetup s_;
+  DepthBlockSetup s_;
+  std::vector<DepthRow> rows_;
   int n_ir_, n_model_;
 };
 

@@ -10,18 +10,18 @@ PoseBlocks PoseBlocks::FromMatrix(const Eigen::Matrix4d& T) {
   Eigen::Quaterniond q(Eigen::Matrix3d(T.topLeftCorner<3, 3>()));
   q.normalize();
   if (q.w() < 0) q.coeffs() *= -1.0;
-  p.q_wxyz[0] = q.w();
-  p.q_wxyz[1] = q.x();
-  p.q_wxyz[2] = q.y();
-  p.q_wxyz[3] = q.z();
-  for (int i = 0; i < 3; ++i) p.t_mm[i] = T(i, 3);
+  p.v[0] = q.w();
+  p.v[1] = q.x();
+  p.v[2] = q.y();
+  p.v[3] = q.z();
+  for (int i = 0; i < 3; ++i) p.v[4 + i] = T(i, 3);
   return p;
 }
 
 Eigen::Matrix4d PoseBlocks::ToMatrix() const {
-  Eigen::Quaterniond q(q_wxyz[0], q_wxyz[1], q_wxyz[2], q_wxyz[3]);
+  Eigen::Quaterniond q(v[0], v[1], v[2], v[3]);
   q.normalize();
-  return MakeTransform(q.toRotationMatrix(), Eigen::Vector3d(t_mm[0], t_mm[1], t_mm[2]));
+  return MakeTransform(q.toRotationMatrix(), Eigen::Vector3d(v[4], v[5], v[6]));
 }
 
 Eigen::Matrix4d MakeTransform(const Eigen::Matrix3d& R, const Eigen::Vector3d& t) {

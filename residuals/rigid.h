@@ -20,14 +20,29 @@ void TransformPoint(const T* q_wxyz, const T* t, const T* p, T* out) {
   out[2] += t[2];
 }
 
-// A transform as the parameter blocks of a Ceres problem.
+// A transform as one parameter block of a Ceres problem: [w, x, y, z] of the rotation, then the
+// translation in mm (ceres::ProductManifold of a QuaternionManifold and EuclideanManifold<3>; its
+// tangent is [half the rotation vector of the left perturbation, translation]).
 struct PoseBlocks {
-  double q_wxyz[4] = {1, 0, 0, 0};
-  double t_mm[3] = {0, 0, 0};
+  static constexpr int kSize = 7;
+  double v[kSize] = {1, 0, 0, 0, 0, 0, 0};
+
+  double* data() { return v; }
+  const double* data() const { return v; }
+  double* q() { return v; }
+  const double* q() const { return v; }
+  double* t() { return v + 4; }
+  const double* t() const { return v + 4; }
 
   static PoseBlocks FromMatrix(const Eigen::Matrix4d& T);
   Eigen::Matrix4d ToMatrix() const;
 };
+
+// p_a = R p_b + t for a pose block [q, t].
+template <typename T>
+void TransformPointByPose(const T* pose, const T* p, T* out) {
+  TransformPoint(pose, pose + 4, p, out);
+}
 
 Eigen::Matrix4d MakeTransform(const Eigen::Matrix3d& R, const Eigen::Vector3d& t);
 Eigen::Matrix4d InverseTransform(const Eigen::Matrix4d& T);

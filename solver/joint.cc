@@ -26,16 +26,20 @@ double Seconds(std::chrono::steady_clock::time_point t0) {
 struct Progress : ceres::IterationCallback {
   explicit Progress(std::string label) : label(std::move(label)) {}
   ceres::CallbackReturnType operator()(const ceres::IterationSummary& s) override {
-    LOG(INFO) << "joint (" << label << "): iteration " << s.iteration << " cost " << s.cost << " step "
-              << (s.step_is_successful ? "ok" : "rejected") << " (" << std::fixed << std::setprecision(2)
+    LOG(INFO) << "joint (" << label << "): iteration " << s.iteration << " cost " << s.cost << " (change " << s.cost_change
+              << ") step " << (s.step_is_successful ? "ok" : "rejected") << " (" << std::fixed << std::setprecision(2)
               << s.iteration_time_in_seconds << " s)";
     return ceres::SOLVER_CONTINUE;
   }
   std::string label;
 };
 
-ceres::Solver::Summary SolveStep(JointProblem* p, const std::string& label) {
+// `trust_region`: the radius to start from (the previous solve's last one), 0 for Ceres' default.
+ceres::Solver::Summary SolveStep(JointProblem* p, const std::string& label, double trust_region = 0,
+                                 double function_tolerance = 1e-10) {
   ceres::Solver::Options so = p->SolverOptions();
+  so.function_tolerance = function_tolerance;
+  if (trust_region > 0) so.initial_trust_region_radius = std::min(trust_region, so.max_trust_region_radius);
   Progress progress(label);
   so.callbacks.push_back(&progress);
   ceres::Solver::Summary summary;
@@ -83,16 +87,14 @@ std::vector<MarginalRequest> CalibrationRequests(JointProblem& p) {
     const auto names = IntrinsicNames(b.models.at(cam));
     for (size_t i = 0; i < names.size(); ++i) add(cam + "." + names[i], v.data(), static_cast<int>(i));
   }
+  // A pose block's tangent is [half the rotation vector of the left perturbation, translation].
   const double deg = 2.0 * 180.0 / M_PI;
   for (const auto& [solved, pose] : {std::make_pair(std::string("T_right_left"), &b.right_left), std::make_pair(std::string("T_ir_left"), &b.ir_left)}) {
     const auto names = TransformParameterNames(solved);
-    for (int i = 0; i < 3; ++i) add(names[i], pose->t_mm, i);
-    for (int i = 0; i < 3; ++i) {
-      // The quaternion's tangent: 3 coordinates whatever the manifold's ambient size.
-      if (p.problem().HasParameterBlock(const_cast<double*>(pose->q_wxyz)) &&
-          !p.problem().IsParameterBlockConstant(const_cast<double*>(pose->q_wxyz)))
-        out.push_back({names[3 + i], {{{pose->q_wxyz, i}, deg}}});
-    }
+    double* block = const_cast<double*>(pose->data());
+    if (!p.problem().HasParameterBlock(block) || p.problem().IsParameterBlockConstant(block)) continue;
+    for (int i = 0; i < 3; ++i) out.push_back({names[i], {{{block, 3 + i}, 1.0}}});
+    for (int i = 0; i < 3; ++i) out.push_back({names[3 + i], {{{block, i}, deg}}});
   }
   if (b.has_depth) {
     add("depth.shift_u", b.shift, 0);
@@ -112,8 +114,8 @@ MarginalOptions CovarianceOptions(const JointProblem& p, int threads) {
   mo.block_name = [&b](const double* block) -> std::string {
     for (const auto& [cam, v] : b.intr)
       if (block == v.data()) return cam;
-    if (block == b.right_left.q_wxyz || block == b.right_left.t_mm) return "T_left_right";
-    if (block == b.ir_left.q_wxyz || block == b.ir_left.t_mm) return "T_left_ir";
+    if (block == b.right_left.data()) return "T_left_right";
+    if (block == b.ir_left.data()) return "T_left_ir";
     if (block == b.shift) return "depth shift";
     if (block == b.depth_params.data()) return "depth model";
     if (!b.dmap.nodes.empty() && block >= b.dmap.nodes.data() && block < b.dmap.nodes.data() + b.dmap.nodes.size()) return "D";
@@ -197,7 +199,7 @@ Holds DecideHolds(JointProblem* p, const JointBlocks& start, const JointOptions&
   std::vector<ceres::ResidualBlockId> ids = p->DataResidualIds();
   const auto reg = p->RegulariserIds();
   ids.insert(ids.end(), reg.begin(), reg.end());
-  p->Residuals();  // refreshes the caches at the first solution
+  JointProblem::RawResiduals raw(p);
   const MarginalCovariance cov = ComputeMarginalCovariance(p->problem(), ids, reqs, CovarianceOptions(*p, o.threads));
   for (size_t i = 0; i < cands.size(); ++i) {
     const double sigma = cov.Sigma(static_cast<int>(i));
@@ -346,7 +348,9 @@ JointResult RunJoint(const CalibrationInput& in, const StagedResult& init, const
 
   // First solve, what the data determine, noise, second solve.
   const auto ts = std::chrono::steady_clock::now();
-  ceres::Solver::Summary summary = SolveStep(&p, "first solve");
+  // The first solve only starts the noise estimate and the second solve: a relative cost change of
+  // 1e-6 (0.2 of the default rig's cost of 2e5) is close enough; the second converges to 1e-9.
+  ceres::Solver::Summary summary = SolveStep(&p, "first solve", 0, o.estimate_noise ? 1e-6 : 1e-10);
   // The noise first: what the data determine is judged with sigmas in the data's own scale (with the
   // noise model's 0.1 px against 0.3 px corners, a shift known to 1.5 px looked known to 0.5 px).
   if (o.estimate_noise) {
@@ -358,7 +362,9 @@ JointResult RunJoint(const CalibrationInput& in, const StagedResult& init, const
                              decided.depth_params != holds.depth_params || decided.d_modes != holds.d_modes;
   if (holds_changed) p.SetHolds(decided);
   if (o.estimate_noise || holds_changed) {
-    const ceres::Solver::Summary second = SolveStep(&p, "second solve");
+    // From the first solution with the first's trust region: no steps spent growing it again.
+    const double radius = summary.iterations.empty() ? 0.0 : summary.iterations.back().trust_region_radius;
+    const ceres::Solver::Summary second = SolveStep(&p, "second solve", radius, 1e-9);
     summary.iterations.insert(summary.iterations.end(), second.iterations.begin() + 1, second.iterations.end());
     summary.termination_type = second.termination_type;
     summary.message = second.message;
@@ -396,6 +402,7 @@ JointResult RunJoint(const CalibrationInput& in, const StagedResult& init, const
     std::vector<ceres::ResidualBlockId> ids = p.DataResidualIds();
     const auto reg = p.RegulariserIds();
     ids.insert(ids.end(), reg.begin(), reg.end());
+    JointProblem::RawResiduals raw(&p);
     const MarginalCovariance cov = ComputeMarginalCovariance(p.problem(), ids, CalibrationRequests(p), CovarianceOptions(p, o.threads));
     res.covariance_method = cov.method;
     res.null_directions = cov.null_directions;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <set>
 
 #include <glog/logging.h>
 
@@ -149,7 +150,7 @@ void JointProblem::BuildProblem() {
     std::vector<BoardPlaneBlocks> boards;
     for (const auto& stem : b_->stems) {
       const PoseBlocks& p = b_->left_board.at(stem);
-      boards.push_back({b_->ir_left.q_wxyz, b_->ir_left.t_mm, p.q_wxyz, p.t_mm});
+      boards.push_back({b_->ir_left.q(), b_->ir_left.t(), p.q(), p.t()});
     }
     cache_ = std::make_unique<DepthGeometryCache>(b_->models.at("ir"), b_->intr.at("ir").data(), b_->shift, pixels,
                                                   boards, o_.threads);
@@ -159,10 +160,11 @@ void JointProblem::BuildProblem() {
   AddCornerResiduals();
   AddDepthResiduals();
   AddDRegularisation();
+  using PoseManifold = ceres::ProductManifold<ceres::QuaternionManifold, ceres::EuclideanManifold<3>>;
   for (PoseBlocks* p : {&b_->right_left, &b_->ir_left})
-    if (problem_->HasParameterBlock(p->q_wxyz)) problem_->SetManifold(p->q_wxyz, new ceres::QuaternionManifold);
+    if (problem_->HasParameterBlock(p->data())) problem_->SetManifold(p->data(), new PoseManifold);
   for (auto& [stem, p] : b_->left_board)
-    if (problem_->HasParameterBlock(p.q_wxyz)) problem_->SetManifold(p.q_wxyz, new ceres::QuaternionManifold);
+    if (problem_->HasParameterBlock(p.data())) problem_->SetManifold(p.data(), new PoseManifold);
   if (infos_.empty()) throw Error("the joint problem has no residuals (no corners with a board pose)");
 }
 
@@ -185,11 +187,12 @@ void JointProblem::AddCornerResiduals() {
       ceres::LossFunction* loss = losses_[k]->Get(o_.corner_sigma_px);
       const ceres::ResidualBlockId id =
           kind == ResidualKind::kLeft
-              ? problem_->AddResidualBlock(cf, loss, intr, pose.q_wxyz, pose.t_mm)
-              : problem_->AddResidualBlock(cf, loss, intr, rig->q_wxyz, rig->t_mm, pose.q_wxyz, pose.t_mm);
+              ? problem_->AddResidualBlock(cf, loss, intr, pose.data())
+              : problem_->AddResidualBlock(cf, loss, intr, rig->data(), pose.data());
       ResidualInfo info;
       info.id = id, info.kind = kind, info.frame = frame, info.sigma = o_.corner_sigma_px, info.where = ob.points[i];
       infos_.push_back(info);
+      blocks_.push_back(id);
     }
   }
 }
@@ -199,83 +202,132 @@ void JointProblem::AddDepthResiduals() {
   const DepthModel& model = *b_->depth_model;
   const DepthMeasurement& meas = in_.spec.depth;
   const int n_model = static_cast<int>(b_->depth_params.size());
-  std::vector<double> node_info(b_->dmap.nodes.size(), 0.0), pixel_info;
-  if (b_->dmap.detail) pixel_info.assign(b_->dmap.fine.size(), 0.0);
+  DepthMapBlocks& dmap = b_->dmap;
+  std::vector<double> node_info(dmap.nodes.size(), 0.0), pixel_info;
+  if (dmap.detail) pixel_info.assign(dmap.fine.size(), 0.0);
+  // Rows are grouped into one block per frame and D cell (with a per-pixel detail, per sample): they
+  // share the plane and the D nodes, so that a block is one dense Jacobian and one Schur update.
+  auto key = [&](const DepthSample& s) -> long {
+    const long cell = dmap.detail ? static_cast<long>(s.v) * dmap.width + s.u
+                                  : std::min(s.v / dmap.cell, dmap.ny - 2) * static_cast<long>(dmap.nx) + std::min(s.u / dmap.cell, dmap.nx - 2);
+    return ((static_cast<long>(s.wall) * 100000 + s.frame) << 32) + cell;
+  };
+  std::vector<int> order(samples_.size());
+  for (size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return key(samples_[a]) < key(samples_[b]); });
   int skipped = 0;
-  for (const DepthSample& s : samples_) {
-    const int pixel = cache_->Find(s.u, s.v);
-    if (pixel < 0 || !cache_->rays().valid[pixel]) continue;
-    double z_start = s.measured;
-    if (meas.encoding == DepthEncoding::kKinectDisparity) {
-      double z;
-      z_start = b_->depth_model->Corrected(b_->gauge, b_->depth_params.data(), 0.0, s.measured, &z) ? z : NAN;
-    }
-    const double sigma = meas.encoding == DepthEncoding::kKinectDisparity
-                             ? o_.disparity_sigma
-                             : o_.depth_sigma_mm + o_.depth_sigma_mm_at_1m * (s.measured / 1000.0) * (s.measured / 1000.0);
-    const ResidualKind kind = s.wall ? ResidualKind::kWallDepth : ResidualKind::kBoardDepth;
+  for (size_t first = 0; first < order.size();) {
+    size_t last = first;
+    while (last < order.size() && key(samples_[order[last]]) == key(samples_[order[first]])) ++last;
+    const DepthSample& s0 = samples_[order[first]];
+    const ResidualKind kind = s0.wall ? ResidualKind::kWallDepth : ResidualKind::kBoardDepth;
     const int k = static_cast<int>(kind);
-    DepthSampleSetup setup;
+    DepthBlockSetup setup;
     setup.rays = &cache_->rays();
-    setup.pixel = pixel;
-    setup.planes = s.wall ? nullptr : &cache_->planes();
-    setup.frame = s.frame;
+    setup.planes = s0.wall ? nullptr : &cache_->planes();
+    setup.frame = s0.frame;
     setup.model = &model;
     setup.gauge = &b_->gauge;
-    setup.measured = s.measured;
-    setup.inv_sigma = 1.0 / sigma;
     setup.inv_scale = &inv_noise_scale_[k];
+    setup.apply_loss = &apply_row_losses_;
+    // The block's D blocks: the union of its rows' nodes with a weight (and their details).
+    std::vector<double*> d_blocks;
+    std::vector<DepthRow> rows;
+    std::vector<const DepthSample*> row_samples;
+    std::vector<double> z_starts;
+    for (size_t i = first; i < last; ++i) {
+      const DepthSample& s = samples_[order[i]];
+      const int pixel = cache_->Find(s.u, s.v);
+      if (pixel < 0 || !cache_->rays().valid[pixel]) continue;
+      DepthRow row;
+      row.pixel = pixel;
+      row.measured = s.measured;
+      row.inv_sigma = 1.0 / (meas.encoding == DepthEncoding::kKinectDisparity
+                                 ? o_.disparity_sigma
+                                 : o_.depth_sigma_mm + o_.depth_sigma_mm_at_1m * (s.measured / 1000.0) * (s.measured / 1000.0));
+      row.loss = losses_[k]->Get(1.0 / row.inv_sigma);
+      if (model.HasPattern()) {
+        double* blocks[5];
+        double weights[5];
+        const int n = dmap.Blocks(s.u, s.v, blocks, weights);
+        for (int j = 0; j < n; ++j) {
+          auto it = std::find(d_blocks.begin(), d_blocks.end(), blocks[j]);
+          if (it == d_blocks.end()) d_blocks.push_back(blocks[j]), it = d_blocks.end() - 1;
+          const size_t slot = it - d_blocks.begin();
+          if (slot >= 5) continue;  // cannot happen: a cell's four nodes (and one detail)
+          row.d_weight[slot] = weights[j];
+        }
+      }
+      rows.push_back(row);
+      row_samples.push_back(&s);
+    }
+    setup.num_d = static_cast<int>(d_blocks.size());
     std::vector<double*> params = {b_->intr.at("ir").data(), b_->shift, b_->depth_params.data()};
-    double* d_blocks[5];
-    if (model.HasPattern()) {
-      setup.num_d = b_->dmap.Blocks(s.u, s.v, d_blocks, setup.d_weight);
-      params.insert(params.end(), d_blocks, d_blocks + setup.num_d);
+    params.insert(params.end(), d_blocks.begin(), d_blocks.end());
+    if (s0.wall) params.push_back(b_->wall_m.at(b_->wall_stems[s0.frame]).data());
+    else params.insert(params.end(), {b_->ir_left.data(), b_->left_board.at(b_->stems[s0.frame]).data()});
+    // Rows without a prediction at the start are left out (a ray that misses its plane, a model
+    // without a root there).
+    DepthResidualBlock probe(setup, rows, n_model);
+    std::vector<DepthRow> kept;
+    std::vector<const DepthSample*> kept_samples;
+    std::vector<double> dm_dd_kept;
+    for (size_t r = 0; r < rows.size(); ++r) {
+      double z_plane, m_pred, dm_dd, d = 0;
+      for (int j = 0; j < setup.num_d; ++j) d += rows[r].d_weight[j] * *d_blocks[j];
+      if (!probe.Predict(params.data(), static_cast<int>(r), &z_plane, &m_pred) ||
+          !model.Measured(b_->gauge, b_->depth_params.data(), d, z_plane, &m_pred, nullptr, &dm_dd, nullptr)) {
+        ++skipped;
+        continue;
+      }
+      kept.push_back(rows[r]);
+      kept_samples.push_back(row_samples[r]);
+      dm_dd_kept.push_back(dm_dd);
     }
-    if (s.wall) {
-      params.push_back(b_->wall_m.at(b_->wall_stems[s.frame]).data());
-    } else {
-      PoseBlocks& pose = b_->left_board.at(b_->stems[s.frame]);
-      params.insert(params.end(), {b_->ir_left.q_wxyz, b_->ir_left.t_mm, pose.q_wxyz, pose.t_mm});
+    first = last;
+    if (kept.empty()) continue;
+    const ceres::ResidualBlockId id = problem_->AddResidualBlock(new DepthResidualBlock(setup, kept, n_model), nullptr, params);
+    blocks_.push_back(id);
+    for (size_t r = 0; r < kept.size(); ++r) {
+      const DepthSample& s = *kept_samples[r];
+      ResidualInfo info;
+      info.id = id, info.kind = kind, info.frame = s.frame, info.sigma = 1.0 / kept[r].inv_sigma;
+      info.where = Eigen::Vector2d(s.u, s.v);
+      info.z_mm = s.measured;
+      if (meas.encoding == DepthEncoding::kKinectDisparity) {
+        double z;
+        info.z_mm = model.Corrected(b_->gauge, b_->depth_params.data(), 0.0, s.measured, &z) ? z : NAN;
+      }
+      infos_.push_back(info);
+      // Each node's information about D from the data (for the regularisation's size).
+      const double g2 = dm_dd_kept[r] * dm_dd_kept[r] * kept[r].inv_sigma * kept[r].inv_sigma;
+      for (int j = 0; j < setup.num_d; ++j) {
+        const double w = kept[r].d_weight[j];
+        if (w == 0.0) continue;
+        const double* blk = d_blocks[j];
+        if (!dmap.fine.empty() && blk >= dmap.fine.data() && blk < dmap.fine.data() + dmap.fine.size()) pixel_info[blk - dmap.fine.data()] += g2;
+        else node_info[blk - dmap.nodes.data()] += w * w * g2;
+      }
     }
-    auto* cost = new DepthResidual(setup, n_model);
-    double z_plane, m_pred, dm_dd;
-    double d = 0;
-    for (int j = 0; j < setup.num_d; ++j) d += setup.d_weight[j] * *d_blocks[j];
-    if (!cost->Predict(params.data(), &z_plane, &m_pred) ||
-        !model.Measured(b_->gauge, b_->depth_params.data(), d, z_plane, &m_pred, nullptr, &dm_dd, nullptr)) {
-      delete cost;
-      ++skipped;
-      continue;
-    }
-    ResidualInfo info;
-    info.id = problem_->AddResidualBlock(cost, losses_[k]->Get(sigma), params);
-    info.kind = kind, info.frame = s.frame, info.sigma = sigma, info.where = Eigen::Vector2d(s.u, s.v), info.z_mm = z_start;
-    infos_.push_back(info);
-    // Each node's information about D from the data (for the regularisation's size).
-    const double g2 = dm_dd * dm_dd / (sigma * sigma);
-    const int grid_nodes = setup.num_d - (b_->dmap.detail ? 1 : 0);
-    for (int j = 0; j < grid_nodes; ++j)
-      node_info[d_blocks[j] - b_->dmap.nodes.data()] += setup.d_weight[j] * setup.d_weight[j] * g2;
-    if (b_->dmap.detail && setup.num_d > 0) pixel_info[d_blocks[setup.num_d - 1] - b_->dmap.fine.data()] += g2;
   }
   if (skipped > 0) LOG(INFO) << "joint: " << skipped << " depth samples have no prediction at the start; left out";
   std::vector<double> infos;
   for (size_t i = 0; i < node_info.size(); ++i)
     if (node_info[i] > 0) data_nodes_.push_back(static_cast<int>(i)), infos.push_back(node_info[i]);
   node_information_ = infos.empty() ? 0.0 : Median(infos);
-  if (b_->dmap.detail) {
+  if (dmap.detail) {
     // The per-pixel detail is shrunk towards the grid by a prior worth one typical pixel's data.
     std::vector<double> p;
     for (double x : pixel_info)
       if (x > 0) p.push_back(x);
     const double w = p.empty() ? 1.0 : std::sqrt(Median(p));
-    for (size_t i = 0; i < b_->dmap.fine.size(); ++i)
-      if (problem_->HasParameterBlock(&b_->dmap.fine[i]))
+    for (size_t i = 0; i < dmap.fine.size(); ++i)
+      if (problem_->HasParameterBlock(&dmap.fine[i]))
         regularisers_.push_back(problem_->AddResidualBlock(
-            new ceres::AutoDiffCostFunction<DetailPrior, 1, 1>(new DetailPrior(w, &reg_inv_scale_)), nullptr, &b_->dmap.fine[i]));
+            new ceres::AutoDiffCostFunction<DetailPrior, 1, 1>(new DetailPrior(w, &reg_inv_scale_)), nullptr, &dmap.fine[i]));
   }
   const int board = Count(ResidualKind::kBoardDepth), wall = Count(ResidualKind::kWallDepth);
-  LOG(INFO) << "joint: " << board << " board and " << wall << " wall depth residuals";
+  LOG(INFO) << "joint: " << board << " board and " << wall << " wall depth residuals in " << blocks_.size() << " residual blocks";
 }
 
 void JointProblem::AddDRegularisation() {
@@ -333,9 +385,9 @@ void JointProblem::SetHolds(const Holds& h) {
   };
   const auto& named = h.blocks;
   for (auto& [name, v] : b_->intr) set(v.data(), named.count(name) > 0);
-  for (double* q : {b_->right_left.q_wxyz, b_->right_left.t_mm}) set(q, named.count("T_left_right") > 0);
-  for (double* q : {b_->ir_left.q_wxyz, b_->ir_left.t_mm}) set(q, named.count("T_left_ir") > 0);
-  for (auto& [stem, pose] : b_->left_board) set(pose.q_wxyz, named.count("board_poses") > 0), set(pose.t_mm, named.count("board_poses") > 0);
+  set(b_->right_left.data(), named.count("T_left_right") > 0);
+  set(b_->ir_left.data(), named.count("T_left_ir") > 0);
+  for (auto& [stem, pose] : b_->left_board) set(pose.data(), named.count("board_poses") > 0);
   for (auto& [stem, m] : b_->wall_m) set(m.data(), named.count("wall_planes") > 0);
   if (b_->has_depth) {
     if (p.HasParameterBlock(b_->shift)) {
@@ -366,30 +418,41 @@ ceres::Solver::Options JointProblem::SolverOptions() const {
   so.function_tolerance = 1e-10;
   so.parameter_tolerance = 1e-10;
   so.gradient_tolerance = 1e-12;
-  so.linear_solver_type = ceres::SPARSE_SCHUR;
-  so.minimizer_progress_to_stdout = false;
-  so.logging_type = ceres::SILENT;
-  // A per-pixel detail of D enters each depth residual once: eliminated first, it leaves the reduced
-  // system of the grid, intrinsics, extrinsics, poses and planes. Otherwise Ceres picks the e-blocks
-  // (board poses and wall planes).
-  if (b_->dmap.detail) {
-    auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
+  // The reduced system is dense whenever walls are in it (a wall's residuals reach every D node): a
+  // dense Schur complement then beats the sparse one (default scenario: 0.22 against 0.50 s of linear
+  // solver per iteration, docs/benchmarks.md), up to a size where dense storage stops paying.
+  int reduced = 0;
+  {
     std::vector<double*> all;
     problem_->GetParameterBlocks(&all);
-    for (double* p : all) {
-      const bool fine = !b_->dmap.fine.empty() && p >= b_->dmap.fine.data() && p < b_->dmap.fine.data() + b_->dmap.fine.size();
-      ordering->AddElementToGroup(p, fine ? 0 : 1);
-    }
-    so.linear_solver_ordering = ordering;
+    for (double* p : all)
+      if (!problem_->IsParameterBlockConstant(p)) reduced += problem_->ParameterBlockTangentSize(p);
   }
+  so.linear_solver_type = reduced - (b_->dmap.detail ? static_cast<int>(b_->dmap.fine.size()) : 0) <= 4000 ? ceres::DENSE_SCHUR
+                                                                                                           : ceres::SPARSE_SCHUR;
+  so.minimizer_progress_to_stdout = false;
+  so.logging_type = ceres::SILENT;
+  // The Schur complement's e-blocks: each board pose (every residual touches at most one); with a
+  // per-pixel detail of D, the detail instead (each depth residual has exactly one),
+  // leaving the reduced system of the grid, intrinsics, extrinsics, poses and planes.
+  auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
+  std::vector<double*> all;
+  problem_->GetParameterBlocks(&all);
+  std::set<const double*> e_blocks;
+  if (b_->dmap.detail) {
+    for (double& d : b_->dmap.fine) e_blocks.insert(&d);
+  } else {
+    // Board poses only: eliminating a wall's plane would couple every pair of the D nodes its rows
+    // reach (1.6 M products per wall and iteration); kept in the reduced system, a wall adds 3 values
+    // to it and its blocks only their own few products.
+    for (auto& [stem, pose] : b_->left_board) e_blocks.insert(pose.data());
+  }
+  for (double* p : all) ordering->AddElementToGroup(p, e_blocks.count(p) ? 0 : 1);
+  so.linear_solver_ordering = ordering;
   return so;
 }
 
-std::vector<ceres::ResidualBlockId> JointProblem::DataResidualIds() const {
-  std::vector<ceres::ResidualBlockId> ids;
-  for (const auto& i : infos_) ids.push_back(i.id);
-  return ids;
-}
+std::vector<ceres::ResidualBlockId> JointProblem::DataResidualIds() const { return blocks_; }
 
 std::vector<ceres::ResidualBlockId> JointProblem::RegulariserIds() const {
   std::vector<ceres::ResidualBlockId> ids = regularisers_;
@@ -398,13 +461,13 @@ std::vector<ceres::ResidualBlockId> JointProblem::RegulariserIds() const {
 }
 
 std::vector<double> JointProblem::Residuals() {
-  if (cache_) cache_->Update();
   ceres::Problem::EvaluateOptions eo;
   eo.apply_loss_function = false;
   eo.num_threads = WorkerThreads(o_.threads);
   eo.residual_blocks = DataResidualIds();
   std::vector<double> r;
-  problem_->Evaluate(eo, nullptr, &r, nullptr, nullptr);
+  RawResiduals raw(this);
+  problem_->Evaluate(eo, nullptr, &r, nullptr, nullptr);  // runs the evaluation callback: caches fresh
   return r;
 }
 

@@ -33,6 +33,7 @@ struct ResidualInfo {
   double sigma = 1;   // the noise model's sigma (px, or the depth measurement's unit) before the noise scale
   Eigen::Vector2d where = Eigen::Vector2d::Zero();  // corners: the observed pixel; depth: the depth pixel (u, v)
   double z_mm = 0;    // depth: the measured depth in mm at the start (for reports)
+  // A depth block holds many rows (one info each, consecutive); a corner block one info of two.
 };
 
 // What the data, rather than a model choice, leave free: held or regularised parameters.
@@ -72,6 +73,16 @@ class JointProblem {
 
   // Weighted residuals of every info, in order, without the loss (caches refreshed first).
   std::vector<double> Residuals();
+  // While one lives, the depth blocks return their rows without the robust loss (as Ceres'
+  // apply_loss_function = false does for the others): for statistics and the covariance.
+  class RawResiduals {
+   public:
+    explicit RawResiduals(JointProblem* p) : p_(p) { p_->apply_row_losses_ = false; }
+    ~RawResiduals() { p_->apply_row_losses_ = true; }
+
+   private:
+    JointProblem* p_;
+  };
   // Each type's noise scale: residuals are divided by sigma * scale; losses follow.
   double NoiseScale(ResidualKind k) const { return noise_scale_[static_cast<int>(k)]; }
   void SetNoiseScale(ResidualKind k, double scale);
@@ -101,6 +112,8 @@ class JointProblem {
   double inv_noise_scale_[kNumResidualKinds] = {1, 1, 1, 1, 1};
   double reg_inv_scale_ = 1.0;  // D's regularisers follow the depth residuals' noise scale
   std::vector<ResidualInfo> infos_;
+  std::vector<ceres::ResidualBlockId> blocks_;  // data residual blocks in infos_ order (a depth block has many rows)
+  bool apply_row_losses_ = true;                // depth blocks apply their rows' losses themselves
   std::vector<ceres::ResidualBlockId> regularisers_, mode_priors_;
   std::vector<int> data_nodes_;
   double node_information_ = 0;  // a typical data node's information (per D_solve unit^2)

@@ -12,6 +12,7 @@
 #include <glog/logging.h>
 
 #include "io/parallel.h"
+#include "residuals/row_losses.h"
 
 namespace rigcal {
 
@@ -190,6 +191,56 @@ Reduced ReducedInformation(const ceres::CRSMatrix& J, const std::vector<LossWeig
   return out;
 }
 
+// H += sum over blocks of J^T diag(a) J and G += J^T diag(b) J, block by block with dense products:
+// blocks that touch no diagonal block (every block without a per-pixel detail). Evaluated one block
+// at a time on the caller's thread (ceres' block evaluation sets the parameter blocks' state).
+void AccumulateBlocks(ceres::Problem& problem, const std::vector<ceres::ResidualBlockId>& blocks,
+                      const std::vector<std::vector<LossWeights>>& weights, const Columns& c, bool sandwich, Eigen::MatrixXd* H,
+                      Eigen::MatrixXd* G) {
+  std::vector<double*> params;
+  std::vector<double> res, jac;
+  std::vector<double*> jac_ptr;
+  std::vector<int> offset, size;
+  for (size_t i = 0; i < blocks.size(); ++i) {
+    problem.GetParameterBlocksForResidualBlock(blocks[i], &params);
+    const int k = problem.GetCostFunctionForResidualBlock(blocks[i])->num_residuals();
+    offset.clear(), size.clear();
+    int total = 0;
+    for (double* p : params) {
+      const bool free = !problem.IsParameterBlockConstant(p);
+      offset.push_back(free ? c.offset.at(p) : -1);
+      size.push_back(free ? problem.ParameterBlockTangentSize(p) : 0);
+      total += size.back();
+    }
+    res.resize(k);
+    jac.assign(static_cast<size_t>(k) * total, 0.0);
+    jac_ptr.assign(params.size(), nullptr);
+    int pos = 0;
+    for (size_t b = 0; b < params.size(); ++b) {
+      if (size[b] > 0) jac_ptr[b] = &jac[static_cast<size_t>(k) * pos];
+      pos += size[b];
+    }
+    if (!problem.EvaluateResidualBlockAssumingParametersUnchanged(blocks[i], false, nullptr, res.data(), jac_ptr.data())) continue;
+    // Each parameter block's Jacobian is k x size, row major, at jac_ptr[b].
+    for (size_t a = 0; a < params.size(); ++a) {
+      if (size[a] == 0) continue;
+      const Eigen::Map<const Eigen::Matrix<double, -1, -1, Eigen::RowMajor>> Ja(jac_ptr[a], k, size[a]);
+      Eigen::MatrixXd WaJa = Ja, WbJa;
+      for (int r = 0; r < k; ++r) WaJa.row(r) *= weights[i][r].a;
+      if (sandwich) {
+        WbJa = Ja;
+        for (int r = 0; r < k; ++r) WbJa.row(r) *= weights[i][r].b;
+      }
+      for (size_t bb = 0; bb < params.size(); ++bb) {
+        if (size[bb] == 0) continue;
+        const Eigen::Map<const Eigen::Matrix<double, -1, -1, Eigen::RowMajor>> Jb(jac_ptr[bb], k, size[bb]);
+        H->block(offset[a], offset[bb], size[a], size[bb]).noalias() += WaJa.transpose() * Jb;
+        if (sandwich) G->block(offset[a], offset[bb], size[a], size[bb]).noalias() += WbJa.transpose() * Jb;
+      }
+    }
+  }
+}
+
 std::string DescribeDirection(const Eigen::VectorXd& v, const std::vector<int>& live, const Columns& c,
                               const std::function<std::string(const double*)>& name) {
   std::map<std::string, double> weight;
@@ -220,30 +271,71 @@ MarginalCovariance ComputeMarginalCovariance(ceres::Problem& problem, const std:
     out.method = "no free parameters";
     return out;
   }
-  ceres::Problem::EvaluateOptions eo;
-  eo.parameter_blocks = c.order;
-  eo.residual_blocks = residuals;
-  eo.apply_loss_function = false;  // the losses enter through their expected weights (ExpectedLossWeights)
-  eo.num_threads = WorkerThreads(o.threads);
-  ceres::CRSMatrix J;
-  if (!problem.Evaluate(eo, nullptr, nullptr, nullptr, &J)) {
-    out.method = "the Jacobian could not be evaluated";
-    return out;
-  }
-  std::vector<LossWeights> row_weight;
-  row_weight.reserve(J.num_rows);
+  // Each row's expected loss weights (ExpectedLossWeights), per block.
   std::map<std::pair<const ceres::LossFunction*, int>, LossWeights> cache;
-  for (ceres::ResidualBlockId id : residuals) {
-    const int k = problem.GetCostFunctionForResidualBlock(id)->num_residuals();
-    const ceres::LossFunction* loss = problem.GetLossFunctionForResidualBlock(id);
+  auto weights = [&](const ceres::LossFunction* loss, int k) {
     auto it = cache.find({loss, k});
     if (it == cache.end()) it = cache.emplace(std::make_pair(loss, k), ExpectedLossWeights(loss, k)).first;
-    for (int j = 0; j < k; ++j) row_weight.push_back(it->second);
+    return it->second;
+  };
+  const std::unordered_set<const double*> diag(o.diagonal_blocks.begin(), o.diagonal_blocks.end());
+  std::vector<ceres::ResidualBlockId> plain, with_diag;
+  std::vector<std::vector<LossWeights>> plain_weights;
+  std::vector<LossWeights> diag_row_weight;
+  std::vector<double*> params;
+  bool sandwich = false;
+  for (ceres::ResidualBlockId id : residuals) {
+    const ceres::CostFunction* cost = problem.GetCostFunctionForResidualBlock(id);
+    const int k = cost->num_residuals();
+    std::vector<LossWeights> w;
+    // A block of rows with their own losses (residuals/row_losses.h): each row is a residual of one.
+    if (const auto* rows = dynamic_cast<const RowLosses*>(cost)) {
+      for (int j = 0; j < k; ++j) w.push_back(weights(rows->RowLoss(j), 1));
+    } else {
+      w.assign(k, weights(problem.GetLossFunctionForResidualBlock(id), k));
+    }
+    for (const auto& x : w) sandwich = sandwich || x.a != x.b;
+    problem.GetParameterBlocksForResidualBlock(id, &params);
+    const bool touches_diag = std::any_of(params.begin(), params.end(), [&](double* p) { return diag.count(p) > 0; });
+    if (touches_diag) {
+      with_diag.push_back(id);
+      diag_row_weight.insert(diag_row_weight.end(), w.begin(), w.end());
+    } else {
+      plain.push_back(id);
+      plain_weights.push_back(std::move(w));
+    }
   }
-  const Reduced red = ReducedInformation(J, row_weight, c.dense, o.threads);
-  const Eigen::MatrixXd& H = red.S;
-  const bool sandwich = red.M.size() > 0;
-
+  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(c.dense, c.dense), G;
+  if (sandwich) G = Eigen::MatrixXd::Zero(c.dense, c.dense);
+  if (!plain.empty()) {
+    // One evaluation through the evaluation callback refreshes its caches; then block by block.
+    if (!problem.EvaluateResidualBlock(plain.front(), false, nullptr, nullptr, nullptr)) {
+      out.method = "the Jacobian could not be evaluated";
+      return out;
+    }
+    AccumulateBlocks(problem, plain, plain_weights, c, sandwich, &H, sandwich ? &G : nullptr);
+  }
+  if (!with_diag.empty()) {
+    // Blocks with a diagonal block: a CRS Jacobian, the diagonal blocks marginalised row by row.
+    ceres::Problem::EvaluateOptions eo;
+    eo.parameter_blocks = c.order;
+    eo.residual_blocks = with_diag;
+    eo.apply_loss_function = false;  // the losses enter through their expected weights
+    eo.num_threads = WorkerThreads(o.threads);
+    ceres::CRSMatrix J;
+    if (!problem.Evaluate(eo, nullptr, nullptr, nullptr, &J)) {
+      out.method = "the Jacobian could not be evaluated";
+      return out;
+    }
+    std::vector<LossWeights> rw = diag_row_weight;
+    if (!sandwich)
+      for (auto& w : rw) w.b = w.a;
+    const Reduced red = ReducedInformation(J, rw, c.dense, o.threads);
+    H += red.S;
+    if (sandwich) G += red.M.size() ? red.M : red.S;
+  }
+  H = (0.5 * (H + H.transpose())).eval();
+  if (sandwich) G = (0.5 * (G + G.transpose())).eval();
   // Requests as columns in the dense coordinates (a request on a diagonal block is not supported:
   // those are marginalised).
   Eigen::MatrixXd A = Eigen::MatrixXd::Zero(c.dense, q);
@@ -269,7 +361,7 @@ MarginalCovariance ComputeMarginalCovariance(ceres::Problem& problem, const std:
   for (int i = 0; i < n; ++i) {
     for (int k = 0; k < n; ++k) {
       Hs(i, k) = H(live[i], live[k]) * s(i) * s(k);
-      if (sandwich) Ms(i, k) = red.M(live[i], live[k]) * s(i) * s(k);
+      if (sandwich) Ms(i, k) = G(live[i], live[k]) * s(i) * s(k);
     }
     As.row(i) = A.row(live[i]) * s(i);
   }

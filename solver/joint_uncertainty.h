@@ -53,8 +53,9 @@ struct MarginalOptions {
   double null_threshold = 1e-11;
 };
 
-// At the problem's current parameter values (callers refresh evaluation caches through
-// Problem::Evaluate, which runs the evaluation callback).
+// At the problem's current parameter values (Problem::Evaluate runs the evaluation callback). The
+// Jacobian is evaluated without losses: blocks whose rows carry their own (residuals/row_losses.h)
+// must have them switched off by the caller, and give them through RowLosses.
 MarginalCovariance ComputeMarginalCovariance(ceres::Problem& problem, const std::vector<ceres::ResidualBlockId>& residuals,
                                              const std::vector<MarginalRequest>& requests, const MarginalOptions& options);
 

@@ -27,7 +27,8 @@ DEFINE_bool(estimate_noise, true, "estimate each residual type's noise from the 
 DEFINE_double(d_regularisation, 0.01, "strength of D's smoothness prior as a fraction of a typical D node's information from the data (0 = off)");
 DEFINE_bool(hold_undetermined, true, "hold the shift and the depth model's shape where the data leave them undetermined, and keep D's free modes in place");
 DEFINE_int32(max_iterations, 50, "Ceres iterations at most");
-DEFINE_bool(covariance, true, "compute uncertainties with ceres::Covariance");
+DEFINE_bool(covariance, true, "compute the uncertainties (the joint covariance, docs/joint.md)");
+DEFINE_bool(table1_models, false, "also run the staged procedure with the other stereo model for the paper's Table 1 comparison (rigcal staged does by default; about 5 s on the default scenario)");
 DEFINE_bool(full_report, false, "log Ceres' full report");
 DECLARE_string(out);
 DECLARE_string(report);
@@ -71,6 +72,7 @@ int RunCalibrate(const std::vector<std::string>& args) {
   for (const auto& p : in.problems) LOG(WARNING) << p;
   StagedOptions so;
   so.threads = FLAGS_threads;
+  so.compare_models = FLAGS_table1_models;
   LOG(INFO) << "calibrate: staged procedure";
   const StagedResult staged = RunStaged(in, so);
   for (const auto& l : staged.log) LOG(WARNING) << l;
@@ -113,7 +115,7 @@ const CommandRegistrar kRegister({"calibrate", "detect, run the staged procedure
                                   "uncertainties and a report (CALIB.report.md) with the staged result beside it.",
                                   {"corner_loss", "corner_loss_scale_px", "depth_loss", "depth_loss_scale_mm", "corner_sigma_px",
                                    "depth_sigma_mm", "depth_sigma_mm_at_1m", "depth_step_px", "d_cell_px", "hold", "estimate_noise", "d_regularisation", "hold_undetermined", "max_iterations",
-                                   "covariance", "full_report", "out", "report", "detector", "redetect", "threads"},
+                                   "covariance", "table1_models", "full_report", "out", "report", "detector", "redetect", "threads"},
                                   RunCalibrate});
 
 }  // namespace

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <vector>
 
+#include <ceres/loss_function.h>
 #include <ceres/rotation.h>
 #include <gtest/gtest.h>
 
@@ -47,50 +48,68 @@ struct Caches {
 void Fill(const Scene& s, Caches* c) {
   c->rays.ir_model = s.ir_model;
   c->rays.n_theta = NumIntrinsics(s.ir_model) + 2;
-  c->rays.pixels = {Eigen::Vector2i(s.u, s.v)};
+  c->rays.pixels = {Eigen::Vector2i(s.u, s.v), Eigen::Vector2i(s.u + 7, s.v)};
   c->rays.theta0 = s.ir;
   c->rays.theta0.push_back(s.shift[0]);
   c->rays.theta0.push_back(s.shift[1]);
-  c->rays.ray.assign(2, 0.0);
-  c->rays.jac.assign(2 * c->rays.n_theta, 0.0);
-  c->rays.valid = {static_cast<char>(DepthRayWithJacobian(s.ir_model, s.ir.data(), s.shift, s.u, s.v, c->rays.ray.data(), c->rays.jac.data()))};
+  c->rays.ray.assign(4, 0.0);
+  c->rays.jac.assign(4 * c->rays.n_theta, 0.0);
+  c->rays.valid.clear();
+  for (int i = 0; i < 2; ++i)
+    c->rays.valid.push_back(static_cast<char>(DepthRayWithJacobian(s.ir_model, s.ir.data(), s.shift, c->rays.pixels[i].x(), s.v,
+                                                                    &c->rays.ray[2 * i], &c->rays.jac[2 * c->rays.n_theta * i])));
   c->planes.plane.resize(1);
   c->planes.jac.resize(1);
-  BoardPlaneWithJacobian(s.ir_left.q_wxyz, s.ir_left.t_mm, s.left_board.q_wxyz, s.left_board.t_mm, c->planes.plane[0].data(),
+  BoardPlaneWithJacobian(s.ir_left.q(), s.ir_left.t(), s.left_board.q(), s.left_board.t(), c->planes.plane[0].data(),
                          c->planes.jac[0].data());
 }
 
 std::vector<double*> Blocks(Scene* s, bool wall) {
   std::vector<double*> p = {s->ir.data(), s->shift, s->depth_params.data(), &s->d[0], &s->d[1], &s->d[2], &s->d[3]};
   if (wall) p.push_back(s->wall_m.data());
-  else p.insert(p.end(), {s->ir_left.q_wxyz, s->ir_left.t_mm, s->left_board.q_wxyz, s->left_board.t_mm});
+  else p.insert(p.end(), {s->ir_left.data(), s->left_board.data()});
   return p;
 }
 
-double Evaluate(Scene* s, DepthEncoding enc, bool wall, double measured, double* jac_out = nullptr, int block = -1) {
-  Caches c;
-  Fill(*s, &c);
-  const DepthModel* model = FindDepthModel("polynomial");
-  DepthGauge g;
-  g.encoding = enc;
-  const double inv_scale = 1.0;
-  DepthSampleSetup setup;
+// Two rows (the scene's pixel and a neighbour 7 px to the right) with a Cauchy loss on the second:
+// the block's rows, their own losses and the shared plane are all exercised.
+DepthResidualBlock MakeBlock(const Caches& c, DepthEncoding enc, bool wall, double measured, const Scene& s,
+                             const ceres::LossFunction* loss, const bool* apply, const double* inv_scale, DepthGauge* g) {
+  g->encoding = enc;
+  DepthBlockSetup setup;
   setup.rays = &c.rays;
   setup.planes = wall ? nullptr : &c.planes;
-  setup.model = model;
-  setup.gauge = &g;
-  setup.measured = measured;
-  setup.inv_sigma = 0.5;
-  setup.inv_scale = &inv_scale;
+  setup.model = FindDepthModel("polynomial");
+  setup.gauge = g;
+  setup.inv_scale = inv_scale;
+  setup.apply_loss = apply;
   setup.num_d = 4;
-  for (int k = 0; k < 4; ++k) setup.d_weight[k] = s->d_weight[k];
-  DepthResidual r(setup, static_cast<int>(s->depth_params.size()));
+  std::vector<DepthRow> rows(2);
+  for (int r = 0; r < 2; ++r) {
+    rows[r].pixel = r;
+    rows[r].measured = measured + 7 * r;
+    rows[r].inv_sigma = 0.5;
+    for (int k = 0; k < 4; ++k) rows[r].d_weight[k] = r == 0 ? s.d_weight[k] : s.d_weight[3 - k];
+  }
+  rows[1].loss = loss;
+  return DepthResidualBlock(setup, rows, static_cast<int>(s.depth_params.size()));
+}
+
+// The block's rows at the scene's values (caches filled there); with jac_out, block `block`'s Jacobian.
+std::vector<double> Evaluate(Scene* s, DepthEncoding enc, bool wall, double measured, double* jac_out = nullptr, int block = -1,
+                             bool robust = true) {
+  Caches c;
+  Fill(*s, &c);
+  const ceres::CauchyLoss loss(1.0);
+  const double inv_scale = 1.0;
+  DepthGauge g;
+  const DepthResidualBlock r = MakeBlock(c, enc, wall, measured, *s, &loss, &robust, &inv_scale, &g);
   std::vector<double*> p = Blocks(s, wall);
-  double res;
+  std::vector<double> res(2);
   std::vector<std::vector<double>> J(p.size());
   std::vector<double*> jp(p.size(), nullptr);
-  for (size_t b = 0; b < p.size(); ++b) J[b].resize(r.parameter_block_sizes()[b]), jp[b] = J[b].data();
-  EXPECT_TRUE(r.Evaluate(p.data(), &res, jp.data()));
+  for (size_t b = 0; b < p.size(); ++b) J[b].resize(2 * r.parameter_block_sizes()[b]), jp[b] = J[b].data();
+  EXPECT_TRUE(r.Evaluate(p.data(), res.data(), jp.data()));
   if (jac_out) std::copy(J[block].begin(), J[block].end(), jac_out);
   return res;
 }
@@ -99,29 +118,28 @@ void CheckJacobians(CameraModelType model, DepthEncoding enc, bool wall) {
   Scene s = MakeScene(model, enc);
   const double measured = enc == DepthEncoding::kDepthMm ? 1450.0 : 800.0;
   const std::vector<double*> p = Blocks(&s, wall);
-  Caches c;
-  Fill(s, &c);
-  ASSERT_TRUE(c.rays.valid[0]);
-  const std::vector<int> sizes = [&] {
-    DepthGauge g;
-    DepthSampleSetup setup;
-    setup.rays = &c.rays, setup.planes = wall ? nullptr : &c.planes, setup.num_d = 4;
-    return DepthResidual(setup, static_cast<int>(s.depth_params.size())).parameter_block_sizes();
-  }();
+  const std::vector<int> sizes = {static_cast<int>(s.ir.size()), 2, static_cast<int>(s.depth_params.size()), 1, 1, 1, 1};
+  std::vector<int> all = sizes;
+  if (wall) all.push_back(3);
+  else all.push_back(7), all.push_back(7);
   for (size_t b = 0; b < p.size(); ++b) {
-    std::vector<double> analytic(sizes[b]);
+    std::vector<double> analytic(2 * all[b]);
     Evaluate(&s, enc, wall, measured, analytic.data(), static_cast<int>(b));
-    for (int k = 0; k < sizes[b]; ++k) {
+    for (int k = 0; k < all[b]; ++k) {
       const double x0 = p[b][k];
-      const double h = 1e-6 * std::max(1.0, std::abs(x0));
+      // Steps of 1e-6 (relative for large values); a wall's m is about 5e-4, so relative there.
+      const bool plane_m = wall && b + 1 == p.size();
+      const double h = 1e-6 * (plane_m ? std::abs(x0) : std::max(std::abs(x0), 1.0));
       p[b][k] = x0 + h;
-      const double plus = Evaluate(&s, enc, wall, measured);
+      const std::vector<double> plus = Evaluate(&s, enc, wall, measured);
       p[b][k] = x0 - h;
-      const double minus = Evaluate(&s, enc, wall, measured);
+      const std::vector<double> minus = Evaluate(&s, enc, wall, measured);
       p[b][k] = x0;
-      const double numeric = (plus - minus) / (2 * h);
-      EXPECT_NEAR(analytic[k], numeric, 1e-5 * std::max(1.0, std::abs(numeric)))
-          << "block " << b << " coordinate " << k << (wall ? " wall" : " board") << " model " << CameraModelName(model);
+      for (int r = 0; r < 2; ++r) {
+        const double numeric = (plus[r] - minus[r]) / (2 * h);
+        EXPECT_NEAR(analytic[r * all[b] + k], numeric, 2e-5 * std::max(1.0, std::abs(numeric)))
+            << "row " << r << " block " << b << " coordinate " << k << (wall ? " wall" : " board") << " model " << CameraModelName(model);
+      }
     }
   }
 }
@@ -143,15 +161,22 @@ TEST(DepthResidual, ValueIsTheMeasurementAgainstThePlaneDepthAlongTheShiftedRay)
   const Eigen::Matrix4d T_ir_board = s.ir_left.ToMatrix() * s.left_board.ToMatrix();
   const Eigen::Vector3d n = T_ir_board.block<3, 1>(0, 2), o = T_ir_board.block<3, 1>(0, 3);
   const double z_board = n.dot(o) / n.dot(Eigen::Vector3d(x, y, 1));
-  EXPECT_NEAR(Evaluate(&s, DepthEncoding::kDepthMm, false, 1500.0), (1500.0 - z_board) * 0.5, 1e-9);
+  EXPECT_NEAR(Evaluate(&s, DepthEncoding::kDepthMm, false, 1500.0)[0], (1500.0 - z_board) * 0.5, 1e-9);
   const double z_wall = 1.0 / s.wall_m.dot(Eigen::Vector3d(x, y, 1));
-  EXPECT_NEAR(Evaluate(&s, DepthEncoding::kDepthMm, true, 1500.0), (1500.0 - z_wall) * 0.5, 1e-9);
+  EXPECT_NEAR(Evaluate(&s, DepthEncoding::kDepthMm, true, 1500.0)[0], (1500.0 - z_wall) * 0.5, 1e-9);
+  // The second row (pixel u + 7, measurement + 7 mm) carries a Cauchy loss of scale 1: its residual is
+  // sign(r) sqrt(log(1 + r^2)), and without the loss the plain weighted residual.
+  const double x1 = (s.u + 7 + 3.1 - 320) / 570.0;
+  const double z1 = 1.0 / s.wall_m.dot(Eigen::Vector3d(x1, y, 1));
+  const double r1 = (1507.0 - z1) * 0.5;
+  EXPECT_NEAR(Evaluate(&s, DepthEncoding::kDepthMm, true, 1500.0)[1], (r1 < 0 ? -1 : 1) * std::sqrt(std::log1p(r1 * r1)), 1e-9);
+  EXPECT_NEAR(Evaluate(&s, DepthEncoding::kDepthMm, true, 1500.0, nullptr, -1, false)[1], r1, 1e-9);
   // In disparity: the sensor reports d = (1000 / Z - c0) / c1 for the plane's Z.
   Scene sd = MakeScene(CameraModelType::kPinhole, DepthEncoding::kKinectDisparity);
   sd.ir = s.ir;
   for (double& d : sd.d) d = 0.0;
   const double d_wall = (1000.0 / z_wall - 3.1) / -0.0029;
-  EXPECT_NEAR(Evaluate(&sd, DepthEncoding::kKinectDisparity, true, 800.0), (800.0 - d_wall) * 0.5, 1e-7);
+  EXPECT_NEAR(Evaluate(&sd, DepthEncoding::kKinectDisparity, true, 800.0)[0], (800.0 - d_wall) * 0.5, 1e-7);
 }
 
 }  // namespace

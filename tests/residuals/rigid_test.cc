@@ -15,7 +15,7 @@ TEST(Rigid, PoseBlocksRoundTripAndApply) {
   EXPECT_LT((b.ToMatrix() - T).cwiseAbs().maxCoeff(), 1e-12);
   const Eigen::Vector3d p(120, -40, 900);
   double out[3];
-  TransformPoint(b.q_wxyz, b.t_mm, p.data(), out);
+  TransformPointByPose(b.data(), p.data(), out);
   EXPECT_LT((Eigen::Vector3d(out[0], out[1], out[2]) - ApplyTransform(T, p)).norm(), 1e-9);
 }
 
