@@ -39,6 +39,7 @@ add_library(rigcal_core
   solver/apply.cc
   solver/rig_geometry.cc
   solver/staged.cc
+  solver/fast_start.cc
   solver/staged_depth.cc
   solver/joint_options.cc
   solver/joint_blocks.cc
@@ -89,6 +90,10 @@ add_subdirectory(tests)
 add_executable(bench_detect tools/bench_detect.cc)
 target_link_libraries(bench_detect PRIVATE rigcal_core)
 target_compile_options(bench_detect PRIVATE ${RIGCAL_WARNINGS})
+
+add_executable(bench_stereo tools/bench_stereo.cc)
+target_link_libraries(bench_stereo PRIVATE rigcal_core)
+target_compile_options(bench_stereo PRIVATE ${RIGCAL_WARNINGS})
 
 # The registration benchmark compares with cv::rgbd::registerDepth (libopencv-contrib-dev).
 if(TARGET opencv_rgbd)

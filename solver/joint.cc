@@ -244,6 +244,9 @@ StagedResult RefreshDepthStart(const CalibrationInput& in, const StagedResult& i
   try {
     start.depth = EstimateDepthModel(in, start.calib, start.T_left_board, so, &depth, &log);
   } catch (const std::exception& e) {
+    if (init.depth && init.depth->provisional)
+      throw Error(std::string("the depth steps on the refined cameras failed (") + e.what() +
+                  "), and the start has no depth model of its own");
     res->log.push_back(std::string("depth start on the refined cameras failed (") + e.what() + "); the staged depth start is kept");
     return init;
   }
@@ -323,13 +326,17 @@ JointResult RunJoint(const CalibrationInput& in, const StagedResult& init, const
   // Blocks; with depth, the cameras from their corners and the staged depth steps on them first.
   JointBlocks b = BlocksFromStart(in, init, o, &res.log);
   StagedResult refined = init;
-  const bool staged_depth = init.depth && (init.depth->shift_estimated || init.depth->distortion_estimated);
-  if (o.refine_start && b.has_depth && !in.corners.empty()) {
+  const bool provisional = init.depth && init.depth->provisional;
+  const bool staged_depth = init.depth && (init.depth->shift_estimated || init.depth->distortion_estimated || provisional);
+  if ((o.refine_start || provisional) && b.has_depth && !in.corners.empty()) {
     RefineCamerasFromCorners(in, o, &b);
     if (staged_depth && b.depth_model->Name() == std::string("polynomial") &&
         in.spec.depth.encoding == DepthEncoding::kDepthMm)
       refined = RefreshDepthStart(in, init, o, &b, &res);
   }
+  if (provisional && (!refined.depth || refined.depth->provisional))
+    throw Error("the start's depth model was left to the joint (fast start), but the depth steps on the refined cameras "
+                "do not apply to this depth model or encoding; start from the staged procedure instead");
   // Samples, problem.
   std::vector<DepthSample> samples = ChooseDepthSamples(in, refined, o, &b, &res.log);
   const JointBlocks start = b;

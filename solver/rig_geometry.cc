@@ -1,5 +1,6 @@
 #include "solver/rig_geometry.h"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -117,6 +118,51 @@ bool BoardPoseFromCorners(const Camera& cam, const BoardSpec& board, const std::
   if (!cv::checkRange(rvec) || !cv::checkRange(tvec)) return false;
   *T_cam_board = TransformFromCv(rvec, tvec);
   return (*T_cam_board)(2, 3) > 0;
+}
+
+Eigen::Matrix4d RigFromBoardPoses(const CalibrationInput& in, const Camera& left, const std::string& name, const Camera& cam,
+                                  const std::vector<std::string>& views, double* rms, std::vector<std::string>* used) {
+  const BoardSpec& board = in.spec.board;
+  Eigen::Vector4d q_sum = Eigen::Vector4d::Zero();
+  std::vector<double> t_views[3];
+  std::vector<Eigen::Matrix4d> T_left_board;
+  used->clear();
+  for (const auto& s : views) {
+    Eigen::Matrix4d T_lb, T_ib;
+    if (!BoardPoseFromCorners(left, board, in.Find("left", s)->points, &T_lb) ||
+        !BoardPoseFromCorners(cam, board, in.Find(name, s)->points, &T_ib))
+      continue;
+    const Eigen::Matrix4d T_li = T_lb * InverseTransform(T_ib);
+    Eigen::Quaterniond q(Eigen::Matrix3d(T_li.topLeftCorner<3, 3>()));
+    Eigen::Vector4d qv(q.w(), q.x(), q.y(), q.z());
+    if (q_sum.dot(qv) < 0) qv = -qv;
+    q_sum += qv;
+    for (int k = 0; k < 3; ++k) t_views[k].push_back(T_li(k, 3));
+    T_left_board.push_back(T_lb);
+    used->push_back(s);
+  }
+  if (used->empty()) return Eigen::Matrix4d::Identity();
+  q_sum.normalize();
+  // The translation's median, not its mean: one view with a flipped PnP pose must not move the start.
+  Eigen::Vector3d t;
+  for (int k = 0; k < 3; ++k) {
+    std::nth_element(t_views[k].begin(), t_views[k].begin() + t_views[k].size() / 2, t_views[k].end());
+    t(k) = t_views[k][t_views[k].size() / 2];
+  }
+  const Eigen::Matrix4d T = MakeTransform(Eigen::Quaterniond(q_sum(0), q_sum(1), q_sum(2), q_sum(3)).toRotationMatrix(), t);
+  double sq = 0;
+  int n = 0;
+  for (size_t v = 0; v < used->size(); ++v) {
+    const auto& pts = in.Find(name, (*used)[v])->points;
+    const Eigen::Matrix4d T_ib = InverseTransform(T) * T_left_board[v];
+    for (int i = 0; i < board.NumCorners(); ++i) {
+      Eigen::Vector2d px;
+      if (!cam.Project(ApplyTransform(T_ib, board.Corner(i)), &px)) continue;
+      sq += (px - pts[i]).squaredNorm(), ++n;
+    }
+  }
+  *rms = n ? std::sqrt(sq / n) : NAN;
+  return T;
 }
 
 }  // namespace rigcal

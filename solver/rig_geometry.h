@@ -35,6 +35,13 @@ void Table1Geometry(const RigCalibration& calib, const CalibrationInput& in, Tab
 bool BoardPoseFromCorners(const Camera& cam, const BoardSpec& board, const std::vector<Eigen::Vector2d>& pts,
                           Eigen::Matrix4d* T_cam_board);
 
+// T_left_cam (maps points of camera `name` into left) from the views' board poses in both cameras,
+// each from its own corners through its own model: rotations averaged as quaternions, translations
+// as the mean. `rms` gets the camera's corner RMS through left's poses and the result, `used` the
+// views with both poses (empty: the identity is returned).
+Eigen::Matrix4d RigFromBoardPoses(const CalibrationInput& in, const Camera& left, const std::string& name, const Camera& cam,
+                                  const std::vector<std::string>& views, double* rms, std::vector<std::string>* used);
+
 // A 4x4 transform from OpenCV's R (3x3 or a rotation vector) and t.
 Eigen::Matrix4d TransformFromCv(const cv::Mat& R, const cv::Mat& t);
 // A camera from OpenCV's camera matrix and distortion coefficients; throws std::runtime_error for

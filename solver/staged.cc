@@ -138,49 +138,6 @@ MonoResult CalibrateMono(const CalibrationInput& in, const std::string& camera, 
   return out;
 }
 
-// T_left_ir from the views' board poses in left and ir (each camera's corners through its own model):
-// rotations averaged as quaternions, translations as the mean. `rms` gets the ir corners' RMS
-// reprojection through left's poses and the result; `used` the views with both poses.
-Eigen::Matrix4d RigFromBoardPoses(const CalibrationInput& in, const Camera& left, const Camera& ir,
-                                  const std::vector<std::string>& views, double* rms, std::vector<std::string>* used) {
-  const BoardSpec& board = in.spec.board;
-  Eigen::Vector4d q_sum = Eigen::Vector4d::Zero();
-  Eigen::Vector3d t_sum = Eigen::Vector3d::Zero();
-  std::vector<Eigen::Matrix4d> T_left_board;
-  used->clear();
-  for (const auto& s : views) {
-    Eigen::Matrix4d T_lb, T_ib;
-    if (!BoardPoseFromCorners(left, board, in.Find("left", s)->points, &T_lb) ||
-        !BoardPoseFromCorners(ir, board, in.Find("ir", s)->points, &T_ib))
-      continue;
-    const Eigen::Matrix4d T_li = T_lb * InverseTransform(T_ib);
-    Eigen::Quaterniond q(Eigen::Matrix3d(T_li.topLeftCorner<3, 3>()));
-    Eigen::Vector4d qv(q.w(), q.x(), q.y(), q.z());
-    if (q_sum.dot(qv) < 0) qv = -qv;
-    q_sum += qv;
-    t_sum += T_li.topRightCorner<3, 1>();
-    T_left_board.push_back(T_lb);
-    used->push_back(s);
-  }
-  if (used->empty()) return Eigen::Matrix4d::Identity();
-  q_sum.normalize();
-  const Eigen::Matrix4d T = MakeTransform(Eigen::Quaterniond(q_sum(0), q_sum(1), q_sum(2), q_sum(3)).toRotationMatrix(),
-                                          t_sum / static_cast<double>(used->size()));
-  double sq = 0;
-  int n = 0;
-  for (size_t v = 0; v < used->size(); ++v) {
-    const auto& pts = in.Find("ir", (*used)[v])->points;
-    const Eigen::Matrix4d T_ib = InverseTransform(T) * T_left_board[v];
-    for (int i = 0; i < board.NumCorners(); ++i) {
-      Eigen::Vector2d px;
-      if (!ir.Project(ApplyTransform(T_ib, board.Corner(i)), &px)) continue;
-      sq += (px - pts[i]).squaredNorm(), ++n;
-    }
-  }
-  *rms = n ? std::sqrt(sq / n) : NAN;
-  return T;
-}
-
 // Rectified pixel of a detected corner: the camera's own ray, rotated by R, projected with P.
 struct RigResult {
   RigCalibration calib;
@@ -261,7 +218,7 @@ RigResult CalibrateRig(const CalibrationInput& in, CameraModelType stereo_model,
     r.views["ir"] = ir.views;
     std::vector<std::string> both;
     std::set_intersection(left.views.begin(), left.views.end(), ir.views.begin(), ir.views.end(), std::back_inserter(both));
-    r.calib.T_left_ir = RigFromBoardPoses(in, left.cam, ir.cam, both, &r.row.delta_li, &r.views["left-ir"]);
+    r.calib.T_left_ir = RigFromBoardPoses(in, left.cam, "ir", ir.cam, both, &r.row.delta_li, &r.views["left-ir"]);
     r.row.ir_views = static_cast<int>(r.views["left-ir"].size());
     if (r.row.ir_views < o.min_views)
       throw Error("left-ir (board poses): only " + std::to_string(r.row.ir_views) + " views with both poses, at least " +

@@ -66,6 +66,9 @@ struct StagedDepth {
   std::vector<BoardDepthCheck> boards;
   double board_rms_raw_mm = NAN, board_rms_corrected_mm = NAN;  // RMS of Z_D - Z_B
   double fit_slope = NAN, fit_intercept_mm = NAN;                // Z_B ~ slope Z'_D + intercept
+  // A start whose depth model is still to be estimated (solver/fast_start.h): the joint runs the
+  // depth steps on its refined cameras.
+  bool provisional = false;
 };
 
 struct StagedResult {

@@ -42,6 +42,7 @@ add_dependencies(io_test rigcal)
 rigcal_test(solver_test
   test_util.cc
   solver/staged_test.cc
+  solver/fast_start_test.cc
   solver/joint_test.cc
   solver/joint_uncertainty_test.cc
   solver/joint_parts_test.cc
