@@ -1,6 +1,9 @@
-// rigcal calibrate DATASET --out CALIB: detection (cached), the staged procedure, then the joint
-// Ceres refinement of the whole rig.
+// rigcal calibrate DATASET --out CALIB: detection (cached), a start (the fast start, or the staged
+// procedure), then the joint Ceres refinement of the whole rig.
+#include <functional>
+#include <future>
 #include <iostream>
+#include <optional>
 
 #include <gflags/gflags.h>
 #include <glog/logging.h>
@@ -9,6 +12,8 @@
 #include "io/calibration_file.h"
 #include "io/calibration_input.h"
 #include "io/report_images.h"
+#include "io/error.h"
+#include "solver/fast_start.h"
 #include "solver/joint.h"
 #include "solver/staged.h"
 #include "tools/command.h"
@@ -28,6 +33,8 @@ DEFINE_double(d_regularisation, 0.01, "strength of D's smoothness prior as a fra
 DEFINE_bool(hold_undetermined, true, "hold the shift and the depth model's shape where the data leave them undetermined, and keep D's free modes in place");
 DEFINE_int32(max_iterations, 50, "Ceres iterations at most");
 DEFINE_bool(covariance, true, "compute the uncertainties (the joint covariance, docs/joint.md)");
+DEFINE_string(start, "fast", "where the joint starts: fast (a closed-form guess refined per camera by Ceres; the staged procedure if that fails) or staged (the paper's OpenCV procedure)");
+DEFINE_bool(compare_staged, false, "also run the staged procedure for the report's staged-against-joint comparison (always with --start staged)");
 DEFINE_bool(table1_models, false, "also run the staged procedure with the other stereo model for the paper's Table 1 comparison (rigcal staged does by default; about 5 s on the default scenario)");
 DEFINE_bool(full_report, false, "log Ceres' full report");
 DECLARE_string(out);
@@ -66,6 +73,7 @@ int RunCalibrate(const std::vector<std::string>& args) {
   InputOptions io;
   io.threads = FLAGS_threads;
   io.use_corner_cache = !FLAGS_redetect;
+  if (FLAGS_start != "fast" && FLAGS_start != "staged") return UsageError("calibrate", "--start must be fast or staged");
   if (!ParseDetector(FLAGS_detector, &io.detect.detector)) return UsageError("calibrate", "--detector must be sb or classic");
   const Dataset ds = LoadDataset(args[0]);
   const CalibrationInput in = InputFromDataset(ds, io);
@@ -73,49 +81,85 @@ int RunCalibrate(const std::vector<std::string>& args) {
   StagedOptions so;
   so.threads = FLAGS_threads;
   so.compare_models = FLAGS_table1_models;
-  LOG(INFO) << "calibrate: staged procedure";
-  const StagedResult staged = RunStaged(in, so);
-  for (const auto& l : staged.log) LOG(WARNING) << l;
+  std::optional<StagedResult> staged;
+  auto run_staged = [&] {
+    LOG(INFO) << "calibrate: staged procedure";
+    staged = RunStaged(in, so);
+    for (const auto& l : staged->log) LOG(WARNING) << l;
+  };
+  if (FLAGS_start == "staged" || FLAGS_compare_staged) run_staged();
+  StagedResult start;
+  if (FLAGS_start == "fast") {
+    try {
+      LOG(INFO) << "calibrate: fast start";
+      start = FastStart(in, FLAGS_threads);
+      for (const auto& l : start.log) LOG(WARNING) << l;
+    } catch (const Error& e) {
+      LOG(WARNING) << "calibrate: the fast start failed (" << e.what() << "); starting from the staged procedure";
+      if (!staged) run_staged();
+      start = *staged;
+    }
+  } else {
+    start = *staged;
+  }
   LOG(INFO) << "calibrate: joint refinement";
-  const JointResult joint = RunJoint(in, staged, jo);
+  const JointResult joint = RunJoint(in, start, jo);
   for (const auto& l : joint.log) LOG(WARNING) << l;
   if (FLAGS_full_report) LOG(INFO) << joint.full_report;
+  LOG(INFO) << "calibrate: writing " << FLAGS_out << ", its report and pictures";
   WriteCalibration(FLAGS_out, joint.calib);
+  // The pictures are independent of each other: written side by side.
   std::vector<std::string> images;
-  if (joint.calib.depth && !joint.calib.depth->distortion_map.empty()) {
-    images.push_back(FLAGS_out + ".D.png");
-    WriteMapImage(images.back(), joint.calib.depth->distortion_map, "D (RMS 1; f(Z) D is the correction in mm)");
-  }
+  std::vector<std::future<void>> writing;
+  auto write = [&](const std::string& path, std::function<void()> f) {
+    images.push_back(path);
+    writing.push_back(std::async(std::launch::async, std::move(f)));
+  };
+  if (joint.calib.depth && !joint.calib.depth->distortion_map.empty())
+    write(FLAGS_out + ".D.png", [&] {
+      WriteMapImage(FLAGS_out + ".D.png", joint.calib.depth->distortion_map, "D (RMS 1; f(Z) D is the correction in mm)");
+    });
   for (const auto& [cam, res] : joint.corner_residuals) {
-    images.push_back(FLAGS_out + ".residuals_" + cam + ".png");
-    WriteResidualVectors(images.back(), in.image_sizes.at(cam), res, cam + " corners");
+    const std::string path = FLAGS_out + ".residuals_" + cam + ".png";
+    const std::string name = cam;
+    const auto* r = &res;
+    write(path, [&in, path, name, r] { WriteResidualVectors(path, in.image_sizes.at(name), *r, name + " corners"); });
   }
   for (const auto& p : joint.projection) {
     if (!p.ok) continue;
-    images.push_back(FLAGS_out + ".projection_sigma_" + p.camera + ".png");
-    WriteMapPanels(images.back(), p.maps, {"1 m", "3 m", "infinity"},
-                   p.camera + ": 1-sigma projection uncertainty [px], worst direction");
+    const std::string path = FLAGS_out + ".projection_sigma_" + p.camera + ".png";
+    const auto* q = &p;
+    write(path, [path, q] {
+      WriteMapPanels(path, q->maps, {"1 m", "3 m", "infinity"}, q->camera + ": 1-sigma projection uncertainty [px], worst direction");
+    });
   }
-  images.push_back(FLAGS_out + ".frames.png");
-  WriteFrameBars(images.back(), joint.frame_rms);
+  write(FLAGS_out + ".frames.png", [&] { WriteFrameBars(FLAGS_out + ".frames.png", joint.frame_rms); });
+  for (auto& w : writing) w.get();  // rethrows a failed write
   const std::string report_path = FLAGS_report.empty() ? FLAGS_out + ".report.md" : FLAGS_report;
-  const std::string report = JointReport(joint, staged, in) + "\n---\n\n" + StagedReport(staged, in);
+  const std::string joint_report = JointReport(joint, staged ? *staged : start, in);
+  const std::string report =
+      joint_report + "\n---\n\n" +
+      (staged ? StagedReport(*staged, in)
+              : "The staged OpenCV procedure was not run (the joint started from the fast start); `--compare_staged` or\n"
+                "`rigcal staged` gives it.\n");
   WriteFileAtomically(report_path, report);
-  std::cout << JointReport(joint, staged, in) << "\nwrote " << FLAGS_out << ", " << report_path;
+  std::cout << joint_report << "\nwrote " << FLAGS_out << ", " << report_path;
   for (const auto& i : images) std::cout << ", " << i;
   std::cout << "\n";
   return 0;
 }
 
-const CommandRegistrar kRegister({"calibrate", "detect, run the staged procedure, then the joint Ceres refinement",
+const CommandRegistrar kRegister({"calibrate", "detect, start (fast or staged), then the joint Ceres refinement",
                                   "usage: rigcal calibrate DATASET --out CALIB\n\n"
                                   "One Ceres problem refines both fisheye (or pinhole) stereo cameras, the IR camera,\n"
                                   "T_left_right, T_left_ir, every board pose and wall plane, the depth shift, W and the\n"
                                   "per-pixel D, from corner and depth residuals with robust losses. Writes CALIB with\n"
-                                  "uncertainties and a report (CALIB.report.md) with the staged result beside it.",
+                                  "uncertainties and a report (CALIB.report.md). It starts from a closed-form guess refined\n"
+                                  "per camera (--start fast) or from the staged OpenCV procedure (--start staged);\n"
+                                  "--compare_staged puts the staged result beside the joint's in the report.",
                                   {"corner_loss", "corner_loss_scale_px", "depth_loss", "depth_loss_scale_mm", "corner_sigma_px",
                                    "depth_sigma_mm", "depth_sigma_mm_at_1m", "depth_step_px", "d_cell_px", "hold", "estimate_noise", "d_regularisation", "hold_undetermined", "max_iterations",
-                                   "covariance", "table1_models", "full_report", "out", "report", "detector", "redetect", "threads"},
+                                   "covariance", "start", "compare_staged", "table1_models", "full_report", "out", "report", "detector", "redetect", "threads"},
                                   RunCalibrate});
 
 }  // namespace

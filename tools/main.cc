@@ -3,6 +3,8 @@
 #include <cstring>
 #include <iostream>
 
+#include <malloc.h>
+
 #include <gflags/gflags.h>
 #include <glog/logging.h>
 
@@ -41,6 +43,11 @@ void PrintHelp(const rigcal::Command& c) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Large buffers (images, depth maps, Jacobians) from the heap and kept there when freed: on this
+  // machine kind a fresh page costs a fault of several microseconds, and glibc's default mmaps each
+  // buffer above 128 KB anew (docs/benchmarks.md, "Process overhead").
+  mallopt(M_MMAP_THRESHOLD, 256 << 20);
+  mallopt(M_TRIM_THRESHOLD, 512 << 20);
   FLAGS_logtostderr = true;
   FLAGS_colorlogtostderr = false;
   google::InitGoogleLogging(argv[0]);
