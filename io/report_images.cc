@@ -48,42 +48,41 @@ void WriteMapImage(const std::string& path, const cv::Mat1f& map, const std::str
 
 void WriteMapPanels(const std::string& path, const std::vector<cv::Mat1f>& maps, const std::vector<std::string>& titles,
                     const std::string& title) {
+  if (maps.empty()) return;
   // One colour scale for all panels, from 0 to the largest finite value; NaN (no ray) is black.
   double hi = 1e-12;
   for (const cv::Mat1f& m : maps)
     for (int y = 0; y < m.rows; ++y)
       for (int x = 0; x < m.cols; ++x)
         if (std::isfinite(m(y, x))) hi = std::max(hi, static_cast<double>(m(y, x)));
-  std::vector<cv::Mat> panels;
+  // Each panel 640 px wide (full-size maps shrunk, sampled grids enlarged), 6 px apart, drawn into
+  // one canvas: a head row for the title, the panels, the colour bar.
+  const int pw = 640, gap = 6, head = 30, bar_h = 30;
+  int ph = 0;
+  for (const cv::Mat1f& m : maps) ph = std::max(ph, static_cast<int>(std::lround(m.rows * double(pw) / std::max(1, m.cols))));
+  const int width = static_cast<int>(maps.size()) * pw + (static_cast<int>(maps.size()) - 1) * gap;
+  cv::Mat out(head + ph + bar_h, width, CV_8UC3, cv::Scalar(255, 255, 255));
+  out.rowRange(0, head).setTo(cv::Scalar(60, 60, 60));
   for (size_t i = 0; i < maps.size(); ++i) {
-    const double shrink = maps[i].cols > 640 ? 640.0 / maps[i].cols : 1.0;
     cv::Mat1f small;
-    cv::resize(maps[i], small, cv::Size(), shrink, shrink, cv::INTER_NEAREST);
-    cv::Mat u8(small.size(), CV_8U);
-    cv::Mat1b invalid(small.size(), uchar(0));
+    cv::resize(maps[i], small, cv::Size(pw, std::min(ph, static_cast<int>(std::lround(maps[i].rows * double(pw) / std::max(1, maps[i].cols))))), 0, 0,
+               cv::INTER_NEAREST);
+    cv::Mat1b u8(small.size()), invalid(small.size());
     for (int y = 0; y < small.rows; ++y)
       for (int x = 0; x < small.cols; ++x) {
         const float v = small(y, x);
         invalid(y, x) = std::isfinite(v) ? 0 : 255;
-        u8.at<uchar>(y, x) = std::isfinite(v) ? cv::saturate_cast<uchar>(255.0 * v / hi) : 0;
+        u8(y, x) = std::isfinite(v) ? cv::saturate_cast<uchar>(255.0 * v / hi) : 0;
       }
-    cv::Mat colour;
-    cv::applyColorMap(u8, colour, cv::COLORMAP_TURBO);
-    colour.setTo(cv::Scalar(0, 0, 0), invalid);
-    Title(colour, i < titles.size() ? titles[i] : "");
-    panels.push_back(colour);
-    if (i + 1 < maps.size()) panels.push_back(cv::Mat(colour.rows, 6, CV_8UC3, cv::Scalar(255, 255, 255)));
+    cv::Mat panel = out(cv::Rect(static_cast<int>(i) * (pw + gap), head, pw, small.rows));
+    cv::applyColorMap(u8, panel, cv::COLORMAP_TURBO);
+    panel.setTo(cv::Scalar(0, 0, 0), invalid);
+    Title(panel, i < titles.size() ? titles[i] : "");
   }
-  if (panels.empty()) return;
-  cv::Mat row;
-  cv::hconcat(panels, row);
-  cv::Mat bar(30, row.cols, CV_8U);
-  for (int x = 0; x < bar.cols; ++x) bar.col(x).setTo(255 * x / std::max(1, bar.cols - 1));
-  cv::Mat bar_colour, out;
+  cv::Mat1b bar(bar_h, width);
+  for (int x = 0; x < width; ++x) bar.col(x).setTo(255 * x / std::max(1, width - 1));
+  cv::Mat bar_colour = out.rowRange(head + ph, head + ph + bar_h);
   cv::applyColorMap(bar, bar_colour, cv::COLORMAP_TURBO);
-  cv::vconcat(row, bar_colour, out);
-  cv::Mat head(30, out.cols, CV_8UC3, cv::Scalar(60, 60, 60));
-  cv::vconcat(head, out, out);
   Title(out, title);
   Title(out, "0", out.rows - 8);
   cv::putText(out, Fmt(hi), cv::Point(out.cols - 90, out.rows - 8), cv::FONT_HERSHEY_SIMPLEX, 0.6, cv::Scalar(0, 0, 0), 2);

@@ -14,7 +14,8 @@ namespace rigcal {
 
 // D (or any map) in a colour scale with its range written on it.
 void WriteMapImage(const std::string& path, const cv::Mat1f& map, const std::string& title);
-// Maps side by side on one colour scale from 0 to the largest value (NaN black), each titled.
+// Maps side by side on one colour scale from 0 to the largest value (NaN black), each titled and
+// scaled to 640 px wide (full-size maps or sampled grids alike).
 void WriteMapPanels(const std::string& path, const std::vector<cv::Mat1f>& maps, const std::vector<std::string>& titles,
                     const std::string& title);
 // Residual vectors (scaled so that the 99th percentile is 20 px long) at the observed pixels.

@@ -1,5 +1,6 @@
 #include "solver/projection_uncertainty.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -117,14 +118,16 @@ CameraProjectionUncertainty ProjectionUncertainty(const RigCalibration& calib, c
   auto sigma = [&](const Eigen::Vector2d& px, double dist) {
     return DispatchModel(cam.model, [&](auto m) { return PixelSigma<decltype(m)>(cam, T0, with_transform, S, px, dist); });
   };
-  const int gw = cam.width / step + 1, gh = cam.height / step + 1;
+  if (step <= 0) step = std::max(4, cam.width / 80);
+  out.map_step_px = step;
+  const int gw = (cam.width - 1) / step + 1, gh = (cam.height - 1) / step + 1;
   for (double dist : out.distances_mm) {
     cv::Mat1f grid(gh, gw);
-    for (int j = 0; j < gh; ++j)
-      for (int i = 0; i < gw; ++i) grid(j, i) = static_cast<float>(sigma(Eigen::Vector2d(i * step, j * step), dist));
-    cv::Mat1f map;
-    cv::resize(grid, map, cv::Size(cam.width, cam.height), 0, 0, cv::INTER_NEAREST);
-    out.maps.push_back(map);
+    cv::parallel_for_(cv::Range(0, gh), [&](const cv::Range& rows) {
+      for (int j = rows.start; j < rows.end; ++j)
+        for (int i = 0; i < gw; ++i) grid(j, i) = static_cast<float>(sigma(Eigen::Vector2d(i * step, j * step), dist));
+    });
+    out.maps.push_back(grid);
   }
   for (const auto& [label, px] : Probes(cam.width, cam.height))
     for (double dist : out.distances_mm) out.at[label].push_back(sigma(px, dist));

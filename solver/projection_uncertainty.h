@@ -31,7 +31,10 @@ std::vector<std::string> TransformParameterNames(const std::string& solved);  //
 struct CameraProjectionUncertainty {
   std::string camera;
   std::vector<double> distances_mm;                  // 1000, 3000, +inf
-  std::vector<cv::Mat1f> maps;                       // per distance, sigma in px (NaN where no ray)
+  // Per distance, sigma in px (NaN where no ray), sampled every map_step_px: maps[k](j, i) is the
+  // pixel (i, j) * map_step_px.
+  std::vector<cv::Mat1f> maps;
+  int map_step_px = 0;
   std::map<std::string, std::vector<double>> at;     // "centre", "top-left", ... -> sigma per distance
   bool ok = false;
   std::string problem;                               // when !ok (e.g. an undetermined parameter)
@@ -49,8 +52,10 @@ struct RegisteredDepthUncertainty {
 std::vector<std::pair<std::string, cv::Point>> RegisteredDepthPixels(int width, int height);
 std::vector<int> RegisteredDepthNodes(const JointBlocks& blocks);
 
+// map_step_px 0: about 80 samples across the image (16 px at 1280 px; the sigma varies over hundreds of
+// pixels).
 CameraProjectionUncertainty ProjectionUncertainty(const RigCalibration& calib, const std::string& camera,
-                                                  const MarginalCovariance& covariance, int map_step_px = 8);
+                                                  const MarginalCovariance& covariance, int map_step_px = 0);
 RegisteredDepthUncertainty RegisteredDepthSigma(const RigCalibration& calib, const JointBlocks& blocks,
                                                 const Rectification& rect, const MarginalCovariance& covariance);
 

@@ -283,7 +283,11 @@ TEST_F(JointDefault, ProjectionUncertaintyFollowsTheCovariance) {
   }
   EXPECT_GT(left->at.at("top-left")[0], left->at.at("centre")[0]);
   ASSERT_EQ(left->maps.size(), 3u);
-  EXPECT_EQ(left->maps[0].size(), cv::Size(1280, 800));
+  // Sampled every 16 px (1280 / 80) over the whole image, the last sample at or before the last pixel.
+  EXPECT_EQ(left->map_step_px, 16);
+  EXPECT_EQ(left->maps[0].size(), cv::Size(80, 50));
+  // The map's centre sample agrees with the probe at the centre (both are the same function).
+  EXPECT_NEAR(left->maps[0](25, 40), left->at.at("centre")[0], 0.05 * left->at.at("centre")[0]);
   const RegisteredDepthUncertainty& r = joint_->registered_depth;
   ASSERT_TRUE(r.ok) << r.problem;
   for (const auto& [label, v] : r.at)
