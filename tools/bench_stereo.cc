@@ -77,9 +77,7 @@ int Run(int argc, char** argv) {
   const std::string root = argv[1];
   const int repeat = argc > 2 ? std::stoi(argv[2]) : 3;
   const std::string rigcal = std::string(argv[0]).substr(0, std::string(argv[0]).rfind('/') + 1) + "rigcal";
-  LoadOptions lo;
-  lo.read_images = false;
-  const Dataset ds = LoadDataset(root, lo);
+  const Dataset ds = LoadDataset(root);  // image sizes from the images where dataset.yaml does not give them
   const CalibrationInput in = InputFromDataset(ds);
   const std::vector<std::string> stems = in.StemsWith({"left", "right"});
   const CameraModelType model = in.spec.cameras.at("left").model;
