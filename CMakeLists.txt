@@ -46,6 +46,7 @@ add_library(rigcal_core
   solver/depth_samples.cc
   solver/depth_geometry_cache.cc
   solver/joint_problem.cc
+  solver/frame_rejection.cc
   solver/joint_residuals.cc
   solver/joint_noise.cc
   solver/joint_uncertainty.cc

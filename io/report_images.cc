@@ -1,5 +1,7 @@
 #include "io/report_images.h"
 
+#include <set>
+
 #include <algorithm>
 #include <cmath>
 #include <sstream>
@@ -110,25 +112,35 @@ void WriteResidualVectors(const std::string& path, cv::Size size,
   WriteImageAtomically(path, img);
 }
 
-void WriteFrameBars(const std::string& path, const std::map<std::string, std::map<std::string, double>>& frame_rms) {
+void WriteFrameBars(const std::string& path, const std::map<std::string, std::map<std::string, double>>& frame_rms,
+                    const std::map<std::string, std::set<std::string>>& left_out) {
   const int row_h = 180, bar_w = 14;
+  // Every type's frames: those in the solution and those left out (drawn red, full height).
+  std::map<std::string, std::map<std::string, double>> rows = frame_rms;
+  for (const auto& [kind, stems] : left_out)
+    for (const auto& s : stems) rows[kind].emplace(s, NAN);
   size_t most = 1;
-  for (const auto& [k, f] : frame_rms) most = std::max(most, f.size());
-  cv::Mat img(static_cast<int>(frame_rms.size()) * row_h + 10, static_cast<int>(most) * (bar_w + 2) + 120, CV_8UC3, cv::Scalar(255, 255, 255));
+  for (const auto& [k, f] : rows) most = std::max(most, f.size());
+  cv::Mat img(static_cast<int>(rows.size()) * row_h + 10, static_cast<int>(most) * (bar_w + 2) + 120, CV_8UC3, cv::Scalar(255, 255, 255));
   int row = 0;
-  for (const auto& [kind, frames] : frame_rms) {
+  for (const auto& [kind, frames] : rows) {
     double hi = 1e-9;
-    for (const auto& [stem, v] : frames) hi = std::max(hi, v);
+    for (const auto& [stem, v] : frames)
+      if (std::isfinite(v)) hi = std::max(hi, v);
     const int base = (row + 1) * row_h - 20;
     int x = 100;
+    int out = 0;
     for (const auto& [stem, v] : frames) {
-      const int h = static_cast<int>((row_h - 50) * v / hi);
-      cv::rectangle(img, cv::Point(x, base - h), cv::Point(x + bar_w, base), cv::Scalar(180, 120, 40), -1);
+      const bool gone = !std::isfinite(v);
+      out += gone;
+      const int h = gone ? row_h - 50 : static_cast<int>((row_h - 50) * v / hi);
+      cv::rectangle(img, cv::Point(x, base - h), cv::Point(x + bar_w, base), gone ? cv::Scalar(40, 40, 220) : cv::Scalar(180, 120, 40), -1);
       x += bar_w + 2;
     }
     cv::line(img, cv::Point(95, base), cv::Point(x, base), cv::Scalar(0, 0, 0));
-    cv::putText(img, kind + " RMS per frame (max " + Fmt(hi) + (kind.find("depth") != std::string::npos ? " mm)" : " px)"),
-                cv::Point(10, row * row_h + 22), cv::FONT_HERSHEY_SIMPLEX, 0.55, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
+    std::string title = kind + " RMS per frame (max " + Fmt(hi) + (kind.find("depth") != std::string::npos ? " mm)" : " px)");
+    if (out) title += "; red: " + std::to_string(out) + " left out";
+    cv::putText(img, title, cv::Point(10, row * row_h + 22), cv::FONT_HERSHEY_SIMPLEX, 0.55, cv::Scalar(0, 0, 0), 1, cv::LINE_AA);
     ++row;
   }
   WriteImageAtomically(path, img);

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <map>
+#include <set>
 #include <string>
 #include <utility>
 #include <vector>
@@ -23,6 +24,8 @@ void WriteResidualVectors(const std::string& path, cv::Size image_size,
                           const std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>>& residuals,
                           const std::string& title);
 // One bar per frame and residual type: RMS per frame (units given per type).
-void WriteFrameBars(const std::string& path, const std::map<std::string, std::map<std::string, double>>& frame_rms);
+// Frames left out of a residual type (type -> stems) are drawn red at full height.
+void WriteFrameBars(const std::string& path, const std::map<std::string, std::map<std::string, double>>& frame_rms,
+                    const std::map<std::string, std::set<std::string>>& left_out = {});
 
 }  // namespace rigcal

@@ -51,7 +51,7 @@ Scenario ReadScenario(const std::string& path) {
   cv::FileStorage fs = OpenForReading(path, "scenario file");
   const cv::FileNode root = fs.root();
   CheckKeys(root, {"name", "level", "board", "cameras", "T_left_right", "T_left_ir", "depth", "board_frames",
-                   "wall_frames", "image", "observations"},
+                   "wall_frames", "image", "observations", "inconsistent_frames"},
             path, "");
   Scenario sc;
   sc.path = path;
@@ -167,6 +167,24 @@ Scenario ReadScenario(const std::string& path) {
     CheckKeys(ob, {"pixel_noise_px"}, path, "observations.");
     sc.pixel_noise_px = ReadNumberOr(ob["pixel_noise_px"], sc.pixel_noise_px, path, "observations.pixel_noise_px");
     if (sc.pixel_noise_px < 0) throw Error(path, "'observations.pixel_noise_px' must not be negative");
+  }
+  const cv::FileNode inc = root["inconsistent_frames"];
+  if (!inc.empty()) {
+    CheckKeys(inc, {"share", "kinds", "moved_mm"}, path, "inconsistent_frames.");
+    InconsistentFrames& ic = sc.inconsistent;
+    ic.share = ReadNumberOr(inc["share"], 0.0, path, "inconsistent_frames.share");
+    if (!(ic.share >= 0 && ic.share <= 0.3)) throw Error(path, "'inconsistent_frames.share' must be in 0..0.3");
+    if (!inc["kinds"].empty()) {
+      if (!inc["kinds"].isSeq()) throw Error(path, "'inconsistent_frames.kinds' must be a list");
+      ic.kinds.clear();
+      for (const auto& k : inc["kinds"]) {
+        const std::string kind = k.isString() ? k.string() : "";
+        if (kind != "moved_depth" && kind != "right_pose" && kind != "foreground")
+          throw Error(path, "'inconsistent_frames.kinds' has '" + kind + "', expected moved_depth, right_pose or foreground");
+        ic.kinds.push_back(kind);
+      }
+    }
+    ReadRange(inc["moved_mm"], path, "inconsistent_frames.moved_mm", &ic.moved_min_mm, &ic.moved_max_mm);
   }
   return sc;
 }

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include "io/calibration.h"
 #include "residuals/board.h"
@@ -57,6 +58,20 @@ struct WallFrameSettings {
   double max_tilt_deg = 8.0;
 };
 
+// Frames made inconsistent on purpose (tests of frame rejection, docs/joint.md "Frames left out"):
+// in each kind, round(share x board frames) board frames (at least one when share > 0), chosen at
+// random and disjoint across kinds.
+//  moved_depth: the depth map shows the board moved by moved_mm (a random direction) from where the
+//               cameras' corners put it (colour and depth not from the same moment);
+//  right_pose:  the right camera sees the board at another pose (moved by moved_mm, turned by up to
+//               5 deg): a stereo pair not from the same moment;
+//  foreground:  an object at 60% of the board's distance covers a disc of the board in the depth map.
+struct InconsistentFrames {
+  double share = 0.0;
+  std::vector<std::string> kinds = {"moved_depth", "right_pose", "foreground"};
+  double moved_min_mm = 30.0, moved_max_mm = 200.0;
+};
+
 struct ImageSettings {
   int supersample = 4;     // samples per pixel side at edges of the pattern
   double blur_px = 0.6;    // Gaussian blur sigma
@@ -74,6 +89,7 @@ struct Scenario {
   BoardFrameSettings board_frames;
   WallFrameSettings wall_frames;
   ImageSettings image;
+  InconsistentFrames inconsistent;
   double pixel_noise_px = 0.3;  // observation level: Gaussian noise of corner observations
 };
 

@@ -1,9 +1,12 @@
 #include "io/simulate.h"
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <filesystem>
 #include <iomanip>
+#include <map>
+#include <set>
 #include <random>
 #include <sstream>
 
@@ -423,6 +426,93 @@ cv::Mat1w MeasureDepth(const cv::Mat1d& true_mm, const cv::Mat1b& surface_id, co
   return raw;
 }
 
+// The frames Scenario::inconsistent makes inconsistent, and how: per kind, a share of the board
+// frames where that kind shows (the board fully in the ir view for depth kinds, in right's for
+// right_pose), disjoint across kinds. Fills the per-frame pose overrides and `sim->inconsistent`.
+struct Inconsistencies {
+  std::map<int, Eigen::Matrix4d> depth_pose;  // frame -> T_left_board the depth map shows
+  std::map<int, Eigen::Matrix4d> right_pose;  // frame -> T_left_board the right camera sees
+  std::set<int> foreground;
+};
+
+Inconsistencies ChooseInconsistencies(const Scenario& sc, uint64_t seed, SimulatedDataset* sim) {
+  Inconsistencies out;
+  const InconsistentFrames& ic = sc.inconsistent;
+  const int frames = static_cast<int>(sim->board_poses.size());
+  if (!(ic.share > 0) || frames == 0) return out;
+  std::mt19937_64 gen(SubSeed(seed, 4));
+  std::uniform_real_distribution<double> uniform(0.0, 1.0);
+  auto random_move = [&](double max_turn_deg) {
+    Eigen::Vector3d dir(uniform(gen) - 0.5, uniform(gen) - 0.5, uniform(gen) - 0.5);
+    dir.normalize();
+    const double len = ic.moved_min_mm + uniform(gen) * (ic.moved_max_mm - ic.moved_min_mm);
+    Eigen::Vector3d axis(uniform(gen) - 0.5, uniform(gen) - 0.5, uniform(gen) - 0.5);
+    const Eigen::Matrix3d R = Eigen::AngleAxisd(uniform(gen) * max_turn_deg * M_PI / 180.0, axis.normalized()).toRotationMatrix();
+    return MakeTransform(R, len * dir);
+  };
+  std::vector<int> order(frames);
+  for (int f = 0; f < frames; ++f) order[f] = f;
+  std::shuffle(order.begin(), order.end(), gen);
+  const int per_kind = std::max(1, static_cast<int>(std::lround(ic.share * frames)));
+  std::set<int> used;
+  for (const std::string& kind : ic.kinds) {
+    const bool depth_kind = kind != "right_pose";
+    if (depth_kind && !(sc.rig.depth && sc.rig.Has("ir"))) continue;
+    if (!depth_kind && !sc.rig.Has("right")) continue;
+    const std::string cam = depth_kind ? "ir" : "right";
+    int chosen = 0;
+    for (int f : order) {
+      if (chosen == per_kind) break;
+      if (used.count(f)) continue;
+      const Eigen::Matrix4d& T = sim->board_poses[f];
+      if (!FullyVisible(sc.rig.cameras.at(cam), sc.rig.CameraFromLeft(cam) * T, sc.board)) continue;
+      if (kind == "right_pose") {
+        // Moved about the board's centre (in left), still fully in right's view: retried a few times.
+        bool ok = false;
+        for (int attempt = 0; attempt < 30 && !ok; ++attempt) {
+          const Eigen::Matrix4d moved = random_move(5.0) * T;
+          if (FullyVisible(sc.rig.cameras.at("right"), sc.rig.CameraFromLeft("right") * moved, sc.board)) {
+            out.right_pose[f] = moved;
+            ok = true;
+          }
+        }
+        if (!ok) continue;
+      } else if (kind == "moved_depth") {
+        out.depth_pose[f] = random_move(0.0) * T;
+      } else {
+        out.foreground.insert(f);
+      }
+      used.insert(f);
+      sim->inconsistent[sim->board_stems[f]] = kind;
+      ++chosen;
+    }
+  }
+  return out;
+}
+
+// An object at 60% of the board's distance over a disc of the board (a third of its extent across)
+// in the depth image: `z` (true depth, mm) and `id` are painted.
+void PaintForeground(const Scenario& sc, const Eigen::Matrix4d& T_ir_board, cv::Mat1d* z, cv::Mat1b* id) {
+  const Camera& ir = sc.rig.cameras.at("ir");
+  const double su = sc.rig.depth->shift_u_px, sv = sc.rig.depth->shift_v_px;
+  const std::vector<Eigen::Vector3d> corners = sc.board.Corners();
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  for (const auto& c : corners) centre += c;
+  centre /= static_cast<double>(corners.size());
+  Eigen::Vector2d pc, p0, p1;
+  const Eigen::Vector3d Xc = ApplyTransform(T_ir_board, centre);
+  if (!ir.Project(Xc, &pc) || !ir.Project(ApplyTransform(T_ir_board, corners.front()), &p0) ||
+      !ir.Project(ApplyTransform(T_ir_board, corners.back()), &p1))
+    return;
+  const double radius = (p1 - p0).norm() / 6.0;
+  const double fg = 0.6 * Xc.z();
+  // Depth pixel (u, v) sees IR pixel (u + shift_u, v + shift_v) (docs/conventions.md).
+  const cv::Point2d c(pc.x() - su, pc.y() - sv);
+  for (int v = std::max(0, static_cast<int>(c.y - radius)); v <= std::min(z->rows - 1, static_cast<int>(c.y + radius)); ++v)
+    for (int u = std::max(0, static_cast<int>(c.x - radius)); u <= std::min(z->cols - 1, static_cast<int>(c.x + radius)); ++u)
+      if (std::hypot(u - c.x, v - c.y) <= radius) (*z)(v, u) = fg, (*id)(v, u) = 2;
+}
+
 SimulatedDataset Simulate(const Scenario& sc, uint64_t seed, const SimulateOptions& options) {
   SimulatedDataset sim;
   sim.scenario = sc;
@@ -447,11 +537,19 @@ SimulatedDataset Simulate(const Scenario& sc, uint64_t seed, const SimulateOptio
       sim.wall_stems.push_back(Stem("w", static_cast<int>(i), static_cast<int>(sim.wall_planes.size())));
   }
 
+  const Inconsistencies bad = ChooseInconsistencies(sc, seed, &sim);
+  // The board pose a camera or the depth map shows in frame f (the true one unless made inconsistent).
+  auto pose_for = [&](const std::string& sensor, size_t f) -> Eigen::Matrix4d {
+    const auto& over = sensor == "right" ? bad.right_pose : sensor == "depth" ? bad.depth_pose : std::map<int, Eigen::Matrix4d>();
+    const auto it = over.find(static_cast<int>(f));
+    return it != over.end() ? it->second : sim.board_poses[f];
+  };
+
   // Exact and (observation level) noisy corners of every fully visible board.
   const std::vector<Eigen::Vector3d> corners = sc.board.Corners();
   for (size_t f = 0; f < sim.board_poses.size(); ++f) {
     for (const auto& [name, cam] : sc.rig.cameras) {
-      const Eigen::Matrix4d T = sc.rig.CameraFromLeft(name) * sim.board_poses[f];
+      const Eigen::Matrix4d T = sc.rig.CameraFromLeft(name) * pose_for(name, f);
       if (!FullyVisible(cam, T, sc.board)) continue;
       CornerObservation exact{name, sim.board_stems[f], {}, {}};
       for (int i = 0; i < sc.board.NumCorners(); ++i) {
@@ -518,8 +616,9 @@ SimulatedDataset Simulate(const Scenario& sc, uint64_t seed, const SimulateOptio
       cv::Mat1b id;
       cv::Mat1d z;
       if (job.sensor == "depth") {
-        const Eigen::Matrix4d T_ir_board = sc.rig.CameraFromLeft("ir") * sim.board_poses[job.frame];
+        const Eigen::Matrix4d T_ir_board = sc.rig.CameraFromLeft("ir") * pose_for("depth", job.frame);
         z = TrueDepthWithRays(depth_rays, I, sc.depth, sc.board, &T_ir_board, nullptr, true, &id);
+        if (bad.foreground.count(job.frame)) PaintForeground(sc, T_ir_board, &z, &id);
       } else {
         z = TrueDepthWithRays(depth_rays, I, sc.depth, sc.board, nullptr, &sim.wall_planes[job.frame], true, &id);
       }
@@ -532,7 +631,7 @@ SimulatedDataset Simulate(const Scenario& sc, uint64_t seed, const SimulateOptio
                                                   job.sensor == "wall" ? &sim.wall_planes[job.frame] : nullptr, depth_rays, z);
       }
     } else {
-      const Eigen::Matrix4d T = sc.rig.CameraFromLeft(job.sensor) * sim.board_poses[job.frame];
+      const Eigen::Matrix4d T = sc.rig.CameraFromLeft(job.sensor) * pose_for(job.sensor, job.frame);
       results[j] = RenderWithRays(corner_rays.at(job.sensor), T, sc.board, sc.image, noise_seed);
     }
     const int n = ++done;
@@ -560,6 +659,12 @@ void WriteGroundTruth(const SimulatedDataset& sim, const std::string& path) {
     for (size_t i = 0; i < sim.wall_planes.size(); ++i)
       for (int k = 0; k < 4; ++k) planes.at<double>(static_cast<int>(i), k) = sim.wall_planes[i](k);
     if (!sim.wall_planes.empty()) fs << "wall_planes" << planes;
+    if (!sim.inconsistent.empty()) {
+      // What a frame rejection should find (stem: kind), for people checking rigcal on this dataset.
+      fs << "inconsistent_frames" << "{";
+      for (const auto& [stem, kind] : sim.inconsistent) fs << "f" + stem << kind;
+      fs << "}";
+    }
     const Scenario& sc = sim.scenario;
     fs << "noise" << "{";
     fs << "scenario" << sc.name << "seed" << std::to_string(sim.seed);

@@ -45,6 +45,8 @@ struct SimulatedDataset {
   // true calibration's rectification (default balance and fov_scale).
   std::map<std::string, std::map<std::string, ViewDepthTruth>> view_truth;
   std::optional<Rectification> truth_rectification;
+  // Scenario::inconsistent: board stem -> how it was made inconsistent (moved_depth, right_pose, foreground).
+  std::map<std::string, std::string> inconsistent;
 };
 
 struct SimulateOptions {

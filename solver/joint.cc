@@ -3,6 +3,8 @@
 #include <chrono>
 #include <cmath>
 #include <iomanip>
+#include <memory>
+#include <set>
 #include <sstream>
 
 #include <ceres/ceres.h>
@@ -10,6 +12,7 @@
 
 #include "io/error.h"
 #include "solver/depth_samples.h"
+#include "solver/frame_rejection.h"
 #include "solver/joint_blocks.h"
 #include "solver/joint_noise.h"
 #include "solver/joint_problem.h"
@@ -316,6 +319,39 @@ void WriteUncertainty(const MarginalCovariance& cov, const JointProblem& p, cons
   c->covariance = cm;
 }
 
+// Judges every frame after a solve and leaves out those that contradict the rest (frame_rejection.h),
+// rebuilding the problem from the current blocks and solving again, until nothing more is left out
+// (at most 6 rounds). Returns the problem to continue with.
+std::unique_ptr<JointProblem> LeaveOutContradictingFrames(const CalibrationInput& in, const JointOptions& o,
+                                                          const std::vector<DepthSample>& samples,
+                                                          std::unique_ptr<JointProblem> p, JointBlocks* b, JointResult* res) {
+  FrameRejectionOptions ro;
+  ro.keep = o.keep_frames;
+  std::set<std::pair<std::string, std::string>> excluded = o.exclude;
+  const std::string unit = in.spec.depth.Unit();
+  for (int round = 0; round < 6; ++round) {
+    const std::vector<FrameRejection> out = JudgeFrames(p.get(), excluded, ro);
+    if (out.empty()) break;
+    for (const FrameRejection& r : out) {
+      excluded.insert({r.type, r.stem});
+      LOG(WARNING) << "joint: " << r.Describe(unit);
+      res->rejected.push_back(r);
+    }
+    JointOptions o2 = o;
+    o2.exclude = excluded;
+    auto next = std::make_unique<JointProblem>(in, o2, b, samples);
+    next->BuildProblem();
+    next->SetHolds(p->holds());
+    for (int k = 0; k < kNumResidualKinds; ++k)
+      next->SetNoiseScale(static_cast<ResidualKind>(k), p->NoiseScale(static_cast<ResidualKind>(k)));
+    p = std::move(next);
+    SolveStep(p.get(), "without " + std::to_string(excluded.size() - o.exclude.size()) + " frame types left out", 0,
+              o.estimate_noise ? 1e-6 : 1e-10);
+    if (o.estimate_noise) res->noise = EstimateNoise(p.get(), o.corner_sigma_px);
+  }
+  return p;
+}
+
 }  // namespace
 
 JointResult RunJoint(const CalibrationInput& in, const StagedResult& init, const JointOptions& o) {
@@ -340,38 +376,46 @@ JointResult RunJoint(const CalibrationInput& in, const StagedResult& init, const
   // Samples, problem.
   std::vector<DepthSample> samples = ChooseDepthSamples(in, refined, o, &b, &res.log);
   const JointBlocks start = b;
-  JointProblem p(in, o, &b, std::move(samples));
-  p.BuildProblem();
+  // Kept for rebuilding the problem without the frames left out.
+  auto owner = std::make_unique<JointProblem>(in, o, &b, samples);
+  JointProblem* p = owner.get();
+  p->BuildProblem();
   Holds holds;
   holds.blocks = o.hold;
-  p.SetHolds(holds);
-  res.depth_residuals = p.Count(ResidualKind::kBoardDepth) + p.Count(ResidualKind::kWallDepth);
-  res.d_parameters = p.NumDParameters();
+  p->SetHolds(holds);
+  res.depth_residuals = p->Count(ResidualKind::kBoardDepth) + p->Count(ResidualKind::kWallDepth);
+  res.d_parameters = p->NumDParameters();
   res.d_cell_px = o.d_cell_px;
-  res.before = Summarize(p, EvaluateResiduals(&p)).stats;
+  res.before = Summarize(*p, EvaluateResiduals(p)).stats;
   res.setup_seconds = Seconds(t0);
-  LOG(INFO) << "joint: " << p.problem().NumParameterBlocks() << " parameter blocks (" << res.d_parameters << " D values), "
-            << p.problem().NumResidualBlocks() << " residual blocks (" << res.depth_residuals << " depth)";
+  LOG(INFO) << "joint: " << p->problem().NumParameterBlocks() << " parameter blocks (" << res.d_parameters << " D values), "
+            << p->problem().NumResidualBlocks() << " residual blocks (" << res.depth_residuals << " depth)";
 
   // First solve, what the data determine, noise, second solve.
   const auto ts = std::chrono::steady_clock::now();
   // The first solve only starts the noise estimate and the second solve: a relative cost change of
   // 1e-6 (0.2 of the default rig's cost of 2e5) is close enough; the second converges to 1e-9.
-  ceres::Solver::Summary summary = SolveStep(&p, "first solve", 0, o.estimate_noise ? 1e-6 : 1e-10);
+  ceres::Solver::Summary summary = SolveStep(p, "first solve", 0, o.estimate_noise ? 1e-6 : 1e-10);
   // The noise first: what the data determine is judged with sigmas in the data's own scale (with the
   // noise model's 0.1 px against 0.3 px corners, a shift known to 1.5 px looked known to 0.5 px).
   if (o.estimate_noise) {
-    res.noise = EstimateNoise(&p, o.corner_sigma_px);
+    res.noise = EstimateNoise(p, o.corner_sigma_px);
     for (const auto& n : res.noise) LOG(INFO) << "joint: " << n;
   }
-  const Holds decided = DecideHolds(&p, start, o, &res);
+  res.frames_judged = o.reject_frames;
+  if (o.reject_frames) {
+    owner = LeaveOutContradictingFrames(in, o, samples, std::move(owner), &b, &res);
+    p = owner.get();
+    res.depth_residuals = p->Count(ResidualKind::kBoardDepth) + p->Count(ResidualKind::kWallDepth);
+  }
+  const Holds decided = DecideHolds(p, start, o, &res);
   const bool holds_changed = decided.shift_u != holds.shift_u || decided.shift_v != holds.shift_v ||
                              decided.depth_params != holds.depth_params || decided.d_modes != holds.d_modes;
-  if (holds_changed) p.SetHolds(decided);
+  if (holds_changed) p->SetHolds(decided);
   if (o.estimate_noise || holds_changed) {
     // From the first solution with the first's trust region: no steps spent growing it again.
     const double radius = summary.iterations.empty() ? 0.0 : summary.iterations.back().trust_region_radius;
-    const ceres::Solver::Summary second = SolveStep(&p, "second solve", radius, 1e-9);
+    const ceres::Solver::Summary second = SolveStep(p, "second solve", radius, 1e-9);
     summary.iterations.insert(summary.iterations.end(), second.iterations.begin() + 1, second.iterations.end());
     summary.termination_type = second.termination_type;
     summary.message = second.message;
@@ -390,11 +434,11 @@ JointResult RunJoint(const CalibrationInput& in, const StagedResult& init, const
   res.linear_solver = ls.str();
 
   // Results.
-  const ResidualValues values = EvaluateResiduals(&p);
-  const ResidualSummary rs = Summarize(p, values);
+  const ResidualValues values = EvaluateResiduals(p);
+  const ResidualSummary rs = Summarize(*p, values);
   res.after = rs.stats, res.frame_rms = rs.frame_rms, res.frame_mean = rs.frame_mean, res.corner_residuals = rs.corner_residuals;
-  res.model_check = CheckModel(p, values);
-  res.calib = CalibrationFromBlocks(b, init.calib, p.EstimatedDPixels());
+  res.model_check = CheckModel(*p, values);
+  res.calib = CalibrationFromBlocks(b, init.calib, p->EstimatedDPixels());
   res.calib.provenance["method"] = "joint (rigcal, Ceres)";
   res.calib.provenance["source"] = in.source;
   for (const auto& [stem, pose] : b.left_board) res.T_left_board[stem] = pose.ToMatrix();
@@ -406,14 +450,14 @@ JointResult RunJoint(const CalibrationInput& in, const StagedResult& init, const
   // Uncertainty.
   if (o.covariance) {
     const auto tc = std::chrono::steady_clock::now();
-    std::vector<ceres::ResidualBlockId> ids = p.DataResidualIds();
-    const auto reg = p.RegulariserIds();
+    std::vector<ceres::ResidualBlockId> ids = p->DataResidualIds();
+    const auto reg = p->RegulariserIds();
     ids.insert(ids.end(), reg.begin(), reg.end());
-    JointProblem::RawResiduals raw(&p);
-    const MarginalCovariance cov = ComputeMarginalCovariance(p.problem(), ids, CalibrationRequests(p), CovarianceOptions(p, o.threads));
+    JointProblem::RawResiduals raw(p);
+    const MarginalCovariance cov = ComputeMarginalCovariance(p->problem(), ids, CalibrationRequests(*p), CovarianceOptions(*p, o.threads));
     res.covariance_method = cov.method;
     res.null_directions = cov.null_directions;
-    WriteUncertainty(cov, p, res, &res.calib);
+    WriteUncertainty(cov, *p, res, &res.calib);
     for (const auto& [cam, v] : b.intr) res.projection.push_back(ProjectionUncertainty(res.calib, cam, cov));
     if (b.has_depth && res.calib.Has("right")) {
       try {

@@ -15,6 +15,7 @@
 
 #include "io/calibration.h"
 #include "io/calibration_input.h"
+#include "solver/frame_rejection.h"
 #include "solver/joint_options.h"
 #include "solver/joint_residuals.h"
 #include "solver/model_check.h"
@@ -46,6 +47,8 @@ struct JointResult {
   std::vector<std::string> null_directions;  // what the data leave free, after the holds
   std::vector<CameraProjectionUncertainty> projection;
   RegisteredDepthUncertainty registered_depth;
+  bool frames_judged = false;            // JointOptions::reject_frames
+  std::vector<FrameRejection> rejected;  // frames / residual types left out, in the order they were
   std::vector<std::string> log;
 };
 

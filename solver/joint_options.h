@@ -4,6 +4,7 @@
 
 #include <set>
 #include <string>
+#include <utility>
 
 namespace rigcal {
 
@@ -61,6 +62,12 @@ struct JointOptions {
   // Blocks held constant: left, right, ir, T_left_right, T_left_ir, shift, shift_u, shift_v, W (the
   // depth model's parameters), D, board_poses, wall_planes.
   std::set<std::string> hold;
+  // Whole frames that contradict the rest are left out of a residual type after the first solve
+  // (solver/frame_rejection.h, docs/joint.md "Frames left out"); `keep_frames` (stems) never are.
+  bool reject_frames = true;
+  std::set<std::string> keep_frames;
+  // Residual types of frames left out of the problem: (ResidualKindName, stem), e.g. ("board depth", "014").
+  std::set<std::pair<std::string, std::string>> exclude;
   int max_iterations = 50;
   int threads = 0;
   bool covariance = true;

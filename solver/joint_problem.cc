@@ -133,6 +133,23 @@ JointProblem::JointProblem(const CalibrationInput& in, const JointOptions& o, Jo
     : in_(in), o_(o), b_(b), samples_(std::move(samples)) {
   for (const LossOptions& l : {o.corner_loss, o.corner_loss, o.corner_loss, o.board_depth_loss, o.wall_depth_loss})
     losses_.push_back(std::make_unique<LossBank>(l));
+  // Depth of frames left out (JointOptions::exclude), and of board frames none of whose corners remain
+  // (their pose would rest on the depth alone, which leaves it three directions free).
+  if (!o_.exclude.empty()) {
+    auto excluded = [&](const char* type, const std::string& stem) { return o_.exclude.count({type, stem}) > 0; };
+    std::set<std::string> with_corners;
+    for (const auto& ob : in_.corners) {
+      const char* type = ob.camera == "left" ? "left corners" : ob.camera == "right" ? "right corners" : "ir corners";
+      if (b_->StemIndex(ob.stem) >= 0 && b_->intr.count(ob.camera) && !excluded(type, ob.stem)) with_corners.insert(ob.stem);
+    }
+    samples_.erase(std::remove_if(samples_.begin(), samples_.end(),
+                                  [&](const DepthSample& d) {
+                                    if (d.wall) return excluded("wall depth", b_->wall_stems[d.frame]);
+                                    const std::string& stem = b_->stems[d.frame];
+                                    return excluded("board depth", stem) || !with_corners.count(stem);
+                                  }),
+                   samples_.end());
+  }
 }
 
 JointProblem::~JointProblem() = default;
@@ -176,6 +193,7 @@ void JointProblem::AddCornerResiduals() {
     PoseBlocks& pose = b_->left_board.at(ob.stem);
     double* intr = b_->intr.at(ob.camera).data();
     const ResidualKind kind = ob.camera == "left" ? ResidualKind::kLeft : ob.camera == "right" ? ResidualKind::kRight : ResidualKind::kIr;
+    if (o_.exclude.count({ResidualKindName(kind), ob.stem})) continue;
     const int k = static_cast<int>(kind);
     PoseBlocks* rig = ob.camera == "right" ? &b_->right_left : &b_->ir_left;
     for (size_t i = 0; i < ob.points.size(); ++i) {

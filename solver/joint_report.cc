@@ -62,6 +62,15 @@ std::string JointReport(const JointResult& j, const StagedResult& staged, const 
     for (const auto& n : j.noise) s << "- " << n << "\n";
     s << "\n";
   }
+  s << "## Frames left out\n\n";
+  if (!j.frames_judged) {
+    s << "Not judged (`--reject_frames=false`).\n\n";
+  } else if (j.rejected.empty()) {
+    s << "None: every frame's corners and depth agree with the rest within the thresholds (docs/joint.md, \"Frames left out\").\n\n";
+  } else {
+    for (const auto& r : j.rejected) s << "- " << r.Describe(in.spec.depth.Unit()) << "\n";
+    s << "\n(`--keep STEMS` keeps frames in, `--reject_frames=false` turns this off.)\n\n";
+  }
   if (!j.held.empty() || !j.null_directions.empty()) {
     s << "## What the data do not determine\n\n";
     for (const auto& h : j.held) s << "- held: " << h << "\n";

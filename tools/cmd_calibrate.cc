@@ -4,6 +4,9 @@
 #include <future>
 #include <iostream>
 #include <optional>
+#include <set>
+#include <sstream>
+#include <string>
 
 #include <gflags/gflags.h>
 #include <glog/logging.h>
@@ -34,6 +37,8 @@ DEFINE_bool(hold_undetermined, true, "hold the shift and the depth model's shape
 DEFINE_int32(max_iterations, 50, "Ceres iterations at most");
 DEFINE_bool(covariance, true, "compute the uncertainties (the joint covariance, docs/joint.md)");
 DEFINE_string(start, "fast", "where the joint starts: fast (a closed-form guess refined per camera by Ceres; the staged procedure if that fails) or staged (the paper's OpenCV procedure)");
+DEFINE_bool(reject_frames, true, "leave out whole frames whose corners of a camera or whose depth contradict the rest (docs/joint.md, \"Frames left out\")");
+DEFINE_string(keep, "", "comma-separated frame stems never left out by --reject_frames");
 DEFINE_bool(compare_staged, false, "also run the staged procedure for the report's staged-against-joint comparison (always with --start staged)");
 DEFINE_bool(table1_models, false, "also run the staged procedure with the other stereo model for the paper's Table 1 comparison (rigcal staged does by default; about 5 s on the default scenario)");
 DEFINE_bool(full_report, false, "log Ceres' full report");
@@ -60,6 +65,12 @@ int RunCalibrate(const std::vector<std::string>& args) {
   jo.depth_sigma_mm_at_1m = FLAGS_depth_sigma_mm_at_1m;
   jo.depth_step_px = FLAGS_depth_step_px;
   jo.d_cell_px = FLAGS_d_cell_px;
+  jo.reject_frames = FLAGS_reject_frames;
+  for (std::stringstream ks(FLAGS_keep); ks.good();) {
+    std::string stem;
+    std::getline(ks, stem, ',');
+    if (!stem.empty()) jo.keep_frames.insert(stem);
+  }
   jo.max_iterations = FLAGS_max_iterations;
   jo.estimate_noise = FLAGS_estimate_noise;
   jo.d_regularisation = FLAGS_d_regularisation;
@@ -133,7 +144,9 @@ int RunCalibrate(const std::vector<std::string>& args) {
       WriteMapPanels(path, q->maps, {"1 m", "3 m", "infinity"}, q->camera + ": 1-sigma projection uncertainty [px], worst direction");
     });
   }
-  write(FLAGS_out + ".frames.png", [&] { WriteFrameBars(FLAGS_out + ".frames.png", joint.frame_rms); });
+  std::map<std::string, std::set<std::string>> left_out;
+  for (const auto& r : joint.rejected) left_out[r.type].insert(r.stem);
+  write(FLAGS_out + ".frames.png", [&] { WriteFrameBars(FLAGS_out + ".frames.png", joint.frame_rms, left_out); });
   for (auto& w : writing) w.get();  // rethrows a failed write
   const std::string report_path = FLAGS_report.empty() ? FLAGS_out + ".report.md" : FLAGS_report;
   const std::string joint_report = JointReport(joint, staged ? *staged : start, in);
@@ -159,7 +172,7 @@ const CommandRegistrar kRegister({"calibrate", "detect, start (fast or staged), 
                                   "--compare_staged puts the staged result beside the joint's in the report.",
                                   {"corner_loss", "corner_loss_scale_px", "depth_loss", "depth_loss_scale_mm", "corner_sigma_px",
                                    "depth_sigma_mm", "depth_sigma_mm_at_1m", "depth_step_px", "d_cell_px", "hold", "estimate_noise", "d_regularisation", "hold_undetermined", "max_iterations",
-                                   "covariance", "start", "compare_staged", "table1_models", "full_report", "out", "report", "detector", "redetect", "threads"},
+                                   "covariance", "start", "compare_staged", "reject_frames", "keep", "table1_models", "full_report", "out", "report", "detector", "redetect", "threads"},
                                   RunCalibrate});
 
 }  // namespace

@@ -307,3 +307,58 @@ TEST(Simulate, ViewTruthIsConsistentAcrossViewsAndWritten) {
 
 }  // namespace
 }  // namespace rigcal
+
+namespace rigcal {
+namespace {
+
+// Inconsistent frames (Scenario::inconsistent): share x frames per kind, disjoint; each changes only
+// what its kind says against the same scenario without them (same seed: same poses and noise).
+TEST(Simulate, InconsistentFramesChangeOnlyWhatTheirKindSays) {
+  Scenario sc = ReadScenario(ScenarioPath("default"));
+  sc.level = SimulationLevel::kObservations;
+  sc.board_frames.count = 20;
+  sc.wall_frames.count = 0;
+  const SimulatedDataset clean = Simulate(sc, 3);
+  sc.inconsistent.share = 0.1;
+  const SimulatedDataset bad = Simulate(sc, 3);
+  std::map<std::string, int> per_kind;
+  for (const auto& [stem, kind] : bad.inconsistent) per_kind[kind]++;
+  EXPECT_EQ(per_kind["right_pose"], 2);
+  EXPECT_EQ(per_kind["moved_depth"], 2);
+  EXPECT_EQ(per_kind["foreground"], 2);
+  EXPECT_EQ(bad.inconsistent.size(), 6u) << "disjoint across kinds";
+  ASSERT_EQ(bad.corners.size(), clean.corners.size());
+  for (size_t i = 0; i < bad.corners.size(); ++i) {
+    const CornerObservation &b = bad.corners[i], &c = clean.corners[i];
+    ASSERT_EQ(b.stem, c.stem);
+    double d = 0;
+    for (size_t k = 0; k < b.points.size(); ++k) d = std::max(d, (b.points[k] - c.points[k]).norm());
+    const auto it = bad.inconsistent.find(b.stem);
+    if (b.camera == "right" && it != bad.inconsistent.end() && it->second == "right_pose")
+      EXPECT_GT(d, 3.0) << "right " << b.stem << " moved by at least 30 mm";
+    else
+      EXPECT_EQ(d, 0.0) << b.camera << " " << b.stem;
+  }
+  for (const auto& [stem, map] : clean.images.at("depth")) {
+    const cv::Mat1w a = map, b = bad.images.at("depth").at(stem);
+    const double changed = cv::countNonZero(a != b) / static_cast<double>(a.total());
+    const auto it = bad.inconsistent.find(stem);
+    const std::string kind = it == bad.inconsistent.end() ? "" : it->second;
+    if (kind == "moved_depth" || kind == "foreground") {
+      EXPECT_GT(changed, 0.002) << stem << " " << kind;
+    } else {
+      EXPECT_EQ(changed, 0.0) << stem;
+    }
+    if (kind == "foreground") {
+      // The object is nearer than the board: where the maps differ, the bad one is nearer.
+      int nearer = 0, differ = 0;
+      for (int v = 0; v < a.rows; ++v)
+        for (int u = 0; u < a.cols; ++u)
+          if (a(v, u) != b(v, u) && a(v, u) > 0 && b(v, u) > 0) ++differ, nearer += b(v, u) < 0.8 * a(v, u);
+      EXPECT_GT(nearer, 0.95 * differ) << stem;
+    }
+  }
+}
+
+}  // namespace
+}  // namespace rigcal
