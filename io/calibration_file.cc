@@ -1,4 +1,5 @@
 #include "io/calibration_file.h"
+#include "io/yaml_util.h"
 
 #include <cmath>
 
@@ -255,6 +256,7 @@ void WriteCalibration(const std::string& path, const RigCalibration& calib,
 }
 
 RigCalibration ReadCalibration(const std::string& path) {
+  CheckReadableFile(path, "calibration file");
   cv::FileStorage fs;
   try {
     if (!fs.open(path, cv::FileStorage::READ)) throw Error(path, "cannot open calibration file");

@@ -1,8 +1,10 @@
 #include "io/corners_file.h"
+#include "io/yaml_util.h"
 
 #include <algorithm>
 #include <cmath>
 #include <set>
+#include <utility>
 
 #include <opencv2/core.hpp>
 
@@ -24,6 +26,7 @@ std::string NodeString(const cv::FileNode& n) {
 std::vector<CornerObservation> ReadCorners(const std::string& path, const BoardSpec& board,
                                            const std::vector<std::string>& cameras,
                                            std::vector<std::string>* problems) {
+  CheckReadableFile(path, "corners file");
   cv::FileStorage fs;
   try {
     if (!fs.open(path, cv::FileStorage::READ)) throw Error(path, "cannot open corners file");
@@ -34,6 +37,7 @@ std::vector<CornerObservation> ReadCorners(const std::string& path, const BoardS
   if (list.empty()) return {};
   if (!list.isSeq()) throw Error(path, "'observations' is not a list");
   std::vector<CornerObservation> out;
+  std::set<std::pair<std::string, std::string>> seen_views;  // (camera, stem): one observation each
   int index = 0;
   for (const auto& node : list) {
     const std::string where = path + ": observation " + std::to_string(index++);
@@ -92,6 +96,10 @@ std::vector<CornerObservation> ReadCorners(const std::string& path, const BoardS
     }
     if (!ok) {
       skip("(" + o.camera + ", " + o.stem + ") has non-finite points");
+      continue;
+    }
+    if (!seen_views.insert({o.camera, o.stem}).second) {
+      skip("a second observation of (" + o.camera + ", " + o.stem + ")");
       continue;
     }
     out.push_back(std::move(o));

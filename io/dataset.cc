@@ -155,7 +155,18 @@ Dataset LoadDataset(const std::string& root, const LoadOptions& options) {
     if (!fs::is_directory(dir)) continue;
     std::vector<fs::path> files;
     for (const auto& e : fs::directory_iterator(dir)) {
-      if (e.is_regular_file() && e.path().filename().string()[0] != '.') files.push_back(e.path());
+      if (e.path().filename().string()[0] == '.') continue;
+      // A symlink loop or a dangling link is that frame's problem, not the whole run's; a FIFO or a
+      // device would block the decoder.
+      std::error_code ec;
+      const bool regular = e.is_regular_file(ec);
+      if (ec) {
+        ds.problems.push_back(e.path().string() + ": cannot be read (" + ec.message() + "); skipped");
+      } else if (!regular) {
+        if (!e.is_directory(ec)) ds.problems.push_back(e.path().string() + ": not a regular file; skipped");
+      } else {
+        files.push_back(e.path());
+      }
     }
     std::sort(files.begin(), files.end());
     std::set<std::string> stems;

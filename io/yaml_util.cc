@@ -52,8 +52,21 @@ std::vector<double> ReadNumbers(const cv::FileNode& node, int n, const std::stri
   return out;
 }
 
+void CheckReadableFile(const std::string& path, const std::string& what, std::uintmax_t max_bytes) {
+  std::error_code ec;
+  const auto st = std::filesystem::status(path, ec);
+  if (ec && ec != std::errc::no_such_file_or_directory)
+    throw Error(path, "cannot be read (" + what + "): " + ec.message());
+  if (!std::filesystem::exists(st)) throw Error(path, "missing (" + what + ")");
+  if (!std::filesystem::is_regular_file(st))
+    throw Error(path, "not a regular file (" + what + "; a directory, FIFO or device is not read)");
+  const std::uintmax_t size = std::filesystem::file_size(path, ec);
+  if (ec) throw Error(path, "cannot be read (" + what + "): " + ec.message());
+  if (size > max_bytes) throw Error(path, "is " + std::to_string(size) + " bytes, more than a " + what + " can be");
+}
+
 cv::FileStorage OpenForReading(const std::string& path, const std::string& what) {
-  if (!std::filesystem::exists(path)) throw Error(path, "missing (" + what + ")");
+  CheckReadableFile(path, what);
   cv::FileStorage fs;
   try {
     if (!fs.open(path, cv::FileStorage::READ)) throw Error(path, "cannot open " + what);

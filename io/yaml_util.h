@@ -3,6 +3,7 @@
 #pragma once
 
 #include <set>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -21,6 +22,9 @@ std::string ReadStringOr(const cv::FileNode& node, const std::string& fallback, 
                          const std::string& key);
 // A list of numbers of the given length (any length when n < 0).
 std::vector<double> ReadNumbers(const cv::FileNode& node, int n, const std::string& file, const std::string& key);
+// Throws rigcal::Error naming the file unless it is a regular file (a FIFO, a directory, a symlink
+// loop or a device would block or fail inside the parser) of at most `max_bytes`.
+void CheckReadableFile(const std::string& path, const std::string& what, std::uintmax_t max_bytes = 1ull << 30);
 // Opens a FileStorage for reading; throws rigcal::Error naming the file if it is missing or unparsable.
 cv::FileStorage OpenForReading(const std::string& path, const std::string& what);
 

@@ -5,6 +5,8 @@
 #include <map>
 #include <sstream>
 
+#include <Eigen/Core>
+
 #include <ceres/ceres.h>
 #include <ceres/manifold.h>
 #include <ceres/product_manifold.h>
@@ -25,6 +27,7 @@ constexpr double kDepthFactor = 4.0;
 // at 1.5 m) puts good frames' medians up to 3.2x the median over frames (default rig, seed 1): 6x.
 constexpr double kDepthMedianFactor = 6.0;
 constexpr double kOutlierSigmas = 5.0;
+constexpr double kPoseSigmas = 6.0;       // board depth median against the corners-only pose's depth sigma
 constexpr int kMinCorners = 8, kMinDepth = 50;
 
 double Median(std::vector<double> v) {
@@ -34,8 +37,9 @@ double Median(std::vector<double> v) {
 }
 
 struct Figures {
-  std::vector<double> norm;  // corners: |r| / sigma per corner; depth: r / sigma per value
+  std::vector<double> norm;  // corners: |r| / sigma per corner; depth: r / sigma per value (solution's pose)
   std::vector<double> physical;
+  std::vector<double> norm_cp, physical_cp;  // board depth at the corners-only pose
   std::vector<double> z_mm;
 };
 
@@ -52,7 +56,9 @@ std::string FrameRejection::Describe(const std::string& depth_unit) const {
   s.precision(3);
   if (type.find("depth") != std::string::npos) {
     s << type << " of frame " << stem << ": mean residual " << mean_physical << " " << depth_unit << " at " << z_m
-      << " m, median " << median << " sigma, " << 100 * outlier_share << "% beyond 5 sigma over " << count
+      << " m (at the corners' board pose), median " << median << " sigma of the depth noise";
+    if (pose_sigmas != 0) s << " and " << pose_sigmas << " sigma of the pose";
+    s << ", " << 100 * outlier_share << "% beyond 5 sigma over " << count
       << " values: the depth map disagrees with the cameras' board pose; left out";
   } else {
     s << type << " of frame " << stem << ": median residual " << median << " sigma (RMS " << mean_physical << " px) over "
@@ -61,13 +67,17 @@ std::string FrameRejection::Describe(const std::string& depth_unit) const {
   return s.str();
 }
 
-std::map<std::string, PoseBlocks> CornerOnlyPoses(const JointProblem& problem,
-                                                  const std::set<std::pair<std::string, std::string>>& excluded) {
+std::map<std::string, CornerOnlyPose> CornerOnlyPoses(const JointProblem& problem,
+                                                      const std::set<std::pair<std::string, std::string>>& excluded,
+                                                      double corner_sigma_px) {
   const JointBlocks& b = problem.blocks();
   const CalibrationInput& in = problem.input();
   using PoseManifold = ceres::ProductManifold<ceres::QuaternionManifold, ceres::EuclideanManifold<3>>;
   static const double kOne = 1.0;
-  std::map<std::string, PoseBlocks> poses;
+  std::map<std::string, CornerOnlyPose> poses;
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  for (const auto& c : in.spec.board.Corners()) centre += c;
+  centre /= in.spec.board.NumCorners();
   // Copies of the cameras and rig transforms: held, and the problem's own blocks left untouched.
   std::map<std::string, std::vector<double>> intr;
   for (const auto& [cam, v] : b.intr) intr[cam] = v;
@@ -107,7 +117,29 @@ std::map<std::string, PoseBlocks> CornerOnlyPoses(const JointProblem& problem,
     so.logging_type = ceres::SILENT;
     ceres::Solver::Summary summary;
     ceres::Solve(so, &local, &summary);
-    if (summary.IsSolutionUsable()) poses[stem] = pose;
+    if (!summary.IsSolutionUsable()) continue;
+    CornerOnlyPose& out = poses[stem];
+    out.pose = pose;
+    // The centre's depth in ir against the pose's tangent (finite differences through the manifold),
+    // propagated through the pose's covariance (unit corner sigma, scaled by corner_sigma_px^2).
+    ceres::Covariance::Options co;
+    co.algorithm_type = ceres::DENSE_SVD;
+    ceres::Covariance cov(co);
+    std::vector<std::pair<const double*, const double*>> blocks = {{pose.data(), pose.data()}};
+    double C[36];
+    if (!cov.Compute(blocks, &local) || !cov.GetCovarianceBlockInTangentSpace(pose.data(), pose.data(), C)) continue;
+    const Eigen::Matrix4d T_ir_left = ir_left.ToMatrix();
+    auto depth = [&](const PoseBlocks& x) { return ApplyTransform(T_ir_left * x.ToMatrix(), centre).z(); };
+    Eigen::Matrix<double, 1, 6> J;
+    for (int k = 0; k < 6; ++k) {
+      double delta[6] = {0, 0, 0, 0, 0, 0};
+      delta[k] = 1e-6;
+      PoseBlocks moved;
+      manifold.Plus(pose.data(), delta, moved.data());
+      J(k) = (depth(moved) - depth(pose)) / 1e-6;
+    }
+    const Eigen::Map<const Eigen::Matrix<double, 6, 6, Eigen::RowMajor>> Cm(C);
+    out.centre_depth_sigma_mm = corner_sigma_px * std::sqrt(std::max(0.0, (J * Cm * J.transpose())(0, 0)));
   }
   return poses;
 }
@@ -119,12 +151,19 @@ std::vector<FrameRejection> JudgeFrames(JointProblem* problem, const std::set<st
   const ResidualValues values = EvaluateResiduals(problem);
   // Board depth at the corners-only poses; every pose block restored afterwards.
   ResidualValues at_corner_poses;
+  std::map<std::string, CornerOnlyPose> corner_poses;
   if (problem->Count(ResidualKind::kBoardDepth) > 0) {
-    const std::map<std::string, PoseBlocks> corner_poses = CornerOnlyPoses(*problem, excluded);
+    double corner_sigma = NAN;
+    for (const ResidualInfo& info : infos)
+      if (info.kind == ResidualKind::kLeft) {
+        corner_sigma = info.sigma * problem->NoiseScale(ResidualKind::kLeft);
+        break;
+      }
+    corner_poses = CornerOnlyPoses(*problem, excluded, std::isfinite(corner_sigma) ? corner_sigma : 0.1);
     JointBlocks& mb = problem->mutable_blocks();
     // Values copied into the same blocks: the problem holds their addresses.
     const std::map<std::string, PoseBlocks> saved = mb.left_board;
-    for (const auto& [stem, pose] : corner_poses) mb.left_board.at(stem) = pose;
+    for (const auto& [stem, c] : corner_poses) mb.left_board.at(stem) = c.pose;
     at_corner_poses = EvaluateResiduals(problem);
     for (const auto& [stem, pose] : saved) mb.left_board.at(stem) = pose;
   }
@@ -139,9 +178,12 @@ std::vector<FrameRejection> JudgeFrames(JointProblem* problem, const std::set<st
     Figures& f = frames[{ResidualKindName(info.kind), stem}];
     const int k = values.first[i];
     if (depth) {
-      const ResidualValues& v = info.kind == ResidualKind::kBoardDepth && !at_corner_poses.first.empty() ? at_corner_poses : values;
-      f.norm.push_back(v.normalised[k]);
-      f.physical.push_back(v.physical[k]);
+      f.norm.push_back(values.normalised[k]);
+      f.physical.push_back(values.physical[k]);
+      if (info.kind == ResidualKind::kBoardDepth && !at_corner_poses.first.empty()) {
+        f.norm_cp.push_back(at_corner_poses.normalised[k]);
+        f.physical_cp.push_back(at_corner_poses.physical[k]);
+      }
       f.z_mm.push_back(info.z_mm);
     } else {
       f.norm.push_back(std::hypot(values.normalised[k], values.normalised[k + 1]));
@@ -157,7 +199,11 @@ std::vector<FrameRejection> JudgeFrames(JointProblem* problem, const std::set<st
     r.type = key.first, r.stem = key.second;
     if (depth) {
       r.count = static_cast<int>(f.norm.size());
-      r.median = Median(f.norm);
+      // The median at the corners-only pose (board depth), else at the solution's (walls).
+      r.median = Median(f.norm_cp.empty() ? f.norm : f.norm_cp);
+      const auto cp = corner_poses.find(key.second);
+      if (!f.physical_cp.empty() && cp != corner_poses.end() && cp->second.centre_depth_sigma_mm > 0)
+        r.pose_sigmas = Median(f.physical_cp) / cp->second.centre_depth_sigma_mm;
       int beyond = 0, front = 0;
       double sum = 0;
       for (size_t i = 0; i < f.norm.size(); ++i)
@@ -165,6 +211,11 @@ std::vector<FrameRejection> JudgeFrames(JointProblem* problem, const std::set<st
       r.outlier_share = static_cast<double>(beyond) / f.norm.size();
       r.front_share = static_cast<double>(front) / f.norm.size();
       r.mean_physical = sum / f.norm.size();
+      if (!f.physical_cp.empty()) {
+        double sum_cp = 0;
+        for (double x : f.physical_cp) sum_cp += x;
+        r.mean_physical = sum_cp / f.physical_cp.size();
+      }
       r.z_m = Median(f.z_mm) / 1000.0;
     } else {
       r.count = 2 * static_cast<int>(f.norm.size());
@@ -191,10 +242,13 @@ std::vector<FrameRejection> JudgeFrames(JointProblem* problem, const std::set<st
     std::vector<Verdict> flagged;
     for (const auto& [stem, r] : list) {
       if (options.keep.count(stem)) continue;
-      const double severity =
-          depth ? std::max({std::abs(r.median) / m_limit, r.outlier_share / s_limit, r.front_share / f_limit}) : r.median / m_limit;
+      // Board depth: the median must exceed both its noise limit and 6 sigmas of the corners-only pose.
+      const double median_severity =
+          depth && r.type == "board depth" ? std::min(std::abs(r.median) / m_limit, std::abs(r.pose_sigmas) / kPoseSigmas)
+                                           : std::abs(r.median) / m_limit;
+      const double severity = depth ? std::max({median_severity, r.outlier_share / s_limit, r.front_share / f_limit}) : median_severity;
       VLOG(1) << "frame judge: " << type << " " << stem << " median " << r.median << " (limit " << m_limit << ") share "
-              << r.outlier_share << " (limit " << s_limit << ") in front " << r.front_share << " (limit " << f_limit
+              << r.outlier_share << " (limit " << s_limit << ") pose sigmas " << r.pose_sigmas << " in front " << r.front_share << " (limit " << f_limit
               << ") severity " << severity;
       if (severity > 1.0) flagged.push_back({r, severity});
     }

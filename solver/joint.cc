@@ -382,6 +382,16 @@ JointResult RunJoint(const CalibrationInput& in, const StagedResult& init, const
   p->BuildProblem();
   Holds holds;
   holds.blocks = o.hold;
+  // Without walls, D's shape trades with the IR camera: boards at one distance (kinect-comparison, all
+  // planes at 3 m) let a free D put 5-10 px into the IR focal length and 10-26 mm into f(Z) D, with
+  // sigmas of 0.7 px (docs/joint.md, "Priors"). The paper estimates D from walls too; so does this.
+  if (b.has_depth && b.depth_model->HasPattern() && p->Count(ResidualKind::kWallDepth) == 0 && !o.estimate_d_without_walls &&
+      !holds.blocks.count("D")) {
+    holds.blocks.insert("D");
+    res.held.push_back("D: no wall frames (flat surfaces filling the depth view), and board depth alone lets D trade with the IR "
+                       "camera; held at the start (estimate_d_without_walls / --d_without_walls frees it)");
+    LOG(WARNING) << "joint: " << res.held.back();
+  }
   p->SetHolds(holds);
   res.depth_residuals = p->Count(ResidualKind::kBoardDepth) + p->Count(ResidualKind::kWallDepth);
   res.d_parameters = p->NumDParameters();

@@ -59,6 +59,8 @@ struct JointOptions {
   // on those cameras (a poor staged start, e.g. 12 boards at 0.3 px, otherwise leads the whole problem
   // into a local minimum with D absorbing the cameras' errors).
   bool refine_start = true;
+  // D (the depth model's pattern) is held at the start when there are no wall frames, unless this is set.
+  bool estimate_d_without_walls = false;
   // Blocks held constant: left, right, ir, T_left_right, T_left_ir, shift, shift_u, shift_v, W (the
   // depth model's parameters), D, board_poses, wall_planes.
   std::set<std::string> hold;

@@ -37,6 +37,7 @@ DEFINE_bool(hold_undetermined, true, "hold the shift and the depth model's shape
 DEFINE_int32(max_iterations, 50, "Ceres iterations at most");
 DEFINE_bool(covariance, true, "compute the uncertainties (the joint covariance, docs/joint.md)");
 DEFINE_string(start, "fast", "where the joint starts: fast (a closed-form guess refined per camera by Ceres; the staged procedure if that fails) or staged (the paper's OpenCV procedure)");
+DEFINE_bool(d_without_walls, false, "estimate D even without wall frames (by default it is held at the start: board depth alone lets D trade with the IR camera)");
 DEFINE_bool(reject_frames, true, "leave out whole frames whose corners of a camera or whose depth contradict the rest (docs/joint.md, \"Frames left out\")");
 DEFINE_string(keep, "", "comma-separated frame stems never left out by --reject_frames");
 DEFINE_bool(compare_staged, false, "also run the staged procedure for the report's staged-against-joint comparison (always with --start staged)");
@@ -66,6 +67,7 @@ int RunCalibrate(const std::vector<std::string>& args) {
   jo.depth_step_px = FLAGS_depth_step_px;
   jo.d_cell_px = FLAGS_d_cell_px;
   jo.reject_frames = FLAGS_reject_frames;
+  jo.estimate_d_without_walls = FLAGS_d_without_walls;
   for (std::stringstream ks(FLAGS_keep); ks.good();) {
     std::string stem;
     std::getline(ks, stem, ',');
@@ -172,7 +174,7 @@ const CommandRegistrar kRegister({"calibrate", "detect, start (fast or staged), 
                                   "--compare_staged puts the staged result beside the joint's in the report.",
                                   {"corner_loss", "corner_loss_scale_px", "depth_loss", "depth_loss_scale_mm", "corner_sigma_px",
                                    "depth_sigma_mm", "depth_sigma_mm_at_1m", "depth_step_px", "d_cell_px", "hold", "estimate_noise", "d_regularisation", "hold_undetermined", "max_iterations",
-                                   "covariance", "start", "compare_staged", "reject_frames", "keep", "table1_models", "full_report", "out", "report", "detector", "redetect", "threads"},
+                                   "covariance", "start", "compare_staged", "reject_frames", "keep", "d_without_walls", "table1_models", "full_report", "out", "report", "detector", "redetect", "threads"},
                                   RunCalibrate});
 
 }  // namespace

@@ -3,6 +3,8 @@
 
 #include <filesystem>
 
+#include <sys/stat.h>
+
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
 
@@ -204,6 +206,52 @@ TEST(Dataset, FoldersOfSensorsOutsideTheRigAreReported) {
   const Dataset ds = LoadDataset(dir.path());
   EXPECT_TRUE(HasProblem(ds, "depth", "not part of the rig"));
   EXPECT_EQ(ds.Sensor("depth"), nullptr);
+}
+
+// The same (camera, stem) twice in corners.yaml (it made staged and calibrate crash in Table 1): the
+// first kept, the second skipped and named.
+TEST(Dataset, SecondObservationOfAViewIsSkippedAndNamed) {
+  test::TempDir dir;
+  test::WriteText(dir / "dataset.yaml",
+                  "%YAML:1.0\n---\nboard: { cols: 3, rows: 2, square_mm: 25. }\n"
+                  "cameras: { left: { model: pinhole, width: 640, height: 480 } }\n");
+  test::WriteText(dir / "corners.yaml",
+                  "%YAML:1.0\n---\nobservations:\n"
+                  "  - { camera: left, stem: \"e\", ids: [0, 1], points: !!opencv-matrix { rows: 2, cols: 2, dt: d, data: [1, 2, 3, 4] } }\n"
+                  "  - { camera: left, stem: \"e\", ids: [0, 1], points: !!opencv-matrix { rows: 2, cols: 2, dt: d, data: [5, 6, 7, 8] } }\n");
+  const Dataset ds = LoadDataset(dir.path());
+  ASSERT_EQ(ds.corners.size(), 1u) << ds.Summary();
+  EXPECT_EQ(ds.corners[0].points[0].x(), 1.0) << "the first kept";
+  EXPECT_TRUE(HasProblem(ds, "observation 1", "a second observation of (left, e)")) << ds.Summary();
+}
+
+// Files that are not regular files: a FIFO as dataset.yaml or corners.yaml is an error naming it (it
+// used to block forever); a FIFO, a dangling link or a symlink loop among the images is that frame's
+// problem, named, and the rest loads.
+TEST(Dataset, FifosAndLinkLoopsNeverBlockOrAbort) {
+  test::TempDir dir;
+  MakeDataset(dir);
+  ASSERT_EQ(::mkfifo((dir / "left/003.png").c_str(), 0600), 0);
+  std::filesystem::create_symlink(dir / "left/loop_b.png", dir / "left/loop_a.png");
+  std::filesystem::create_symlink(dir / "left/loop_a.png", dir / "left/loop_b.png");
+  std::filesystem::create_symlink(dir / "left/nowhere.png", dir / "left/dangling.png");
+  const Dataset ds = LoadDataset(dir.path());
+  EXPECT_TRUE(HasProblem(ds, "left/003.png", "not a regular file")) << ds.Summary();
+  EXPECT_TRUE(HasProblem(ds, "left/loop_a.png", "cannot be read")) << ds.Summary();
+  EXPECT_TRUE(HasProblem(ds, "left/dangling.png", "; skipped")) << ds.Summary();
+  EXPECT_EQ(ds.sensors.at("left").files.size(), 3u) << "the good images load";
+
+  test::TempDir fifo;
+  ASSERT_EQ(::mkfifo((fifo / "dataset.yaml").c_str(), 0600), 0);
+  EXPECT_NE(LoadError(fifo.path()).find("not a regular file"), std::string::npos) << LoadError(fifo.path());
+  std::filesystem::remove(dir / "left/003.png");
+  ASSERT_EQ(::mkfifo((dir / "corners.yaml").c_str(), 0600), 0);
+  try {
+    ReadCorners(dir / "corners.yaml", BoardSpec(), {"left"}, nullptr);
+    ADD_FAILURE() << "a FIFO read as corners.yaml";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("corners.yaml"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace

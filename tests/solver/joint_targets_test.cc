@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 
+#include "io/scenario.h"
 #include "io/simulate.h"
 #include "solver/compare.h"
 #include "solver/study.h"
@@ -186,6 +187,31 @@ TEST(JointCoverage, DefaultRigAtObservationLevel) {
                                          {"depth_step_px", "8"}},
                              20),
                  "default 0.3 px");
+}
+
+// The second paper's layout (kinect-comparison: boards only, all at about 3 m, no walls): with D free,
+// D traded with the IR camera (ir fx 5-10 px off with a sigma of 0.7 px in half of 50 realizations,
+// f(Z) D 10-26 mm where the truth has none). Without walls D is held and named; the IR focal length
+// then lands within 3 of its sigmas (measured: 0.04 px off, sigma 0.2 px, this seed).
+TEST(Joint, WithoutWallsDIsHeldAndTheIrCameraIsRight) {
+  const SimulatedDataset sim = Simulate(ReadScenario(ScenarioPath("kinect-comparison")), 1007923);
+  const CalibrationInput in = InputFromSimulation(sim);
+  JointOptions o;
+  o.depth_step_px = 4;
+  const JointResult j = RunJoint(in, RunStaged(in), o);
+  bool named = false;
+  for (const auto& h : j.held) named |= h.rfind("D: no wall frames", 0) == 0;
+  EXPECT_TRUE(named) << ::testing::PrintToString(j.held);
+  const Camera& ir = j.calib.cameras.at("ir");
+  const double sigma_fx = j.calib.uncertainty.at("ir").stddev.at(0);
+  ASSERT_GT(sigma_fx, 0.0);
+  EXPECT_LT(std::abs(ir.fx() - sim.truth.cameras.at("ir").fx()), 3 * sigma_fx) << "sigma " << sigma_fx;
+  EXPECT_LT(DepthCorrectionRms(*sim.truth.depth, *j.calib.depth, 3000.0), 1.0) << "f(Z) D where the truth has none";
+  // The option frees it again.
+  o.estimate_d_without_walls = true;
+  o.covariance = false;
+  const JointResult free = RunJoint(in, RunStaged(in), o);
+  for (const auto& h : free.held) EXPECT_NE(h.rfind("D: no wall frames", 0), 0u) << h;
 }
 
 }  // namespace

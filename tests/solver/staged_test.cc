@@ -143,7 +143,7 @@ TEST(Staged, PinholeStereoScenarioWithinTolerance) {
 // staged stereo result equals a direct cv::stereoCalibrate on the same corners.
 TEST(Staged, OpenCvSampleStereoPairsAgreeWithDirectStereoCalibrate) {
   const std::string data = "/usr/share/doc/opencv-doc/examples/data";
-  if (!std::filesystem::exists(data + "/left01.jpg")) GTEST_SKIP() << "opencv-doc is not installed (scripts/setup.sh installs it)";
+  ASSERT_TRUE(std::filesystem::exists(data + "/left01.jpg")) << "opencv-doc is not installed (scripts/setup.sh installs it): a missing prerequisite fails";
   test::TempDir dir;
   test::WriteText(dir / "dataset.yaml",
                   "%YAML:1.0\n---\nboard: { type: chessboard, cols: 9, rows: 6, square_mm: 25. }\n"
