@@ -69,6 +69,7 @@ struct StagedDepth {
   // A start whose depth model is still to be estimated (solver/fast_start.h): the joint runs the
   // depth steps on its refined cameras.
   bool provisional = false;
+  std::vector<std::string> frames_left_out;  // board frames whose depth contradicts their corners
 };
 
 struct StagedResult {

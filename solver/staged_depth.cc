@@ -159,6 +159,30 @@ StagedDepth EstimateDepthModel(const CalibrationInput& in, const RigCalibration&
         f.cls(v, u) = std::abs(z - zp) < std::max(30.0, 0.05 * zp) ? 1 : 2;
       }
     }
+    // A frame whose depth does not show the board where the corners put it (a board moved between the
+    // colour and the depth capture, something in front of it) would only add a constant to every
+    // shift's score, or pull it: left out when under half of the board's own outline agrees.
+    {
+      std::vector<Eigen::Vector2d> own;
+      BoardSpec tight = board;
+      tight.margin_mm = 0;
+      if (BoardOutlineInIr(ir, f.T_ir_board, tight, &own)) {
+        std::vector<cv::Point> pts;
+        for (const auto& p : own) pts.emplace_back(static_cast<int>(std::lround(p.x() - f.roi.x)), static_cast<int>(std::lround(p.y() - f.roi.y)));
+        cv::Mat1b mask(f.roi.size(), uchar(0));
+        cv::fillPoly(mask, std::vector<std::vector<cv::Point>>{pts}, cv::Scalar(1));
+        const int seen = cv::countNonZero((f.cls != 0) & (mask == 1)), agree = cv::countNonZero((f.cls == 1) & (mask == 1));
+        if (seen > 50 && agree < 0.5 * seen) {
+          std::ostringstream m;
+          m << "depth of frame " << stem << ": " << std::lround(100.0 * agree / seen)
+            << "% of the board's outline where the corners put it has depth within max(30 mm, 5%) of the board plane; "
+               "colour and depth disagree; left out of the depth steps";
+          log->push_back(m.str());
+          out.frames_left_out.push_back(stem);
+          continue;
+        }
+      }
+    }
     frames.push_back(std::move(f));
   }
   out.shift_frames = static_cast<int>(frames.size());

@@ -3,6 +3,7 @@
 #include "solver/staged.h"
 
 #include <filesystem>
+#include <iostream>
 
 #include <gtest/gtest.h>
 #include <opencv2/calib3d.hpp>
@@ -300,6 +301,36 @@ TEST(Staged, ImagesWithoutBoardsAreReportedNotFatal) {
   EXPECT_NE(r.output.find("left/000.png: no complete 9x6 board found"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("right/001.png: no complete 9x6 board found"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("left/002.png: cannot read image"), std::string::npos) << r.output;
+}
+
+}  // namespace
+}  // namespace rigcal
+
+namespace rigcal {
+namespace {
+
+// The staged depth steps leave out board frames whose depth does not show the board where the
+// corners put it (boards moved by 150-300 mm between colour and depth), naming them, and no good one.
+TEST(Staged, DepthOfMovedBoardsIsLeftOutOfTheDepthSteps) {
+  Scenario sc = ReadScenario(test::ScenarioPath("default"));
+  sc.level = SimulationLevel::kObservations;
+  sc.inconsistent.share = 0.1;
+  sc.inconsistent.kinds = {"moved_depth"};
+  sc.inconsistent.moved_min_mm = 150, sc.inconsistent.moved_max_mm = 300;
+  const SimulatedDataset sim = Simulate(sc, 1);
+  StagedOptions o;
+  o.compare_models = false;
+  const StagedResult r = RunStaged(InputFromSimulation(sim), o);
+  ASSERT_TRUE(r.depth.has_value());
+  for (const auto& stem : r.depth->frames_left_out) EXPECT_TRUE(sim.inconsistent.count(stem)) << "good frame " << stem << " left out";
+  int named = 0;
+  for (const auto& [stem, kind] : sim.inconsistent)
+    for (const auto& l : r.log) named += l.find("depth of frame " + stem) != std::string::npos;
+  EXPECT_EQ(named, static_cast<int>(r.depth->frames_left_out.size()));
+  // Measured on seed 1: all 3 moved frames left out (a frame without the whole board in the depth
+  // image is not in the depth steps at all, so not every moved frame can be judged in general).
+  EXPECT_GE(r.depth->frames_left_out.size(), 2u) << ::testing::PrintToString(r.log);
+  std::cout << "staged left out " << ::testing::PrintToString(r.depth->frames_left_out) << " of " << sim.inconsistent.size() << " moved\n";
 }
 
 }  // namespace
