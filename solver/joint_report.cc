@@ -62,7 +62,7 @@ std::string JointReport(const JointResult& j, const StagedResult& staged, const 
     for (const auto& n : j.noise) s << "- " << n << "\n";
     s << "\n";
   }
-  s << "## Frames left out\n\n";
+  s << "## Frames the joint left out (contradicting the rest)\n\n";
   if (!j.frames_judged) {
     s << "Not judged (`--reject_frames=false`).\n\n";
   } else if (j.rejected.empty()) {
