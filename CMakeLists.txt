@@ -30,6 +30,11 @@ add_library(rigcal_core
   io/dataset.cc
   io/depth_rays.cc
   io/rectification.cc
+  io/export_format.cc
+  io/export_opencv.cc
+  io/export_ros.cc
+  io/export_kalibr.cc
+  io/export_json.cc
   io/detect.cc
   io/calibration_input.cc
   io/parallel.cc
@@ -71,6 +76,7 @@ add_executable(rigcal
   tools/command.cc
   tools/cmd_info.cc
   tools/cmd_show.cc
+  tools/cmd_export.cc
   tools/cmd_simulate.cc
   tools/cmd_detect.cc
   tools/cmd_staged.cc
