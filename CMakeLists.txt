@@ -35,6 +35,7 @@ add_library(rigcal_core
   io/export_ros.cc
   io/export_kalibr.cc
   io/export_json.cc
+  io/export_orbslam3.cc
   io/detect.cc
   io/calibration_input.cc
   io/parallel.cc

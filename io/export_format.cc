@@ -12,6 +12,7 @@ const std::vector<std::unique_ptr<ExportFormat>>& Formats() {
     f.push_back(MakeOpenCvExport());
     f.push_back(MakeRosExport());
     f.push_back(MakeKalibrExport());
+    f.push_back(MakeOrbSlam3Export());
     f.push_back(MakeJsonExport());
     return f;
   }();

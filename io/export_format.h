@@ -26,6 +26,7 @@ std::unique_ptr<ExportFormat> MakeOpenCvExport();
 std::unique_ptr<ExportFormat> MakeRosExport();
 std::unique_ptr<ExportFormat> MakeKalibrExport();
 std::unique_ptr<ExportFormat> MakeJsonExport();
+std::unique_ptr<ExportFormat> MakeOrbSlam3Export();
 
 // Every registered format, by name; nullptr for an unknown name.
 const ExportFormat* FindExportFormat(const std::string& name);

@@ -187,13 +187,40 @@ TEST(Export, JsonMatchesTheCalibration) {
   EXPECT_EQ(v[5], c.depth->distortion_map.cols);
 }
 
+// ORB-SLAM3 reads its settings with cv::FileStorage: so does this test. Stereo.T_c1_c2 maps right
+// points into left, in metres; the RGB-D file is the rectified left camera with a depth factor of 1000.
+TEST(Export, OrbSlam3SettingsReadByFileStorage) {
+  test::TempDir dir;
+  const RigCalibration c = Rig();
+  const std::string out = Export(dir, c, "orbslam3");
+  cv::FileStorage fs(out + "/stereo.yaml", cv::FileStorage::READ);
+  ASSERT_TRUE(fs.isOpened());
+  EXPECT_EQ(static_cast<std::string>(fs["Camera.type"]), "KannalaBrandt8");
+  EXPECT_DOUBLE_EQ(static_cast<double>(fs["Camera2.fx"]), c.cameras.at("right").fx());
+  EXPECT_DOUBLE_EQ(static_cast<double>(fs["Camera1.k4"]), c.cameras.at("left").Distortion()[3]);
+  cv::Mat T;
+  fs["Stereo.T_c1_c2"] >> T;
+  ASSERT_EQ(T.rows, 4);
+  const Eigen::Vector3d X_right(-40., 25., 900.);  // mm
+  const Eigen::Vector3d want = ApplyTransform(*c.T_left_right, X_right) * 1e-3;
+  for (int i = 0; i < 3; ++i) {
+    double got = T.at<double>(i, 3);
+    for (int k = 0; k < 3; ++k) got += T.at<double>(i, k) * X_right(k) * 1e-3;
+    EXPECT_NEAR(got, want(i), 1e-12) << "row " << i;
+  }
+  cv::FileStorage rgbd(out + "/rgbd.yaml", cv::FileStorage::READ);
+  ASSERT_TRUE(rgbd.isOpened());
+  EXPECT_EQ(static_cast<double>(rgbd["RGBD.DepthMapFactor"]), 1000.0);
+  EXPECT_DOUBLE_EQ(static_cast<double>(rgbd["Camera1.fx"]), ComputeRectification(c).P1.at<double>(0, 0));
+}
+
 TEST(Export, UnknownFormatAndMissingCamerasAreErrors) {
   test::TempDir dir;
   RigCalibration c = Rig();
   WriteCalibration(dir / "c.yaml", c);
   auto r = test::Run(test::RigcalBinary() + " export " + (dir / "c.yaml") + " --format nope --out " + (dir / "x"));
   EXPECT_NE(r.exit_code, 0);
-  EXPECT_NE(r.output.find("--format must be one of opencv, ros, kalibr, json"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("--format must be one of opencv, ros, kalibr, orbslam3, json"), std::string::npos) << r.output;
   c.cameras.erase("right");
   c.T_left_right.reset();
   EXPECT_THROW(FindExportFormat("opencv")->Files(c, nullptr), Error);
