@@ -10,7 +10,7 @@ PACKAGES=(
   libopencv-dev libopencv-contrib-dev opencv-doc
   libgoogle-glog-dev libgflags-dev
   libgtest-dev googletest
-  python3-opencv python3-yaml python3-camera-calibration-parsers bc time
+  python3-opencv python3-yaml python3-camera-calibration-parsers bc time parallel
   gnuplot-nox
 )
 

@@ -1,9 +1,12 @@
 // The rigcal program end to end: help, usage errors, and calibrate writing everything it promises.
+#include <cmath>
 #include <filesystem>
+#include <map>
 
 #include <gtest/gtest.h>
 
 #include "io/calibration_file.h"
+#include "io/csv.h"
 #include "tests/test_util.h"
 
 namespace rigcal {
@@ -80,6 +83,59 @@ TEST(Cli, CalibrateStartsAndStagedComparison) {
   r = test::Run(Bin() + " calibrate " + (dir / "ds") + " --out " + calib + " --start nowhere");
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.output.find("--start must be fast or staged"), std::string::npos) << r.output;
+}
+
+// A study split into 3 shards run by GNU parallel and merged gives the rows of the same study run in
+// one process: every field equal except the run time, and the covariance's sigma columns to 1e-6
+// (they differ in their 9th digit between two single-process runs too: see docs/studies.md). A missing
+// shard makes the merge name the missing runs and exit 3; a shard of another spec is refused.
+TEST(Cli, StudyShardsByGnuParallelMergeToTheOneProcessResult) {
+  test::TempDir dir;
+  test::WriteText(dir / "small.yaml", "%YAML:1.0\n---\nname: small\nscenario: " + test::ScenarioPath("pinhole-stereo") +
+                                          "\nrealizations: 3\nseed: 4\nset: { method: joint }\nsweep:\n   pixel_noise_px: [ 0.3, 1.0 ]\n");
+  const std::string spec = dir / "small.yaml";
+  auto r = test::Run(Bin() + " study --spec " + spec + " --out " + (dir / "one"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  r = test::Run("parallel --version");
+  ASSERT_EQ(r.exit_code, 0) << "GNU parallel is missing (scripts/setup.sh installs it)";
+  r = test::Run("parallel -j 2 " + Bin() + " study --spec " + spec + " --out " + (dir / "sharded") + " --threads 1 --shard {}/3 ::: 1 2 3");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  r = test::Run(Bin() + " study --spec " + spec + " --out " + (dir / "sharded") + " --merge");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("merged 3 shard files of 3"), std::string::npos) << r.output;
+  const CsvTable a = ReadCsv(dir / "one/results.csv"), b = ReadCsv(dir / "sharded/results.csv");
+  ASSERT_EQ(a.header, b.header);
+  ASSERT_EQ(a.rows.size(), 6u);
+  ASSERT_EQ(b.rows.size(), 6u);
+  auto key = [](const std::vector<std::string>& row) { return row[1] + "/" + row[0]; };
+  std::map<std::string, std::vector<std::string>> one;
+  for (const auto& row : a.rows) one[key(row)] = row;
+  for (const auto& row : b.rows) {
+    ASSERT_TRUE(one.count(key(row))) << key(row);
+    const auto& want = one.at(key(row));
+    for (size_t c = 0; c < row.size(); ++c) {
+      const std::string& h = a.header[c];
+      if (h == "seconds") continue;
+      if (h.rfind("sigma_", 0) == 0 && !row[c].empty())
+        EXPECT_NEAR(std::stod(row[c]), std::stod(want[c]), 1e-6 * std::abs(std::stod(want[c]))) << key(row) << " " << h;
+      else
+        EXPECT_EQ(row[c], want[c]) << key(row) << " " << h;
+    }
+  }
+  // A missing shard: named, exit status 3.
+  std::filesystem::remove(dir / "sharded/shard-2-of-3.csv");
+  std::filesystem::remove(dir / "sharded/shard-2-of-3.spec.yaml");
+  r = test::Run(Bin() + " study --spec " + spec + " --out " + (dir / "sharded") + " --merge");
+  EXPECT_EQ(r.exit_code, 3) << r.output;
+  EXPECT_NE(r.output.find("is in no shard"), std::string::npos) << r.output;
+  // A shard of another spec: refused.
+  test::WriteText(dir / "sharded/shard-1-of-3.spec.yaml", "%YAML:1.0\n---\nname: other\n");
+  r = test::Run(Bin() + " study --spec " + spec + " --out " + (dir / "sharded") + " --merge");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.output.find("was made from another spec"), std::string::npos) << r.output;
+  r = test::Run(Bin() + " study --spec " + spec + " --out " + (dir / "x") + " --shard 4/3");
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.output.find("--shard must be K/N"), std::string::npos) << r.output;
 }
 
 }  // namespace
