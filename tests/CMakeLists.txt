@@ -44,6 +44,7 @@ rigcal_test(solver_test
   test_util.cc
   solver/staged_test.cc
   solver/fast_start_test.cc
+  solver/compare_test.cc
   solver/frame_rejection_test.cc
   solver/joint_test.cc
   solver/joint_uncertainty_test.cc
