@@ -193,6 +193,9 @@ std::string RigCalibration::Validate() const {
   if (!Has("left")) return "a rig needs a left camera (the reference frame)";
   if (Has("right") != T_left_right.has_value()) return "T_left_right must be given exactly when there is a right camera";
   if (Has("ir") != T_left_ir.has_value()) return "T_left_ir must be given exactly when there is an ir camera";
+  // A stereo pair without a baseline cannot be rectified or triangulated (its Q would hold Inf and NaN).
+  if (T_left_right && !(T_left_right->topRightCorner<3, 1>().norm() >= 1e-3))
+    return "T_left_right has no baseline (|t| below 0.001 mm): the stereo pair cannot be rectified";
   if (depth && !Has("ir")) return "depth needs an ir camera";
   if (depth) {
     const std::string p = depth->Validate();

@@ -139,6 +139,11 @@ TEST(CalibrationFile, RejectsMalformedFilesWithTheKeyNamed) {
   ExpectReadError(std::string(kLeftOnly) + "right:\n" + std::string(kLeftOnly).substr(std::string(kLeftOnly).find("  model")),
                   "T_left_right must be given");
   ExpectReadError(std::string(kLeftOnly) + T, "rotation part is not orthonormal");
+  // A stereo pair without a baseline (T_left_right = identity) gave a Q of Inf and NaN downstream.
+  const std::string right = "right:\n" + std::string(kLeftOnly).substr(std::string(kLeftOnly).find("  model"));
+  const std::string identity =
+      "T_left_right: !!opencv-matrix\n  rows: 4\n  cols: 4\n  dt: d\n  data: [ 1., 0., 0., 0., 0., 1., 0., 0., 0., 0., 1., 0., 0., 0., 0., 1. ]\n";
+  ExpectReadError(std::string(kLeftOnly) + right + identity, "no baseline");
   ExpectReadError(std::string(kLeftOnly) + "depth: { shift_u: 3., shift_v: 0., unit_mm: 1., W: [1, 2, 3] }\n", "depth");
   const std::string ir =
       "ir:\n  model: pinhole\n  image_width: 640\n  image_height: 480\n"
