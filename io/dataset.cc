@@ -316,4 +316,12 @@ std::string Dataset::Summary() const {
   return out.str();
 }
 
+std::vector<std::string> DatasetFiles(const Dataset& ds) {
+  namespace fs = std::filesystem;
+  std::vector<std::string> files = {(fs::path(ds.root) / "dataset.yaml").string(), (fs::path(ds.root) / "corners.yaml").string()};
+  for (const auto& [sensor, frames] : ds.sensors)
+    for (const auto& [stem, path] : frames.files) files.push_back(path);
+  return files;
+}
+
 }  // namespace rigcal

@@ -68,6 +68,9 @@ struct LoadOptions {
 };
 
 Dataset LoadDataset(const std::string& root, const LoadOptions& options = {});
+// Every file the dataset consists of (dataset.yaml, corners.yaml when present, each sensor's files):
+// what no command may overwrite.
+std::vector<std::string> DatasetFiles(const Dataset& ds);
 
 // Reads an image as 8-bit grey (colour is converted, 16-bit scaled); throws rigcal::Error naming the file.
 cv::Mat ReadGreyImage(const std::string& path);

@@ -89,6 +89,12 @@ int RunCalibrate(const std::vector<std::string>& args) {
   if (FLAGS_start != "fast" && FLAGS_start != "staged") return UsageError("calibrate", "--start must be fast or staged");
   if (!ParseDetector(FLAGS_detector, &io.detect.detector)) return UsageError("calibrate", "--detector must be sb or classic");
   const Dataset ds = LoadDataset(args[0]);
+  {
+    const std::string report = FLAGS_report.empty() ? FLAGS_out + ".report.md" : FLAGS_report;
+    std::vector<std::string> inputs = DatasetFiles(ds);
+    for (const std::string& out : {FLAGS_out, report}) RefuseToOverwrite(out, inputs);
+    RefuseToOverwrite(report, {FLAGS_out});
+  }
   const CalibrationInput in = InputFromDataset(ds, io);
   for (const auto& p : in.problems) LOG(WARNING) << p;
   StagedOptions so;

@@ -25,8 +25,14 @@ int RunCorrectDepth(const std::vector<std::string>& args) {
   if (FLAGS_out.empty()) return UsageError("correct-depth", "--out DIR is required");
   const RigCalibration calib = ReadCalibration(args[0]);
   if (!calib.depth) throw Error(args[0], "the calibration has no depth model");
-  MakeDirectories(FLAGS_out);
   const std::vector<std::string> maps(args.begin() + 1, args.end());
+  {
+    std::vector<std::string> inputs = maps;
+    inputs.push_back(args[0]);
+    for (const auto& m : maps)
+      RefuseToOverwrite((std::filesystem::path(FLAGS_out) / std::filesystem::path(m).filename()).replace_extension(".png").string(), inputs);
+  }
+  MakeDirectories(FLAGS_out);
   std::mutex out_mutex;
   const int failed = ForEachInputFile("correct-depth", maps, [&](int i) {
     const std::string out = (std::filesystem::path(FLAGS_out) / std::filesystem::path(maps[i]).filename()).replace_extension(".png").string();

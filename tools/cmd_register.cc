@@ -41,6 +41,16 @@ int RunRegister(const std::vector<std::string>& args) {
     throw Error(args[0], e.what());
   }
   const std::filesystem::path out(FLAGS_out);
+  {
+    std::vector<std::string> inputs(args.begin() + 1, args.end());
+    inputs.push_back(args[0]);
+    RefuseToOverwrite((out / "rectification.yaml").string(), inputs);
+    for (size_t i = 1; i < args.size(); ++i) {
+      const std::filesystem::path name = std::filesystem::path(args[i]).filename();
+      RefuseToOverwrite((out / "depth" / name).replace_extension(".png").string(), inputs);
+      RefuseToOverwrite((out / "disparity" / name).replace_extension(".tiff").string(), inputs);
+    }
+  }
   MakeDirectories((out / "depth").string());
   MakeDirectories((out / "disparity").string());
   WriteRectification((out / "rectification.yaml").string(), reg->rect());

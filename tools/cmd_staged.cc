@@ -39,6 +39,12 @@ int RunStagedCommand(const std::vector<std::string>& args) {
   in_opts.use_corner_cache = !FLAGS_redetect;
   if (!ParseDetector(FLAGS_detector, &in_opts.detect.detector)) return UsageError("staged", "--detector must be sb or classic");
   const Dataset ds = LoadDataset(args[0]);
+  {
+    const std::string report = FLAGS_report.empty() ? FLAGS_out + ".report.md" : FLAGS_report;
+    const std::vector<std::string> inputs = DatasetFiles(ds);
+    for (const std::string& out : {FLAGS_out, report}) RefuseToOverwrite(out, inputs);
+    RefuseToOverwrite(report, {FLAGS_out});
+  }
   const CalibrationInput in = InputFromDataset(ds, in_opts);
   for (const auto& p : in.problems) LOG(WARNING) << p;
   const StagedResult r = RunStaged(in, options);

@@ -1,5 +1,7 @@
 #include "tools/command.h"
 
+#include <filesystem>
+
 #include <atomic>
 #include <chrono>
 #include <iostream>
@@ -48,6 +50,17 @@ int ForEachInputFile(const std::string& command, const std::vector<std::string>&
     }
   }, FLAGS_threads);
   return failed;
+}
+
+void RefuseToOverwrite(const std::string& out, const std::vector<std::string>& inputs) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::path target = fs::weakly_canonical(out, ec);
+  for (const auto& in : inputs) {
+    std::error_code e1;
+    const bool same = fs::exists(out, e1) ? fs::equivalent(out, in, e1) : (!ec && fs::weakly_canonical(in, e1) == target);
+    if (same && !e1) throw Error(out, "is an input of this command (" + in + "); choose another output path");
+  }
 }
 
 }  // namespace rigcal

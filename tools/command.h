@@ -26,6 +26,10 @@ struct CommandRegistrar {
 // progress is logged every 50 files with the time left. Returns how many failed.
 int ForEachInputFile(const std::string& command, const std::vector<std::string>& files, const std::function<void(int)>& process);
 
+// Throws rigcal::Error naming `out` when writing it would replace one of `inputs` (the same file by
+// any path: links and relative paths included). Outputs never destroy inputs.
+void RefuseToOverwrite(const std::string& out, const std::vector<std::string>& inputs);
+
 // Prints "rigcal NAME: message" to stderr and returns the exit code for bad usage (2).
 int UsageError(const std::string& command, const std::string& message);
 

@@ -138,5 +138,34 @@ TEST(Cli, StudyShardsByGnuParallelMergeToTheOneProcessResult) {
   EXPECT_NE(r.output.find("--shard must be K/N"), std::string::npos) << r.output;
 }
 
+// Outputs never destroy inputs: an --out or --report that is a file of the dataset (or the calibration
+// itself), or a correct-depth folder that is the maps' own folder, is an error naming it, and the input
+// is unchanged.
+TEST(Cli, OutputsThatAreInputsAreRefused) {
+  test::TempDir dir;
+  const std::string scenario = std::string(RIGCAL_SOURCE_DIR) + "/datasets/scenarios/pinhole-rgbd.yaml";
+  auto r = test::Run(Bin() + " simulate --scenario " + scenario + " --seed 2 --out " + (dir / "ds"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const std::string yaml = test::ReadText(dir / "ds/dataset.yaml"), corners = test::ReadText(dir / "ds/corners.yaml");
+  for (const std::string& cmd : {std::string(" calibrate "), std::string(" staged ")}) {
+    r = test::Run(Bin() + cmd + (dir / "ds") + " --out " + (dir / "ds/dataset.yaml"));
+    EXPECT_NE(r.exit_code, 0) << cmd;
+    EXPECT_NE(r.output.find("is an input of this command"), std::string::npos) << cmd << r.output;
+    r = test::Run(Bin() + cmd + (dir / "ds") + " --out " + (dir / "c.yaml") + " --report " + (dir / "ds/corners.yaml"));
+    EXPECT_NE(r.exit_code, 0) << cmd;
+    r = test::Run(Bin() + cmd + (dir / "ds") + " --out " + (dir / "c.yaml") + " --report " + (dir / "c.yaml"));
+    EXPECT_NE(r.exit_code, 0) << cmd << ": the report onto the calibration";
+  }
+  EXPECT_EQ(test::ReadText(dir / "ds/dataset.yaml"), yaml);
+  EXPECT_EQ(test::ReadText(dir / "ds/corners.yaml"), corners);
+  const std::string depth = dir / "ds/depth";
+  const std::string first = std::filesystem::directory_iterator(depth)->path().string();
+  const std::string before = test::ReadText(first);
+  r = test::Run(Bin() + " correct-depth " + (dir / "ds/ground_truth.yaml") + " " + first + " --out " + depth);
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.output.find("is an input of this command"), std::string::npos) << r.output;
+  EXPECT_EQ(test::ReadText(first), before) << "the depth map was replaced";
+}
+
 }  // namespace
 }  // namespace rigcal
