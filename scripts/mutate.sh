@@ -1,0 +1,52 @@
+#!/usr/bin/env bash
+# Mutation check (issue 18): applies small wrong changes to the core, one at a time, to a copy of the
+# tree, builds it, runs the suite (stopping at the first failure) and prints which mutations survived.
+# Slow (a build and up to a whole suite per mutation): not run in CI.
+#   scripts/mutate.sh            every mutation below
+#   scripts/mutate.sh 3 7        only mutations 3 and 7 (1-based)
+# Each mutation: file | sed expression | what it breaks. The sed expression must change the file.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+MUTATIONS=(
+  "solver/compare.cc|s/e.translation_mm = (truth.topRightCorner<3, 1>() - est.topRightCorner<3, 1>()).norm();/e.translation_mm = 0.5 * (truth.topRightCorner<3, 1>() - est.topRightCorner<3, 1>()).norm();/|compare halves the translation error"
+  "residuals/rigid.cc|s/const double yaw = std::atan2(R(1, 0), R(0, 0));/const double yaw = std::atan2(R(2, 1), R(2, 2));/|yaw reported as roll"
+  "residuals/depth_model.h|s/const T pixel\[2\] = {u + shift_uv\[0\], v + shift_uv\[1\]};/const T pixel[2] = {u - shift_uv[0], v + shift_uv[1]};/|depth shift applied in the wrong direction"
+  "solver/joint_noise.cc|s/1.4826 \* v\[v.size() \/ 2\]/v[v.size() \/ 2]/|noise estimate without the MAD factor"
+  "solver/frame_rejection.cc|s/constexpr double kOutlierSigmas = 5.0;/constexpr double kOutlierSigmas = 0.5;/|frame rejection's outlier share at 0.5 sigma"
+  "io/export_ros.cc|s/P2.at<double>(0, 3) \*= 1e-3/P2.at<double>(0, 3) *= 1.0/|ROS baseline in mm"
+  "io/export_kalibr.cc|s/T(r, 3) \* 1e-3/T(r, 3)/|Kalibr translation in mm"
+  "solver/fast_start.cc|s/for (double k : {0.5, 0.63, 0.8, 1.0, 1.25, 1.6, 2.0})/for (double k : {1.0})/|fast start without its focal scan"
+  "io/corners_file.cc|s/if (!seen_views.insert({o.camera, o.stem}).second) {/if (false) {/|duplicate views accepted"
+  "solver/joint.cc|s/p->Count(ResidualKind::kWallDepth) == 0 \&\& !o.estimate_d_without_walls/false/|D free without walls"
+)
+only=("$@")
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+git ls-files -z | xargs -0 cp --parents -t "$work"
+echo "mutate: building the unmutated copy in $work"
+(cd "$work" && cmake -S . -B build -DCMAKE_BUILD_TYPE=Release >/dev/null && cmake --build build -j"$(nproc)" >/dev/null)
+survivors=0
+for i in "${!MUTATIONS[@]}"; do
+  n=$((i + 1))
+  if [ ${#only[@]} -gt 0 ] && ! printf '%s\n' "${only[@]}" | grep -qx "$n"; then continue; fi
+  IFS='|' read -r file expr what <<<"${MUTATIONS[$i]}"
+  cp "$work/$file" "$work/$file.orig"
+  sed -i "$expr" "$work/$file"
+  if cmp -s "$work/$file" "$work/$file.orig"; then
+    echo "mutation $n ($what): the expression no longer matches $file; fix the list"
+    mv "$work/$file.orig" "$work/$file"
+    survivors=$((survivors + 1))
+    continue
+  fi
+  if ! (cd "$work" && cmake --build build -j"$(nproc)" >/dev/null 2>&1); then
+    echo "mutation $n ($what): does not build (not a useful mutation)"
+  elif (cd "$work/build" && ctest -j"$(nproc)" --stop-on-failure --timeout 900 >/dev/null 2>&1); then
+    echo "mutation $n ($what): SURVIVED"
+    survivors=$((survivors + 1))
+  else
+    echo "mutation $n ($what): caught"
+  fi
+  mv "$work/$file.orig" "$work/$file"
+done
+echo "mutate: $survivors survivor(s)"
+[ "$survivors" -eq 0 ]
