@@ -170,7 +170,7 @@ bool DepthResidualBlock::Evaluate(double const* const* p, double* residuals, dou
     double d = 0;
     for (int k = 0; k < s_.num_d; ++k) d += row.d_weight[k] * p[3 + k][0];
     // Plane depth along the ray and its derivatives in (x, y) and in the plane's own parameters.
-    double z, dz_dx, dz_dy, dz_dplane[4];  // board: d/d(n0, n1, n2, nd); wall: d/d(m0, m1, m2)
+    double z, dz_dx, dz_dy, dz_dplane[4] = {0, 0, 0, 0};  // board: d/d(n0, n1, n2, nd); wall: d/d(m0, m1, m2)
     if (s_.planes) {
       const double denom = plane[0] * x + plane[1] * y + plane[2];
       z = plane[3] / denom;
