@@ -162,7 +162,7 @@ std::vector<FrameRejection> JudgeFrames(JointProblem* problem, const std::set<st
     corner_poses = CornerOnlyPoses(*problem, excluded, std::isfinite(corner_sigma) ? corner_sigma : 0.1);
     JointBlocks& mb = problem->mutable_blocks();
     // Values copied into the same blocks: the problem holds their addresses.
-    const std::map<std::string, PoseBlocks> saved = mb.left_board;
+    const BoardPoses saved = mb.left_board;
     for (const auto& [stem, c] : corner_poses) mb.left_board.at(stem) = c.pose;
     at_corner_poses = EvaluateResiduals(problem);
     for (const auto& [stem, pose] : saved) mb.left_board.at(stem) = pose;

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
+#include <utility>
 
 #include <opencv2/core.hpp>
 
@@ -9,6 +11,28 @@
 #include "solver/rig_geometry.h"
 
 namespace rigcal {
+
+std::vector<BoardPoses::Entry>::const_iterator BoardPoses::Find(const std::string& stem) const {
+  auto it = std::lower_bound(entries_.begin(), entries_.end(), stem, [](const Entry& e, const std::string& s) { return e.first < s; });
+  return it != entries_.end() && it->first == stem ? it : entries_.end();
+}
+
+const PoseBlocks& BoardPoses::at(const std::string& stem) const {
+  auto it = Find(stem);
+  if (it == entries_.end()) throw std::out_of_range("no board pose for frame " + stem);
+  return it->second;
+}
+
+PoseBlocks& BoardPoses::at(const std::string& stem) { return const_cast<PoseBlocks&>(std::as_const(*this).at(stem)); }
+
+size_t BoardPoses::count(const std::string& stem) const { return Find(stem) != entries_.end() ? 1 : 0; }
+
+void BoardPoses::Set(const std::string& stem, const PoseBlocks& pose) {
+  auto it = std::lower_bound(entries_.begin(), entries_.end(), stem, [](const Entry& e, const std::string& s) { return e.first < s; });
+  if (it != entries_.end() && it->first == stem) it->second = pose;
+  else entries_.insert(it, Entry(stem, pose));
+}
+
 
 int DepthMapBlocks::Blocks(int u, int v, double** blocks, double* weights) {
   const int i = std::min(u / cell, nx - 2), j = std::min(v / cell, ny - 2);
@@ -73,7 +97,7 @@ void StartBoardPoses(const CalibrationInput& in, const StagedResult& start, Join
       continue;
     }
     b->stems.push_back(stem);
-    b->left_board[stem] = PoseBlocks::FromMatrix(T);
+    b->left_board.Set(stem, PoseBlocks::FromMatrix(T));
   }
 }
 

@@ -7,6 +7,7 @@
 
 #include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -37,12 +38,36 @@ struct DepthMapBlocks {
   Eigen::Vector2d NodePosition(int index) const;
 };
 
+// The board poses in one array ordered by stem. Ceres orders the blocks of an elimination group by
+// their address (ParameterBlockOrdering holds a std::set<double*>), and the order decides the order
+// of the sums in the Schur complement: storage whose address order is the stem order makes the
+// solve's arithmetic the same in every process, whatever the heap did before (docs/studies.md,
+// "Shards": merged shards equal the one-process study to the last digit).
+class BoardPoses {
+ public:
+  using Entry = std::pair<std::string, PoseBlocks>;
+  PoseBlocks& at(const std::string& stem);
+  const PoseBlocks& at(const std::string& stem) const;
+  size_t count(const std::string& stem) const;
+  size_t size() const { return entries_.size(); }
+  // Adds or replaces; moves the other entries, so only before a problem holds their addresses.
+  void Set(const std::string& stem, const PoseBlocks& pose);
+  std::vector<Entry>::iterator begin() { return entries_.begin(); }
+  std::vector<Entry>::iterator end() { return entries_.end(); }
+  std::vector<Entry>::const_iterator begin() const { return entries_.begin(); }
+  std::vector<Entry>::const_iterator end() const { return entries_.end(); }
+
+ private:
+  std::vector<Entry>::const_iterator Find(const std::string& stem) const;
+  std::vector<Entry> entries_;  // sorted by stem
+};
+
 struct JointBlocks {
   std::map<std::string, std::vector<double>> intr;   // per camera, in its model's layout
   std::map<std::string, CameraModelType> models;
   PoseBlocks right_left, ir_left;                    // T_right_left, T_ir_left
   std::vector<std::string> stems;                    // board frames with a pose, sorted
-  std::map<std::string, PoseBlocks> left_board;      // T_left_board per stem
+  BoardPoses left_board;                             // T_left_board per stem
   std::vector<std::string> wall_stems;               // wall frames with a starting plane
   std::map<std::string, Eigen::Vector3d> wall_m;     // m = n / d per wall stem (m . p = 1, ir frame)
   bool has_depth = false;

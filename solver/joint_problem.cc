@@ -453,19 +453,30 @@ ceres::Solver::Options JointProblem::SolverOptions() const {
   // The Schur complement's e-blocks: each board pose (every residual touches at most one); with a
   // per-pixel detail of D, the detail instead (each depth residual has exactly one),
   // leaving the reduced system of the grid, intrinsics, extrinsics, poses and planes.
-  auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
   std::vector<double*> all;
   problem_->GetParameterBlocks(&all);
-  std::set<const double*> e_blocks;
-  if (b_->dmap.detail) {
-    for (double& d : b_->dmap.fine) e_blocks.insert(&d);
-  } else {
-    // Board poses only: eliminating a wall's plane would couple every pair of the D nodes its rows
-    // reach (1.6 M products per wall and iteration); kept in the reduced system, a wall adds 3 values
-    // to it and its blocks only their own few products.
-    for (auto& [stem, pose] : b_->left_board) e_blocks.insert(pose.data());
+  std::set<const double*> poses, nodes, fine;
+  for (auto& [stem, pose] : b_->left_board) poses.insert(pose.data());
+  for (double& d : b_->dmap.nodes) nodes.insert(&d);
+  for (double& d : b_->dmap.fine) fine.insert(&d);
+  // Board poses only, without a detail: eliminating a wall's plane would couple every pair of the D
+  // nodes its rows reach (1.6 M products per wall and iteration); kept in the reduced system, a wall
+  // adds 3 values to it and its blocks only their own few products.
+  const std::set<const double*>& e_blocks = b_->dmap.detail ? fine : poses;
+  // Ceres orders a group's blocks by their address (a std::set<double*>), and that order is the
+  // order of the sums in the Schur complement. So a group holds only blocks of one array whose
+  // address order is fixed (the poses by stem, D's nodes and detail by pixel), and every other block
+  // has a group of its own in the order it was added: the same arithmetic in every process, whatever
+  // its heap did before (docs/studies.md, "Shards"). In the reduced system D's nodes come first,
+  // so that a sparse factorisation eliminates them before the blocks every residual touches.
+  auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
+  int next_group = 3;
+  for (double* p : all) {
+    if (e_blocks.count(p)) ordering->AddElementToGroup(p, 0);
+    else if (nodes.count(p)) ordering->AddElementToGroup(p, 1);
+    else if (poses.count(p)) ordering->AddElementToGroup(p, 2);
+    else ordering->AddElementToGroup(p, next_group++);
   }
-  for (double* p : all) ordering->AddElementToGroup(p, e_blocks.count(p) ? 0 : 1);
   so.linear_solver_ordering = ordering;
   return so;
 }

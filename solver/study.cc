@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <thread>
 #include <cmath>
 #include <iomanip>
 #include <set>
@@ -281,7 +282,9 @@ std::vector<std::string> StudyValueColumns(const RigCalibration& rig) {
   return c;
 }
 
-StudyOutcome RunStudyRealization(const StudySpec& spec, const Settings& combination, int realization) {
+namespace {
+
+StudyOutcome RunOnThisThread(const StudySpec& spec, const Settings& combination, int realization) {
   StudyOutcome out;
   const auto t0 = std::chrono::steady_clock::now();
   try {
@@ -311,6 +314,18 @@ StudyOutcome RunStudyRealization(const StudySpec& spec, const Settings& combinat
     out.values.clear();
   }
   out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return out;
+}
+
+}  // namespace
+
+// Each run on a fresh thread: the last digits of OpenCV's calibration depend on the alignment of its
+// stack buffers, and a new thread's stack starts at the same place in every process, whatever the
+// command line and environment above the main thread's stack (docs/studies.md, "Shards").
+StudyOutcome RunStudyRealization(const StudySpec& spec, const Settings& combination, int realization) {
+  StudyOutcome out;
+  std::thread run([&] { out = RunOnThisThread(spec, combination, realization); });
+  run.join();
   return out;
 }
 

@@ -1,5 +1,6 @@
 // The rigcal program end to end: help, usage errors, and calibrate writing everything it promises.
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <map>
 
@@ -86,9 +87,10 @@ TEST(Cli, CalibrateStartsAndStagedComparison) {
 }
 
 // A study split into 3 shards run by GNU parallel and merged gives the rows of the same study run in
-// one process: every field equal except the run time, and the covariance's sigma columns to 1e-6
-// (they differ in their 9th digit between two single-process runs too: see docs/studies.md). A missing
-// shard makes the merge name the missing runs and exit 3; a shard of another spec is refused.
+// one process (2 runs at a time): every text field equal, every number to 2e-8 of itself, two units of
+// its 9th printed digit (docs/studies.md, "Shards": OpenCV's calibration of identical corners differs
+// in its last bits with the heap's layout; measured spread over 9 repeats 3.9e-9), `seconds` aside.
+// A missing shard makes the merge name the missing runs and exit 3; a shard of another spec is refused.
 TEST(Cli, StudyShardsByGnuParallelMergeToTheOneProcessResult) {
   test::TempDir dir;
   test::WriteText(dir / "small.yaml", "%YAML:1.0\n---\nname: small\nscenario: " + test::ScenarioPath("pinhole-stereo") +
@@ -116,8 +118,10 @@ TEST(Cli, StudyShardsByGnuParallelMergeToTheOneProcessResult) {
     for (size_t c = 0; c < row.size(); ++c) {
       const std::string& h = a.header[c];
       if (h == "seconds") continue;
-      if (h.rfind("sigma_", 0) == 0 && !row[c].empty())
-        EXPECT_NEAR(std::stod(row[c]), std::stod(want[c]), 1e-6 * std::abs(std::stod(want[c]))) << key(row) << " " << h;
+      char* end = nullptr;
+      const double x = std::strtod(want[c].c_str(), &end);
+      if (!want[c].empty() && *end == '\0' && std::isfinite(x))
+        EXPECT_NEAR(std::stod(row[c]), x, 2e-8 * std::abs(x)) << key(row) << " " << h;
       else
         EXPECT_EQ(row[c], want[c]) << key(row) << " " << h;
     }
