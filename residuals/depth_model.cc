@@ -1,6 +1,8 @@
 #include "residuals/depth_model.h"
 
 #include "residuals/depth_model_impl.h"
+#include "residuals/depth_model_herrera.h"
+#include "residuals/depth_model_linear.h"
 #include "residuals/depth_model_polynomial.h"
 
 namespace rigcal {
@@ -29,7 +31,9 @@ namespace {
 // The registry: one adapter per model struct. A new model is a new header plus one line here.
 const std::vector<const DepthModel*>& Registry() {
   static const DepthModelAdapter<PolynomialDepthModel> polynomial;
-  static const std::vector<const DepthModel*> models = {&polynomial};
+  static const DepthModelAdapter<HerreraDepthModel> herrera;
+  static const DepthModelAdapter<LinearDepthModel> linear;
+  static const std::vector<const DepthModel*> models = {&polynomial, &herrera, &linear};
   return models;
 }
 

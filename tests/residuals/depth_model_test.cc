@@ -3,6 +3,8 @@
 #include "residuals/depth_model.h"
 
 #include <cmath>
+#include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -17,6 +19,7 @@ const DepthModel& Polynomial() {
 
 TEST(DepthModel, RegistryKnowsPolynomialAndRejectsUnknownNames) {
   ASSERT_NE(FindDepthModel("polynomial"), nullptr);
+  EXPECT_EQ(DepthModelNames(), (std::vector<std::string>{"polynomial", "herrera", "linear"}));
   EXPECT_EQ(FindDepthModel("quadratic"), nullptr);
   EXPECT_EQ(Polynomial().FileParamNames(DepthEncoding::kDepthMm), (std::vector<std::string>{"W0", "W1", "W2"}));
   EXPECT_EQ(Polynomial().FileParamNames(DepthEncoding::kKinectDisparity),
@@ -62,6 +65,68 @@ TEST(DepthModel, PolynomialOnKinectDisparity) {
 }
 
 // Only f(Z) D is determined: the file parameters of any D scale k describe the same correction.
+// Herrera et al.: d_k = d + D exp(a0 - a1 d), Z = 1000 / (c1 d_k + c0) mm. With c0 = 3.1, c1 = -0.0029,
+// a = (1.8, 0.0029): d = 724, D = 0.5: exp(1.8 - 2.0996) = 0.741115, d_k = 724.370557,
+// c1 d_k + c0 = 0.999325, Z = 1000.675072 mm; d = 600, D = -1.2: d_k = 598.725796, Z = 733.301699 mm
+// (by hand, python's math.exp).
+TEST(DepthModel, HerreraCorrectsInTheDisparityDomain) {
+  const DepthModel* m = FindDepthModel("herrera");
+  ASSERT_NE(m, nullptr);
+  EXPECT_FALSE(m->Supports(DepthEncoding::kDepthMm));
+  EXPECT_TRUE(m->Supports(DepthEncoding::kKinectDisparity));
+  EXPECT_EQ(m->FileParamNames(DepthEncoding::kKinectDisparity), (std::vector<std::string>{"c0", "c1", "a0", "a1"}));
+  const DepthCorrector c(*m, DepthEncoding::kKinectDisparity, {3.1, -0.0029, 1.8, 0.0029});
+  double z, d;
+  ASSERT_TRUE(c.Corrected(0.5, 724.0, &z));
+  EXPECT_NEAR(z, 1000.6750715947, 1e-7);
+  ASSERT_TRUE(c.Corrected(-1.2, 600.0, &z));
+  EXPECT_NEAR(z, 733.3016985513, 1e-7);
+  // The inverse gives back the raw disparity.
+  ASSERT_TRUE(c.Measured(0.5, 1000.6750715947, &d));
+  EXPECT_NEAR(d, 724.0, 1e-6);
+  ASSERT_TRUE(c.Measured(-1.2, 733.3016985513, &d));
+  EXPECT_NEAR(d, 600.0, 1e-6);
+  // Without a pattern only c0, c1 act: Z = 1000 / 1.0004 at d = 724.
+  ASSERT_TRUE(c.Corrected(0.0, 724.0, &z));
+  EXPECT_NEAR(z, 1000.0 / 1.0004, 1e-9);
+  // Only D exp(a0) is determined: D x 2 with a0 - ln 2 corrects the same, and the solve form's round
+  // trip gives the file parameters back for the scale it was given.
+  const DepthCorrector half(*m, DepthEncoding::kKinectDisparity, {3.1, -0.0029, 1.8 - std::log(2.0), 0.0029});
+  ASSERT_TRUE(half.Corrected(1.0, 724.0, &z));
+  EXPECT_NEAR(z, 1000.6750715947, 1e-7);
+  const std::vector<double> file = {3.05, -0.00285, 1.7, 0.0031};
+  const DepthGauge g = m->MakeGauge(file, DepthEncoding::kKinectDisparity);
+  EXPECT_NEAR(g.d_ref, (1000.0 / 2000.0 - 3.05) / -0.00285, 1e-9);  // the disparity of 2 m
+  double s[3], k;
+  m->ToSolve(g, file, s, &k);
+  EXPECT_NEAR(k, std::exp(1.7 - 0.0031 * g.d_ref), 1e-12);
+  const std::vector<double> back = m->FromSolve(g, s, k);
+  for (int i = 0; i < 4; ++i) EXPECT_NEAR(back[i], file[i], 1e-12 * (1 + std::abs(file[i]))) << i;
+  EXPECT_FALSE(m->AllowsNegativeScale());
+}
+
+// Zhang & Zhang: Z' = mu Z + eta. mu = 1.02, eta = -5 mm: Z = 1500 -> 1525 mm; on disparity d = 724
+// with c0 = 3.1, c1 = -0.0029 and mu = 1, eta = 7.5: 999.60016 + 7.5 = 1007.10016 mm (by hand). mu is
+// held on disparity (it scales c0 and c1 together), never on millimetres.
+TEST(DepthModel, LinearScalesAndOffsets) {
+  const DepthModel* m = FindDepthModel("linear");
+  ASSERT_NE(m, nullptr);
+  EXPECT_FALSE(m->HasPattern());
+  const DepthCorrector c(*m, DepthEncoding::kDepthMm, {1.02, -5.0});
+  double z, raw;
+  ASSERT_TRUE(c.Corrected(3.0, 1500.0, &z));  // D is ignored
+  EXPECT_NEAR(z, 1525.0, 1e-9);
+  ASSERT_TRUE(c.Measured(3.0, 1525.0, &raw));
+  EXPECT_NEAR(raw, 1500.0, 1e-9);
+  const DepthCorrector k(*m, DepthEncoding::kKinectDisparity, {1.0, 7.5, 3.1, -0.0029});
+  ASSERT_TRUE(k.Corrected(0.0, 724.0, &z));
+  EXPECT_NEAR(z, 1007.1001599360, 1e-7);
+  ASSERT_TRUE(k.Measured(0.0, 1007.1001599360, &raw));
+  EXPECT_NEAR(raw, 724.0, 1e-6);
+  EXPECT_EQ(m->AlwaysHeld(DepthEncoding::kKinectDisparity), std::vector<int>{0});
+  EXPECT_TRUE(m->AlwaysHeld(DepthEncoding::kDepthMm).empty());
+}
+
 TEST(DepthModel, SolveParametrisationKeepsTheCorrectionForAnyScale) {
   const DepthModel& m = Polynomial();
   const std::vector<double> W = {0.4, 1.5e-3, 6e-7};
@@ -82,11 +147,23 @@ TEST(DepthModel, SolveParametrisationKeepsTheCorrectionForAnyScale) {
   }
 }
 
+// Every registered model (the polynomial one has closed-form derivatives, the others Jets).
 TEST(DepthModel, MeasuredDerivativesMatchCentralDifferences) {
-  const DepthModel& m = Polynomial();
-  for (DepthEncoding e : {DepthEncoding::kDepthMm, DepthEncoding::kKinectDisparity}) {
-    const std::vector<double> file = e == DepthEncoding::kDepthMm ? std::vector<double>{0.3, 1.2e-3, 8e-7}
-                                                                   : std::vector<double>{0.3, 1.2e-3, 8e-7, 3.1, -0.0029};
+  struct Case {
+    const char* model;
+    DepthEncoding e;
+    std::vector<double> file;
+  };
+  const std::vector<Case> cases = {{"polynomial", DepthEncoding::kDepthMm, {0.3, 1.2e-3, 8e-7}},
+                                   {"polynomial", DepthEncoding::kKinectDisparity, {0.3, 1.2e-3, 8e-7, 3.1, -0.0029}},
+                                   {"herrera", DepthEncoding::kKinectDisparity, {3.1, -0.0029, 1.8, 0.0029}},
+                                   {"linear", DepthEncoding::kDepthMm, {1.02, -5.0}},
+                                   {"linear", DepthEncoding::kKinectDisparity, {1.0, 7.5, 3.1, -0.0029}}};
+  for (const Case& c : cases) {
+    SCOPED_TRACE(std::string(c.model) + " " + DepthEncodingName(c.e));
+    const DepthModel& m = *FindDepthModel(c.model);
+    const DepthEncoding e = c.e;
+    const std::vector<double>& file = c.file;
     const DepthGauge g = m.MakeGauge(file, e);
     std::vector<double> s(m.NumSolveParams(e));
     double k;
