@@ -49,6 +49,7 @@ add_library(rigcal_core
   solver/staged_depth.cc
   solver/joint_options.cc
   solver/joint_blocks.cc
+  solver/depth_only_start.cc
   solver/depth_samples.cc
   solver/depth_geometry_cache.cc
   solver/joint_problem.cc

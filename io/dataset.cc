@@ -10,6 +10,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "io/calibration_file.h"
 #include "io/error.h"
 #include "io/parallel.h"
 #include "io/yaml_util.h"
@@ -53,7 +54,7 @@ DatasetSpec ReadDatasetSpec(const std::string& path) {
     const cv::FileNode n = c[name];
     const std::string where = "cameras." + name;
     if (!n.isMap()) throw Error(path, "'" + where + "' is not a map");
-    CheckKeys(n, {"model", "width", "height"}, path, where + ".");
+    CheckKeys(n, {"model", "width", "height", "camera_matrix"}, path, where + ".");
     CameraSpec cam;
     const std::string model = n["model"].isString() ? static_cast<std::string>(n["model"]) : "";
     if (!ParseCameraModel(model, &cam.model))
@@ -61,6 +62,21 @@ DatasetSpec ReadDatasetSpec(const std::string& path) {
     if (!n["width"].empty()) cam.width = static_cast<int>(ReadNumber(n["width"], path, where + ".width"));
     if (!n["height"].empty()) cam.height = static_cast<int>(ReadNumber(n["height"], path, where + ".height"));
     if (cam.width < 0 || cam.height < 0) throw Error(path, "'" + where + "' has a negative size");
+    if (!n["camera_matrix"].empty()) {
+      const cv::FileNode k = n["camera_matrix"];
+      if (k.isSeq()) {
+        cam.camera_matrix = ReadNumbers(k, 9, path, where + ".camera_matrix");
+      } else {
+        const cv::Mat K = ReadMatNode(k, path, where + ".camera_matrix");
+        if (K.rows != 3 || K.cols != 3) throw Error(path, "'" + where + ".camera_matrix' must be 3x3");
+        cv::Mat Kd;
+        K.convertTo(Kd, CV_64F);
+        cam.camera_matrix.assign(Kd.begin<double>(), Kd.end<double>());
+      }
+      const auto& m = cam.camera_matrix;
+      if (!(m[0] > 0) || !(m[4] > 0) || !std::isfinite(m[2]) || !std::isfinite(m[5]))
+        throw Error(path, "'" + where + ".camera_matrix' needs positive, finite focal lengths and a finite principal point");
+    }
     spec.cameras[name] = cam;
   }
   if (!spec.cameras.count("left")) throw Error(path, "the rig needs a 'left' camera (the reference frame)");

@@ -22,6 +22,7 @@ struct CameraSpec {
   CameraModelType model = CameraModelType::kPinhole;
   int width = 0;  // from dataset.yaml, else from the images
   int height = 0;
+  std::vector<double> camera_matrix;  // optional start (a depth-only ir camera): 9 values, row major
 };
 
 struct DatasetSpec {

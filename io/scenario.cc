@@ -11,7 +11,7 @@ namespace rigcal {
 namespace {
 
 Camera ReadScenarioCamera(const cv::FileNode& n, const std::string& file, const std::string& where) {
-  CheckKeys(n, {"model", "width", "height", "fx", "fy", "cx", "cy", "distortion"}, file, where + ".");
+  CheckKeys(n, {"model", "width", "height", "fx", "fy", "cx", "cy", "distortion", "images"}, file, where + ".");
   CameraModelType model;
   const std::string name = ReadStringOr(n["model"], "", file, where + ".model");
   if (!ParseCameraModel(name, &model))
@@ -78,7 +78,17 @@ Scenario ReadScenario(const std::string& path) {
   const cv::FileNode c = root["cameras"];
   if (c.empty() || !c.isMap()) throw Error(path, "missing map 'cameras'");
   CheckKeys(c, {"left", "right", "ir"}, path, "cameras.");
-  for (const std::string& name : c.keys()) sc.rig.cameras[name] = ReadScenarioCamera(c[name], path, "cameras." + name);
+  for (const std::string& name : c.keys()) {
+    sc.rig.cameras[name] = ReadScenarioCamera(c[name], path, "cameras." + name);
+    if (c[name]["images"].empty()) continue;
+    const cv::FileNode im = c[name]["images"];
+    const std::string text = im.isString() ? static_cast<std::string>(im) : im.isInt() ? std::to_string(static_cast<int>(im)) : "";
+    if (text != "true" && text != "false" && text != "1" && text != "0")
+      throw Error(path, "'cameras." + name + ".images' must be true or false");
+    const bool images = text == "true" || text == "1";
+    if (!images && name != "ir") throw Error(path, "'cameras." + name + ".images' can be false only for ir (a depth-only sensor)");
+    if (name == "ir") sc.ir_images = images;
+  }
   if (!sc.rig.Has("left")) throw Error(path, "the rig needs a 'left' camera");
   if (sc.rig.Has("right")) sc.rig.T_left_right = ReadScenarioTransform(root["T_left_right"], path, "T_left_right");
   if (sc.rig.Has("ir")) sc.rig.T_left_ir = ReadScenarioTransform(root["T_left_ir"], path, "T_left_ir");
@@ -87,15 +97,39 @@ Scenario ReadScenario(const std::string& path) {
   if (!d.empty()) {
     if (!sc.rig.Has("ir")) throw Error(path, "'depth' needs an 'ir' camera");
     CheckKeys(d, {"unit_mm", "shift_u", "shift_v", "W", "pattern", "range_mm", "noise_mm", "noise_mm_at_1m",
-                  "hole_fraction", "edge_dropout_px", "background_mm"},
+                  "hole_fraction", "edge_dropout_px", "background_mm", "model", "encoding", "invalid", "c0", "c1",
+                  "alpha", "mu", "eta_mm", "noise_disparity"},
               path, "depth.");
     DepthCalibration dc;
     dc.measurement.unit_mm = ReadNumberOr(d["unit_mm"], 1.0, path, "depth.unit_mm");
     if (!(dc.measurement.unit_mm > 0)) throw Error(path, "'depth.unit_mm' must be positive");
+    const std::string enc = ReadStringOr(d["encoding"], "depth_mm", path, "depth.encoding");
+    if (!ParseDepthEncoding(enc, &dc.measurement.encoding))
+      throw Error(path, "'depth.encoding' is '" + enc + "': unknown depth encoding (depth_mm or kinect_disparity)");
+    dc.measurement.invalid = static_cast<int>(ReadNumberOr(d["invalid"], 0, path, "depth.invalid"));
     dc.shift_u_px = ReadNumberOr(d["shift_u"], 0.0, path, "depth.shift_u");
     dc.shift_v_px = ReadNumberOr(d["shift_v"], 0.0, path, "depth.shift_v");
-    const std::vector<double> W = d["W"].empty() ? std::vector<double>{0, 0, 0} : ReadNumbers(d["W"], 3, path, "depth.W");
-    dc.params = W;
+    dc.model = ReadStringOr(d["model"], "polynomial", path, "depth.model");
+    const DepthModel* model = FindDepthModel(dc.model);
+    if (!model) throw Error(path, "'depth.model' is '" + dc.model + "': not a depth model rigcal knows");
+    if (!model->Supports(dc.measurement.encoding))
+      throw Error(path, "'depth.model' " + dc.model + " does not work on " + enc + " depth");
+    // The model's file parameters by their keys (residuals/depth_model.h, FileKeys), each with the
+    // model's neutral value when absent.
+    const std::vector<double> neutral = model->Identity(dc.measurement.encoding);
+    dc.params.clear();
+    for (const DepthParamKey& k : model->FileKeys(dc.measurement.encoding)) {
+      const size_t at = dc.params.size();
+      const int n = static_cast<int>(k.names.size());
+      if (d[k.key].empty()) {
+        dc.params.insert(dc.params.end(), neutral.begin() + at, neutral.begin() + at + n);
+      } else if (n == 1) {
+        dc.params.push_back(ReadNumber(d[k.key], path, "depth." + k.key));
+      } else {
+        const std::vector<double> v = ReadNumbers(d[k.key], n, path, "depth." + k.key);
+        dc.params.insert(dc.params.end(), v.begin(), v.end());
+      }
+    }
     DepthSimulation& ds = sc.depth;
     const cv::FileNode p = d["pattern"];
     if (!p.empty()) {
@@ -112,6 +146,8 @@ Scenario ReadScenario(const std::string& path) {
     ds.hole_fraction = ReadNumberOr(d["hole_fraction"], 0.0, path, "depth.hole_fraction");
     ds.edge_dropout_px = static_cast<int>(ReadNumberOr(d["edge_dropout_px"], 0, path, "depth.edge_dropout_px"));
     ds.background_mm = ReadNumberOr(d["background_mm"], 3500.0, path, "depth.background_mm");
+    ds.noise_disparity = ReadNumberOr(d["noise_disparity"], 0.0, path, "depth.noise_disparity");
+    if (ds.noise_disparity < 0) throw Error(path, "'depth.noise_disparity' must not be negative");
     if (ds.noise_mm < 0 || ds.noise_mm_at_1m < 0) throw Error(path, "depth noise must not be negative");
     if (ds.hole_fraction < 0 || ds.hole_fraction >= 1) throw Error(path, "'depth.hole_fraction' must be in [0, 1)");
     if (ds.edge_dropout_px < 0) throw Error(path, "'depth.edge_dropout_px' must not be negative");
@@ -119,6 +155,7 @@ Scenario ReadScenario(const std::string& path) {
     const bool any_pattern = ds.pattern.radial != 0 || ds.pattern.saddle != 0 || ds.pattern.waves != 0;
     if (any_pattern) dc.distortion_map = MakeDepthPattern(ds.pattern, ir.width, ir.height);
     else dc.distortion_map = cv::Mat1f::zeros(ir.height, ir.width);
+    if (const std::string why = dc.Validate(); !why.empty()) throw Error(path, "'depth': " + why);
     sc.rig.depth = dc;
   }
 

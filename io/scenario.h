@@ -33,6 +33,7 @@ struct DepthSimulation {
   double hole_fraction = 0.0;   // random pixels without a measurement
   int edge_dropout_px = 0;      // no measurement within this many px of a depth discontinuity
   double background_mm = 3500.0;  // fronto-parallel background (ir frame) behind the board
+  double noise_disparity = 0.0;   // kinect_disparity: Gaussian noise in disparity units (then noise_mm* unused)
 
   double SigmaMm(double z_mm) const { return noise_mm + noise_mm_at_1m * (z_mm / 1000.0) * (z_mm / 1000.0); }
 };
@@ -91,6 +92,7 @@ struct Scenario {
   ImageSettings image;
   InconsistentFrames inconsistent;
   double pixel_noise_px = 0.3;  // observation level: Gaussian noise of corner observations
+  bool ir_images = true;        // cameras.ir.images: false makes a depth-only sensor (no ir corners or images)
 };
 
 // Throws rigcal::Error naming the file and the key for anything missing, unknown or inconsistent.

@@ -417,9 +417,12 @@ cv::Mat1w MeasureDepth(const cv::Mat1d& true_mm, const cv::Mat1b& surface_id, co
       if (!(z > 0) || edge(v, u) || hole < sim.hole_fraction) continue;
       double zm;
       if (!corrector.Measured(model.D(u, v), z, &zm)) continue;
-      const double sigma = sim.SigmaMm(z);
+      // Disparity noise is in disparity units (the sensor's own), depth noise in mm growing with Z^2.
+      const bool disparity = model.measurement.encoding == DepthEncoding::kKinectDisparity;
+      const double sigma = disparity ? sim.noise_disparity : sim.SigmaMm(z);
       const double value = std::round(model.measurement.Raw(zm + sigma * n));
       if (value < 1 || value > 65535 || !model.measurement.IsMeasurement(static_cast<int>(value))) continue;
+      if (disparity && model.measurement.invalid > 0 && value >= model.measurement.invalid) continue;  // beyond the 11 bits
       raw(v, u) = static_cast<uint16_t>(value);
     }
   }
@@ -519,7 +522,7 @@ SimulatedDataset Simulate(const Scenario& sc, uint64_t seed, const SimulateOptio
   sim.seed = seed;
   sim.truth = sc.rig;
   sim.spec.board = sc.board;
-  for (const auto& [name, cam] : sc.rig.cameras) sim.spec.cameras[name] = {cam.model, cam.width, cam.height};
+  for (const auto& [name, cam] : sc.rig.cameras) sim.spec.cameras[name] = {cam.model, cam.width, cam.height, {}};
   sim.spec.has_depth = sc.rig.depth.has_value();
   if (sc.rig.depth) sim.spec.depth = sc.rig.depth->measurement;
 
@@ -549,6 +552,7 @@ SimulatedDataset Simulate(const Scenario& sc, uint64_t seed, const SimulateOptio
   const std::vector<Eigen::Vector3d> corners = sc.board.Corners();
   for (size_t f = 0; f < sim.board_poses.size(); ++f) {
     for (const auto& [name, cam] : sc.rig.cameras) {
+      if (name == "ir" && !sc.ir_images) continue;  // a depth-only sensor
       const Eigen::Matrix4d T = sc.rig.CameraFromLeft(name) * pose_for(name, f);
       if (!FullyVisible(cam, T, sc.board)) continue;
       CornerObservation exact{name, sim.board_stems[f], {}, {}};
@@ -581,7 +585,8 @@ SimulatedDataset Simulate(const Scenario& sc, uint64_t seed, const SimulateOptio
   std::vector<Job> jobs;
   if (sc.level == SimulationLevel::kImage)
     for (size_t f = 0; f < sim.board_poses.size(); ++f)
-      for (const auto& [name, cam] : sc.rig.cameras) jobs.push_back({name, sim.board_stems[f], static_cast<int>(f)});
+      for (const auto& [name, cam] : sc.rig.cameras)
+        if (name != "ir" || sc.ir_images) jobs.push_back({name, sim.board_stems[f], static_cast<int>(f)});
   if (sc.rig.depth) {
     for (size_t f = 0; f < sim.board_poses.size(); ++f) jobs.push_back({"depth", sim.board_stems[f], static_cast<int>(f)});
     for (size_t w = 0; w < sim.wall_planes.size(); ++w) jobs.push_back({"wall", sim.wall_stems[w], static_cast<int>(w)});

@@ -51,6 +51,10 @@ std::vector<std::string> DepthModelNames() {
   return names;
 }
 
+const char* DefaultDepthModelName(DepthEncoding e) {
+  return e == DepthEncoding::kKinectDisparity ? "herrera" : "polynomial";
+}
+
 DepthCorrector::DepthCorrector(const DepthModel& model, DepthEncoding encoding, const std::vector<double>& params)
     : model_(&model) {
   gauge_ = model.MakeGauge(params, encoding);

@@ -99,6 +99,8 @@ class DepthModel {
 // The registered models ("polynomial", "herrera", "linear"); nullptr for an unknown name.
 const DepthModel* FindDepthModel(const std::string& name);
 std::vector<std::string> DepthModelNames();
+// The model a calibration uses unless told otherwise: herrera on Kinect disparity, polynomial on mm.
+const char* DefaultDepthModelName(DepthEncoding e);
 
 // A model with its file parameters and pattern, evaluated per pixel outside the solve (simulator,
 // correct-depth, register, compare, the staged steps): the solve form with k folded into D.

@@ -1,7 +1,8 @@
 // Zhang & Zhang's depth model (the second seed's first method): Z' = mu Z + eta, one scale and one
 // offset for the whole map, no spatial pattern. On Kinect-style disparity d, Z = 1 / (c1 d + c0)
-// first; mu is then the same as scaling c0 and c1 together, so it is held at 1 there
-// (docs/conventions.md, "Depth").
+// is itself the linear model (linear in inverse depth): mu would scale c0 and c1 together and eta
+// trades with them over any range of distances (on the kinect-v1 scenario a free eta went to 139 mm
+// with c0, c1 following), so both are held at (1, 0) there (docs/conventions.md, "Depth").
 #pragma once
 
 #include <string>
@@ -34,7 +35,7 @@ struct LinearDepthModel {
     if (Disparity(e)) n.push_back("c0"), n.push_back("c1");
     return n;
   }
-  static std::vector<int> AlwaysHeld(DepthEncoding e) { return Disparity(e) ? std::vector<int>{0} : std::vector<int>{}; }
+  static std::vector<int> AlwaysHeld(DepthEncoding e) { return Disparity(e) ? std::vector<int>{0, 1} : std::vector<int>{}; }
   static std::vector<int> ShapeParams(DepthEncoding) { return {}; }
   static DepthGauge MakeGauge(const std::vector<double>&, DepthEncoding e) {
     DepthGauge g;

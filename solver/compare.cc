@@ -211,6 +211,14 @@ std::string DescribeErrors(const RigCalibration& truth, const RigCalibration& es
       << std::abs(truth.depth->shift_v_px - est.depth->shift_v_px) << " px; f(Z) D difference RMS";
     for (double z : {1000.0, 2000.0, 3000.0}) s << " " << DepthCorrectionRms(*truth.depth, *est.depth, z) << " mm at " << z / 1000 << " m";
     s << "\n";
+    // Where the depth map looks: the ir principal point plus the shift. A depth-only calibration
+    // (no ir corners) holds the shift at 0 and finds the sum alone.
+    if (truth.Has("ir") && est.Has("ir")) {
+      const Camera& a = truth.cameras.at("ir");
+      const Camera& b = est.cameras.at("ir");
+      s << "depth map principal point (ir c + shift): |du| " << std::abs(a.cx() + truth.depth->shift_u_px - b.cx() - est.depth->shift_u_px)
+        << " |dv| " << std::abs(a.cy() + truth.depth->shift_v_px - b.cy() - est.depth->shift_v_px) << " px\n";
+    }
   }
   return s.str();
 }

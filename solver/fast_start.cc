@@ -17,6 +17,7 @@
 #include "io/rectification.h"
 #include "residuals/cost_functions.h"
 #include "residuals/rigid.h"
+#include "solver/depth_only_start.h"
 #include "solver/rig_geometry.h"
 
 namespace rigcal {
@@ -214,8 +215,6 @@ MonoFit FitCamera(const CalibrationInput& in, const std::string& name, int threa
 
 StagedResult FastStart(const CalibrationInput& in, int threads, double max_rms_px) {
   if (!in.HasCamera("left")) throw Error("the rig has no left camera");
-  if (in.spec.has_depth && in.spec.depth.encoding != DepthEncoding::kDepthMm)
-    throw Error("the fast start estimates the depth model from depth in mm only; this dataset's depth is encoded otherwise");
   StagedResult res;
   // The cameras are independent until their transforms: one thread each (single-threaded Ceres).
   std::map<std::string, MonoFit> fits;
@@ -223,7 +222,9 @@ StagedResult FastStart(const CalibrationInput& in, int threads, double max_rms_p
   std::map<std::string, std::vector<std::string>> logs;
   for (const auto& [name, spec] : in.spec.cameras) logs[name];
   const auto launch = threads == 1 ? std::launch::deferred : std::launch::async;
+  const bool depth_only = IsDepthOnly(in);
   for (const auto& [name, spec] : in.spec.cameras) {
+    if (depth_only && name == "ir") continue;  // started from the depth maps below
     std::vector<std::string>* log = &logs.at(name);
     const std::string cam = name;
     jobs[name] = std::async(launch, [&in, cam, max_rms_px, log] {
@@ -266,9 +267,12 @@ StagedResult FastStart(const CalibrationInput& in, int threads, double max_rms_p
     (std::string(name) == "right" ? res.calib.T_left_right : res.calib.T_left_ir) = T;
   }
   if (res.calib.Has("right")) res.rect = ComputeRectification(res.calib);
+  if (depth_only) DepthOnlyStart(in, res.T_left_board, &res.calib, &res.log);
   if (in.spec.has_depth && res.calib.Has("ir")) {
     DepthCalibration depth;
     depth.measurement = in.spec.depth;
+    depth.model = DefaultDepthModelName(depth.measurement.encoding);  // the caller may choose another
+    depth.params = depth.Model().Identity(depth.measurement.encoding);
     res.calib.depth = depth;
     StagedDepth sd;
     sd.provisional = true;

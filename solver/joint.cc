@@ -242,6 +242,7 @@ StagedResult RefreshDepthStart(const CalibrationInput& in, const StagedResult& i
   for (const auto& [stem, pose] : b->left_board) start.T_left_board[stem] = pose.ToMatrix();
   StagedOptions so;
   so.threads = o.threads;
+  if (init.calib.depth) so.depth_model = init.calib.depth->model;
   DepthCalibration depth;
   std::vector<std::string> log;
   try {
@@ -366,9 +367,7 @@ JointResult RunJoint(const CalibrationInput& in, const StagedResult& init, const
   const bool staged_depth = init.depth && (init.depth->shift_estimated || init.depth->distortion_estimated || provisional);
   if ((o.refine_start || provisional) && b.has_depth && !in.corners.empty()) {
     RefineCamerasFromCorners(in, o, &b);
-    if (staged_depth && b.depth_model->Name() == std::string("polynomial") &&
-        in.spec.depth.encoding == DepthEncoding::kDepthMm)
-      refined = RefreshDepthStart(in, init, o, &b, &res);
+    if (staged_depth) refined = RefreshDepthStart(in, init, o, &b, &res);
   }
   if (provisional && (!refined.depth || refined.depth->provisional))
     throw Error("the start's depth model was left to the joint (fast start), but the depth steps on the refined cameras "

@@ -11,6 +11,7 @@
 #include "io/error.h"
 #include "io/rectification.h"
 #include "residuals/rigid.h"
+#include "solver/depth_only_start.h"
 #include "solver/rig_geometry.h"
 
 namespace rigcal {
@@ -152,7 +153,8 @@ RigResult CalibrateRig(const CalibrationInput& in, CameraModelType stereo_model,
   RigResult r;
   r.row.model = CameraModelName(stereo_model);
   const BoardSpec& board = in.spec.board;
-  const bool has_right = in.HasCamera("right"), has_ir = in.HasCamera("ir");
+  // A depth-only ir camera (no corners) starts from the depth maps after the left camera's poses.
+  const bool has_right = in.HasCamera("right"), has_ir = in.HasCamera("ir") && !IsDepthOnly(in);
   const CameraModelType left_model = has_right ? stereo_model : (in.spec.cameras.at("left").model);
 
   MonoResult left = CalibrateMono(in, "left", left_model, o, log);
@@ -316,6 +318,7 @@ StagedResult RunStaged(const CalibrationInput& in, const StagedOptions& o) {
     if (BoardPoseFromCorners(left, in.spec.board, o2.points, &T)) res.T_left_board[o2.stem] = T;
     else res.log.push_back("left " + o2.stem + ": no board pose from its corners");
   }
+  if (IsDepthOnly(in)) DepthOnlyStart(in, res.T_left_board, &res.calib, &res.log);
   if (in.spec.has_depth) {
     DepthCalibration depth;
     depth.measurement = in.spec.depth;

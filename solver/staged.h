@@ -32,6 +32,8 @@ struct StagedOptions {
   double shift_step_px = 0.1;       // the paper's step
   double board_margin_mm = -1;      // white border around the squares; < 0: estimated with the shift
   int wall_grid_px = 5;             // the paper's grid for wall plane fits
+  // Depth model (residuals/depth_model.h): "" = herrera for Kinect disparity, polynomial for mm.
+  std::string depth_model;
   int threads = 0;
 
   std::string Validate() const;     // empty when valid

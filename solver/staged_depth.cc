@@ -19,6 +19,7 @@
 #include "residuals/rigid.h"
 #include "io/calibration_file.h"
 #include "io/depth_rays.h"
+#include "solver/depth_only_start.h"
 #include "solver/staged.h"
 
 namespace rigcal {
@@ -103,11 +104,10 @@ WallFit FitWall(const cv::Mat1w& raw, double unit_mm, const cv::Mat3d& rays, int
   return w;
 }
 
-}  // namespace
-
-StagedDepth EstimateDepthModel(const CalibrationInput& in, const RigCalibration& calib,
-                               const std::map<std::string, Eigen::Matrix4d>& T_left_board,
-                               const StagedOptions& o, DepthCalibration* depth, std::vector<std::string>* log) {
+// The paper's steps on depth in mm: shift, walls, W and D of the polynomial model.
+StagedDepth EstimatePolynomialMm(const CalibrationInput& in, const RigCalibration& calib,
+                                 const std::map<std::string, Eigen::Matrix4d>& T_left_board, const StagedOptions& o,
+                                 DepthCalibration* depth, std::vector<std::string>* log) {
   StagedDepth out;
   const Camera& ir = calib.cameras.at("ir");
   const BoardSpec& board = in.spec.board;
@@ -219,7 +219,10 @@ StagedDepth EstimateDepthModel(const CalibrationInput& in, const RigCalibration&
     if (b + 1 == n) log->push_back("depth: best alignment at the end of the searched range; widen the search");
     return lo + step * std::round(0.5 * (a + b));
   };
-  if (frames.empty()) {
+  if (IsDepthOnly(in)) {
+    // The ir camera is known from the depth maps alone: its principal point and the shift are one.
+    log->push_back("depth shift: depth only (no ir corners), the shift is the ir camera's principal point; held at 0");
+  } else if (frames.empty()) {
     log->push_back("depth shift: no board frame with a left pose and the whole board in the depth image; shift left at 0");
   } else {
     double margin = o.board_margin_mm >= 0 ? o.board_margin_mm : 0.5 * board.square_mm;
@@ -392,6 +395,8 @@ StagedDepth EstimateDepthModel(const CalibrationInput& in, const RigCalibration&
   return out;
 }
 
+}  // namespace
+
 std::string StagedReport(const StagedResult& r, const CalibrationInput& in) {
   std::ostringstream s;
   s << std::fixed << std::setprecision(3);
@@ -444,6 +449,80 @@ std::string StagedReport(const StagedResult& r, const CalibrationInput& in) {
     for (const auto& p : in.problems) s << "- " << p << "\n";
   }
   return s.str();
+}
+
+namespace {
+
+// Raw Kinect disparity to depth in mm (0 = none), for the millimetre steps.
+std::vector<std::pair<std::string, cv::Mat1w>> DisparityToMmMaps(const std::vector<std::pair<std::string, cv::Mat1w>>& maps,
+                                                                 const DepthMeasurement& m, double c0, double c1) {
+  std::vector<std::pair<std::string, cv::Mat1w>> out;
+  for (const auto& [stem, raw] : maps) {
+    cv::Mat1w mm(raw.size(), uint16_t(0));
+    for (int v = 0; v < raw.rows; ++v)
+      for (int u = 0; u < raw.cols; ++u) {
+        if (!m.IsMeasurement(raw(v, u))) continue;
+        const double z = DisparityToMm(m.Value(raw(v, u)), c0, c1);
+        if (z >= 1 && z < 65535) mm(v, u) = static_cast<uint16_t>(std::lround(z));
+      }
+    out.emplace_back(stem, mm);
+  }
+  return out;
+}
+
+}  // namespace
+
+StagedDepth EstimateDepthModel(const CalibrationInput& in, const RigCalibration& calib,
+                               const std::map<std::string, Eigen::Matrix4d>& T_left_board, const StagedOptions& o,
+                               DepthCalibration* depth, std::vector<std::string>* log) {
+  const DepthMeasurement m = in.spec.depth;
+  const bool disparity = m.encoding == DepthEncoding::kKinectDisparity;
+  const std::string name = !o.depth_model.empty() ? o.depth_model : DefaultDepthModelName(m.encoding);
+  const DepthModel* model = FindDepthModel(name);
+  if (!model) throw Error("depth model '" + name + "' is not one rigcal knows");
+  if (!model->Supports(m.encoding)) throw Error("depth model " + name + " does not work on " + DepthEncodingName(m.encoding) + " depth");
+  StagedDepth out;
+  double c0 = 0, c1 = 0;
+  if (!disparity) {
+    out = EstimatePolynomialMm(in, calib, T_left_board, o, depth, log);
+  } else {
+    // Kinect's c0, c1 along the board rays (the board planes from the left corners), then the
+    // millimetre steps on the maps converted with them.
+    c0 = 3.1, c1 = -0.0029;
+    const double su = calib.depth ? calib.depth->shift_u_px : 0.0, sv = calib.depth ? calib.depth->shift_v_px : 0.0;
+    const int n = FitDisparityConstants(in, calib.cameras.at("ir"), *calib.T_left_ir, su, sv, T_left_board, &c0, &c1);
+    if (n == 0)
+      throw Error("kinect disparity: no board frame with a left pose and disparity on the board, so c0, c1 cannot be fitted");
+    std::ostringstream s;
+    s << "kinect disparity: c0 " << c0 << ", c1 " << c1 << " from " << n << " board pixels";
+    log->push_back(s.str());
+    CalibrationInput mm = in;
+    mm.spec.depth = DepthMeasurement();
+    mm.board_depth = DisparityToMmMaps(in.board_depth, m, c0, c1);
+    mm.wall_depth = DisparityToMmMaps(in.wall_depth, m, c0, c1);
+    out = EstimatePolynomialMm(mm, calib, T_left_board, o, depth, log);
+  }
+  // The chosen model's start from the polynomial result (W, D in mm).
+  const std::vector<double> W = depth->params;
+  depth->measurement = m;
+  depth->model = name;
+  if (name == "polynomial") {
+    if (disparity) depth->params = {W[0], W[1], W[2], c0, c1};
+  } else if (name == "herrera") {
+    // d_k = d + D exp(a0 - a1 d) with a = 0: the disparity change that moves Z by f(Z_ref) D at 2 m
+    // (dZ/dd = -c1 Z^2 / 1000), a start the joint refines with a1.
+    const double zr = 2000.0, f = W[0] + zr * (W[1] + zr * W[2]);
+    depth->params = {c0, c1, 0.0, 0.0};
+    if (!depth->distortion_map.empty()) depth->distortion_map = depth->distortion_map * (-1000.0 * f / (c1 * zr * zr));
+    log->push_back("herrera: D started from the polynomial pattern at 2 m, a = (0, 0)");
+  } else if (name == "linear") {
+    depth->params = disparity ? std::vector<double>{1.0, 0.0, c0, c1} : std::vector<double>{1.0, 0.0};
+    depth->distortion_map = cv::Mat1f();
+  } else {
+    throw Error("depth model " + name + ": the staged steps have no start for it");
+  }
+  if (const std::string why = depth->Validate(); !why.empty()) throw Error("the staged depth start: " + why);
+  return out;
 }
 
 }  // namespace rigcal

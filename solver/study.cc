@@ -77,6 +77,8 @@ std::vector<std::pair<std::string, std::string>> StudySettingHelp() {
       {"max_iterations", "joint: Ceres iterations at most per solve"},
       {"d_regularisation", "joint: D's smoothness prior, fraction of a typical node's data information (0 = off)"},
       {"hold_undetermined", "joint: hold what the data leave undetermined (shift, depth model shape, D modes) (0/1)"},
+      {"depth_model", "polynomial, herrera (Kinect disparity) or linear (Zhang & Zhang); default by the depth's encoding"},
+      {"ir_images", "0: the ir camera's corners are dropped, a depth-only sensor as the second seed's methods see it (0/1)"},
   };
 }
 
@@ -138,6 +140,14 @@ void ApplyStudySetting(const std::string& name, const std::string& value, StudyR
     jo.max_iterations = ParseInt(name, value, 0, 10000);
   } else if (name == "d_regularisation") {
     jo.d_regularisation = ParseNumber(name, value, 0, 1);
+  } else if (name == "depth_model") {
+    const DepthModel* m = FindDepthModel(value);
+    if (!m) throw Error(name + ": '" + value + "' is not polynomial, herrera or linear");
+    if (sc.rig.depth && !m->Supports(sc.rig.depth->measurement.encoding))
+      throw Error(name + ": " + value + " does not work on the scenario's " + DepthEncodingName(sc.rig.depth->measurement.encoding) + " depth");
+    c->staged.depth_model = value;
+  } else if (name == "ir_images") {
+    sc.ir_images = ParseBool(name, value);
   } else if (name == "hold_undetermined") {
     jo.hold_undetermined = ParseBool(name, value);
   } else {

@@ -46,6 +46,7 @@ rigcal_test(solver_test
   solver/fast_start_test.cc
   solver/compare_test.cc
   solver/frame_rejection_test.cc
+  solver/depth_only_test.cc
   solver/joint_test.cc
   solver/joint_uncertainty_test.cc
   solver/joint_parts_test.cc

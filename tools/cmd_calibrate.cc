@@ -43,6 +43,7 @@ DEFINE_string(keep, "", "comma-separated frame stems never left out by --reject_
 DEFINE_bool(compare_staged, false, "also run the staged procedure for the report's staged-against-joint comparison (always with --start staged)");
 DEFINE_bool(table1_models, false, "also run the staged procedure with the other stereo model for the paper's Table 1 comparison (rigcal staged does by default; about 5 s on the default scenario)");
 DEFINE_bool(full_report, false, "log Ceres' full report");
+DEFINE_string(depth_model, "", "depth model: polynomial (the paper's), herrera (Kinect disparity only) or linear (Zhang & Zhang); default herrera for kinect_disparity depth, polynomial for depth in mm");
 DECLARE_string(out);
 DECLARE_string(report);
 DECLARE_string(detector);
@@ -100,6 +101,14 @@ int RunCalibrate(const std::vector<std::string>& args) {
   StagedOptions so;
   so.threads = FLAGS_threads;
   so.compare_models = FLAGS_table1_models;
+  so.depth_model = FLAGS_depth_model;
+  if (!FLAGS_depth_model.empty()) {
+    const DepthModel* m = FindDepthModel(FLAGS_depth_model);
+    if (!m) return UsageError("calibrate", "--depth_model must be polynomial, herrera or linear");
+    if (in.spec.has_depth && !m->Supports(in.spec.depth.encoding))
+      return UsageError("calibrate", "--depth_model " + FLAGS_depth_model + " does not work on " +
+                                         DepthEncodingName(in.spec.depth.encoding) + " depth (herrera needs kinect_disparity)");
+  }
   std::optional<StagedResult> staged;
   auto run_staged = [&] {
     LOG(INFO) << "calibrate: staged procedure";
@@ -113,6 +122,10 @@ int RunCalibrate(const std::vector<std::string>& args) {
       LOG(INFO) << "calibrate: fast start";
       start = FastStart(in, FLAGS_threads);
       for (const auto& l : start.log) LOG(WARNING) << l;
+      if (start.calib.depth && !FLAGS_depth_model.empty()) {
+        start.calib.depth->model = FLAGS_depth_model;
+        start.calib.depth->params = start.calib.depth->Model().Identity(start.calib.depth->measurement.encoding);
+      }
     } catch (const Error& e) {
       LOG(WARNING) << "calibrate: the fast start failed (" << e.what() << "); starting from the staged procedure";
       if (!staged) run_staged();
@@ -180,7 +193,7 @@ const CommandRegistrar kRegister({"calibrate", "detect, start (fast or staged), 
                                   "--compare_staged puts the staged result beside the joint's in the report.",
                                   {"corner_loss", "corner_loss_scale_px", "depth_loss", "depth_loss_scale_mm", "corner_sigma_px",
                                    "depth_sigma_mm", "depth_sigma_mm_at_1m", "depth_step_px", "d_cell_px", "hold", "estimate_noise", "d_regularisation", "hold_undetermined", "max_iterations",
-                                   "covariance", "start", "compare_staged", "reject_frames", "keep", "d_without_walls", "table1_models", "full_report", "out", "report", "detector", "redetect", "threads"},
+                                   "covariance", "start", "compare_staged", "reject_frames", "keep", "d_without_walls", "table1_models", "full_report", "depth_model", "out", "report", "detector", "redetect", "threads"},
                                   RunCalibrate});
 
 }  // namespace

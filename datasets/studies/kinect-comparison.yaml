@@ -15,3 +15,7 @@ set:
    depth_step_px: 4
 sweep:
    method: [ staged, joint ]
+   # The second seed's methods use no IR images: 0 drops the ir corners (a depth-only sensor, its
+   # intrinsics and T_left_ir from the depth maps); linear is Zhang & Zhang's Z' = mu Z + eta.
+   ir_images: [ 1, 0 ]
+   depth_model: [ polynomial, linear ]

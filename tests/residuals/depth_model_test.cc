@@ -106,8 +106,8 @@ TEST(DepthModel, HerreraCorrectsInTheDisparityDomain) {
 }
 
 // Zhang & Zhang: Z' = mu Z + eta. mu = 1.02, eta = -5 mm: Z = 1500 -> 1525 mm; on disparity d = 724
-// with c0 = 3.1, c1 = -0.0029 and mu = 1, eta = 7.5: 999.60016 + 7.5 = 1007.10016 mm (by hand). mu is
-// held on disparity (it scales c0 and c1 together), never on millimetres.
+// with c0 = 3.1, c1 = -0.0029 and mu = 1, eta = 7.5: 999.60016 + 7.5 = 1007.10016 mm (by hand). mu and
+// eta are held on disparity (they trade with c0 and c1), never on millimetres.
 TEST(DepthModel, LinearScalesAndOffsets) {
   const DepthModel* m = FindDepthModel("linear");
   ASSERT_NE(m, nullptr);
@@ -123,7 +123,7 @@ TEST(DepthModel, LinearScalesAndOffsets) {
   EXPECT_NEAR(z, 1007.1001599360, 1e-7);
   ASSERT_TRUE(k.Measured(0.0, 1007.1001599360, &raw));
   EXPECT_NEAR(raw, 724.0, 1e-6);
-  EXPECT_EQ(m->AlwaysHeld(DepthEncoding::kKinectDisparity), std::vector<int>{0});
+  EXPECT_EQ(m->AlwaysHeld(DepthEncoding::kKinectDisparity), (std::vector<int>{0, 1}));
   EXPECT_TRUE(m->AlwaysHeld(DepthEncoding::kDepthMm).empty());
 }
 

@@ -1,0 +1,225 @@
+#include "solver/depth_only_start.h"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/SVD>
+#include <opencv2/imgproc.hpp>
+
+#include "io/error.h"
+#include "residuals/rigid.h"
+
+namespace rigcal {
+
+bool IsDepthOnly(const CalibrationInput& in) {
+  if (!in.HasCamera("ir") || !in.spec.has_depth) return false;
+  for (const auto& ob : in.corners)
+    if (ob.camera == "ir") return false;
+  return true;
+}
+
+Camera StartingDepthCamera(const CalibrationInput& in, std::vector<std::string>* log) {
+  const CameraSpec& spec = in.spec.cameras.at("ir");
+  const cv::Size size = in.image_sizes.at("ir");
+  if (size.width <= 0 || size.height <= 0)
+    throw Error("the ir camera (depth only) has no size: give cameras.ir.width and height in dataset.yaml");
+  std::vector<double> distortion(NumIntrinsics(spec.model) - 4, 0.0);
+  std::ostringstream s;
+  Camera c;
+  if (spec.camera_matrix.size() == 9) {
+    const auto& K = spec.camera_matrix;
+    c = Camera::Make(spec.model, size.width, size.height, K[0], K[4], K[2], K[5], distortion);
+    s << "depth only: the ir camera starts from dataset.yaml's camera_matrix (f " << K[0] << ", " << K[4] << " px)";
+  } else {
+    const double f = 0.9 * size.width;
+    c = Camera::Make(spec.model, size.width, size.height, f, f, (size.width - 1) / 2.0, (size.height - 1) / 2.0, distortion);
+    s << "depth only: no cameras.ir.camera_matrix in dataset.yaml; the ir camera starts from f = 0.9 x width = " << f
+      << " px at the image centre";
+  }
+  log->push_back(s.str());
+  return c;
+}
+
+namespace {
+
+PlaneFit LeastSquaresPlane(const std::vector<Eigen::Vector3d>& pts) {
+  PlaneFit f;
+  if (pts.size() < 3) return f;
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const auto& p : pts) mean += p;
+  mean /= static_cast<double>(pts.size());
+  Eigen::Matrix3d C = Eigen::Matrix3d::Zero();
+  for (const auto& p : pts) C += (p - mean) * (p - mean).transpose();
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(C);
+  f.n = es.eigenvectors().col(0);
+  f.d = f.n.dot(mean);
+  if (f.d < 0) f.n = -f.n, f.d = -f.d;
+  f.rms_mm = std::sqrt(std::max(0.0, es.eigenvalues()(0)) / static_cast<double>(pts.size()));
+  f.points = static_cast<int>(pts.size());
+  return f;
+}
+
+}  // namespace
+
+cv::Mat1b BoardMask(const BoardSpec& board, const Camera& ir, const Eigen::Matrix4d& T_ir_board, double shrink,
+                    double shift_u_px, double shift_v_px) {
+  const int c = board.cols, r = board.rows;
+  const Eigen::Vector3d centre = (board.Corner(0) + board.Corner(c * r - 1)) / 2;
+  std::vector<cv::Point> poly;
+  for (int i : {0, c - 1, c * r - 1, c * (r - 1)}) {
+    Eigen::Vector2d px;
+    if (!ir.Project(ApplyTransform(T_ir_board, centre + shrink * (board.Corner(i) - centre)), &px)) return cv::Mat1b();
+    poly.emplace_back(static_cast<int>(std::lround(px.x() - shift_u_px)), static_cast<int>(std::lround(px.y() - shift_v_px)));
+  }
+  cv::Mat1b mask = cv::Mat1b::zeros(ir.height, ir.width);
+  cv::fillConvexPoly(mask, poly, cv::Scalar(255));
+  return mask;
+}
+
+PlaneFit FitDepthPlane(const cv::Mat1w& raw, const Camera& ir, const DepthCalibration& depth, const cv::Mat1b& mask) {
+  const DepthCorrector corrector = depth.Corrector();
+  std::vector<Eigen::Vector3d> pts;
+  for (int v = 0; v < raw.rows; ++v)
+    for (int u = 0; u < raw.cols; ++u) {
+      if (!mask(v, u) || !depth.measurement.IsMeasurement(raw(v, u))) continue;
+      double z;
+      Eigen::Vector3d ray;
+      if (!corrector.Corrected(0.0, depth.measurement.Value(raw(v, u)), &z) || !(z > 0)) continue;
+      if (!ir.Unproject(Eigen::Vector2d(u + depth.shift_u_px, v + depth.shift_v_px), &ray) || !(ray.z() > 0)) continue;
+      pts.push_back(z * ray / ray.z());
+    }
+  if (pts.size() < 100) return PlaneFit();
+  PlaneFit f = LeastSquaresPlane(pts);
+  // One refit without the points beyond 3 robust sigmas (board edges, a hand, the background).
+  std::vector<double> r;
+  for (const auto& p : pts) r.push_back(std::abs(f.n.dot(p) - f.d));
+  std::vector<double> sorted = r;
+  std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+  const double limit = std::max(3.0 * 1.4826 * sorted[sorted.size() / 2], 1e-6);
+  std::vector<Eigen::Vector3d> kept;
+  for (size_t i = 0; i < pts.size(); ++i)
+    if (r[i] <= limit) kept.push_back(pts[i]);
+  if (kept.size() < 100) return PlaneFit();
+  return LeastSquaresPlane(kept);
+}
+
+int FitDisparityConstants(const CalibrationInput& in, const Camera& ir, const Eigen::Matrix4d& T_left_ir, double shift_u_px,
+                          double shift_v_px, const std::map<std::string, Eigen::Matrix4d>& T_left_board, double* c0, double* c1) {
+  const DepthMeasurement& m = in.spec.depth;
+  std::vector<double> x, y;  // disparity, 1 / Z [1/m]
+  for (const auto& [stem, raw] : in.board_depth) {
+    auto it = T_left_board.find(stem);
+    if (it == T_left_board.end() || raw.cols != ir.width || raw.rows != ir.height) continue;
+    const Eigen::Matrix4d T_ir_board = InverseTransform(T_left_ir) * it->second;
+    const cv::Mat1b mask = BoardMask(in.spec.board, ir, T_ir_board, 0.8, shift_u_px, shift_v_px);
+    if (mask.empty()) continue;
+    const Eigen::Vector3d n = T_ir_board.block<3, 3>(0, 0).col(2), o = T_ir_board.block<3, 1>(0, 3);
+    for (int v = 0; v < raw.rows; v += 2)
+      for (int u = 0; u < raw.cols; u += 2) {
+        if (!mask(v, u) || !m.IsMeasurement(raw(v, u))) continue;
+        Eigen::Vector3d ray;
+        if (!ir.Unproject(Eigen::Vector2d(u + shift_u_px, v + shift_v_px), &ray) || !(std::abs(n.dot(ray)) > 1e-9)) continue;
+        const double z_mm = n.dot(o) / n.dot(ray) * ray.z();
+        if (!(z_mm > 0)) continue;
+        x.push_back(m.Value(raw(v, u)));
+        y.push_back(1000.0 / z_mm);
+      }
+  }
+  auto fit = [&](const std::vector<char>& use, double* a, double* b) {
+    double n = 0, sx = 0, sy = 0, sxx = 0, sxy = 0;
+    for (size_t i = 0; i < x.size(); ++i)
+      if (use[i]) n += 1, sx += x[i], sy += y[i], sxx += x[i] * x[i], sxy += x[i] * y[i];
+    const double det = n * sxx - sx * sx;
+    if (n < 100 || !(std::abs(det) > 1e-12 * n * sxx)) return false;
+    *b = (n * sxy - sx * sy) / det;  // c1
+    *a = (sy - *b * sx) / n;         // c0
+    return true;
+  };
+  std::vector<char> use(x.size(), 1);
+  double a, b;
+  if (!fit(use, &a, &b)) return 0;
+  std::vector<double> r(x.size());
+  for (size_t i = 0; i < x.size(); ++i) r[i] = std::abs(y[i] - (a + b * x[i]));
+  std::vector<double> sorted = r;
+  std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+  const double limit = 3.0 * 1.4826 * sorted[sorted.size() / 2];
+  int kept = 0;
+  for (size_t i = 0; i < x.size(); ++i) kept += (use[i] = r[i] <= limit);
+  if (!fit(use, &a, &b)) return 0;
+  *c0 = a, *c1 = b;
+  return kept;
+}
+
+Eigen::Matrix4d LeftFromIrByPlanes(const std::vector<PlaneFit>& left, const std::vector<PlaneFit>& ir) {
+  // p_ir = R p_left + t: n_ir = R n_left and d_ir = d_left + n_ir . t.
+  Eigen::Matrix3d H = Eigen::Matrix3d::Zero(), N = Eigen::Matrix3d::Zero();
+  for (size_t i = 0; i < left.size(); ++i) H += left[i].n * ir[i].n.transpose(), N += ir[i].n * ir[i].n.transpose();
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> spread(N);
+  const double share = spread.eigenvalues()(0) / std::max(spread.eigenvalues().sum(), 1e-300);
+  if (left.size() < 3 || !(share > 1e-3)) {
+    std::ostringstream s;
+    s << "depth only: the board planes' normals do not span three directions (" << left.size()
+      << " planes, smallest share " << share << "); tilt the board to the sides and up and down";
+    throw Error(s.str());
+  }
+  Eigen::JacobiSVD<Eigen::Matrix3d> svd(H, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Eigen::Matrix3d R = svd.matrixV() * svd.matrixU().transpose();
+  if (R.determinant() < 0) {
+    Eigen::Matrix3d V = svd.matrixV();
+    V.col(2) = -V.col(2);
+    R = V * svd.matrixU().transpose();
+  }
+  Eigen::Vector3d b = Eigen::Vector3d::Zero();
+  for (size_t i = 0; i < left.size(); ++i) b += ir[i].n * (ir[i].d - left[i].d);
+  const Eigen::Vector3d t = N.ldlt().solve(b);
+  return InverseTransform(MakeTransform(R, t));
+}
+
+void DepthOnlyStart(const CalibrationInput& in, const std::map<std::string, Eigen::Matrix4d>& T_left_board,
+                    RigCalibration* calib, std::vector<std::string>* log) {
+  const Camera ir = StartingDepthCamera(in, log);
+  DepthCalibration depth;
+  depth.measurement = in.spec.depth;
+  depth.params = depth.Model().Identity(depth.measurement.encoding);
+  const bool disparity = depth.measurement.encoding == DepthEncoding::kKinectDisparity;
+  Eigen::Matrix4d T_left_ir = Eigen::Matrix4d::Identity();  // the cameras are close: the first masks
+  std::ostringstream s;
+  // Alternating: (Kinect's c0, c1 along the board rays,) then the planes' transform; three rounds,
+  // each with the masks of the transform before (a first transform off by centimetres still finds
+  // board pixels: the masks are the inner corners' quadrilateral shrunk to 80%).
+  for (int pass = 0; pass < 3; ++pass) {
+    if (disparity) {
+      double& c0 = depth.params[3];
+      double& c1 = depth.params[4];
+      if (FitDisparityConstants(in, ir, T_left_ir, 0.0, 0.0, T_left_board, &c0, &c1) == 0)
+        throw Error("depth only: too few board pixels with disparity to fit c0, c1 (" + std::to_string(in.board_depth.size()) +
+                    " board depth maps)");
+    }
+    std::vector<PlaneFit> pl, pi;
+    for (const auto& [stem, raw] : in.board_depth) {
+      auto it = T_left_board.find(stem);
+      if (it == T_left_board.end() || raw.cols != ir.width || raw.rows != ir.height) continue;
+      const cv::Mat1b mask = BoardMask(in.spec.board, ir, InverseTransform(T_left_ir) * it->second, 0.8, 0.0, 0.0);
+      if (mask.empty()) continue;
+      const PlaneFit f = FitDepthPlane(raw, ir, depth, mask);
+      if (f.points == 0) continue;
+      PlaneFit l;
+      l.n = it->second.block<3, 3>(0, 0).col(2);
+      l.d = l.n.dot(it->second.block<3, 1>(0, 3));
+      if (l.d < 0) l.n = -l.n, l.d = -l.d;
+      pl.push_back(l), pi.push_back(f);
+    }
+    T_left_ir = LeftFromIrByPlanes(pl, pi);
+    if (pass == 2) {
+      s << "depth only: T_left_ir from " << pl.size() << " board planes (translation " << T_left_ir.block<3, 1>(0, 3).norm() << " mm)";
+      if (disparity) s << ", Kinect c0 " << depth.params[3] << ", c1 " << depth.params[4] << " along the board rays";
+    }
+  }
+  log->push_back(s.str());
+  calib->cameras["ir"] = ir;
+  calib->T_left_ir = T_left_ir;
+}
+
+}  // namespace rigcal
