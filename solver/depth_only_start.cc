@@ -22,9 +22,14 @@ bool IsDepthOnly(const CalibrationInput& in) {
 
 Camera StartingDepthCamera(const CalibrationInput& in, std::vector<std::string>* log) {
   const CameraSpec& spec = in.spec.cameras.at("ir");
-  const cv::Size size = in.image_sizes.at("ir");
+  cv::Size size = in.image_sizes.count("ir") ? in.image_sizes.at("ir") : cv::Size();
+  if ((size.width <= 0 || size.height <= 0) && !in.board_depth.empty()) {
+    size = in.board_depth.front().second.size();
+    log->push_back("depth only: cameras.ir has no width and height in dataset.yaml; the depth maps' size " +
+                   std::to_string(size.width) + "x" + std::to_string(size.height) + " is taken");
+  }
   if (size.width <= 0 || size.height <= 0)
-    throw Error("the ir camera (depth only) has no size: give cameras.ir.width and height in dataset.yaml");
+    throw Error("the ir camera (depth only) has no size and there are no board depth maps: give cameras.ir.width and height in dataset.yaml");
   std::vector<double> distortion(NumIntrinsics(spec.model) - 4, 0.0);
   std::ostringstream s;
   Camera c;
@@ -185,6 +190,18 @@ void DepthOnlyStart(const CalibrationInput& in, const std::map<std::string, Eige
   depth.params = depth.Model().Identity(depth.measurement.encoding);
   const bool disparity = depth.measurement.encoding == DepthEncoding::kKinectDisparity;
   Eigen::Matrix4d T_left_ir = Eigen::Matrix4d::Identity();  // the cameras are close: the first masks
+  int usable = 0;
+  for (const auto& [stem, raw] : in.board_depth) {
+    if (raw.cols != ir.width || raw.rows != ir.height)
+      throw Error("depth only: the depth map of frame " + stem + " is " + std::to_string(raw.cols) + "x" + std::to_string(raw.rows) +
+                  " but cameras.ir is " + std::to_string(ir.width) + "x" + std::to_string(ir.height) +
+                  " in dataset.yaml; a depth-only camera is the depth map's own");
+    usable += T_left_board.count(stem) > 0;
+  }
+  if (usable < 3)
+    throw Error("depth only: " + std::to_string(usable) + " board frames have both a board pose from the left corners and a depth map (" +
+                std::to_string(in.board_depth.size()) + " board depth maps, " + std::to_string(T_left_board.size()) +
+                " left poses); at least 3, at different tilts, are needed to know the depth camera");
   std::ostringstream s;
   // Alternating: (Kinect's c0, c1 along the board rays,) then the planes' transform; three rounds,
   // each with the masks of the transform before (a first transform off by centimetres still finds
@@ -204,7 +221,10 @@ void DepthOnlyStart(const CalibrationInput& in, const std::map<std::string, Eige
       const cv::Mat1b mask = BoardMask(in.spec.board, ir, InverseTransform(T_left_ir) * it->second, 0.8, 0.0, 0.0);
       if (mask.empty()) continue;
       const PlaneFit f = FitDepthPlane(raw, ir, depth, mask);
-      if (f.points == 0) continue;
+      if (f.points == 0) {
+        if (pass == 2) log->push_back("depth only: depth of frame " + stem + ": fewer than 100 pixels with depth where the board is; not used for the start");
+        continue;
+      }
       PlaneFit l;
       l.n = it->second.block<3, 3>(0, 0).col(2);
       l.d = l.n.dot(it->second.block<3, 1>(0, 3));

@@ -14,6 +14,7 @@
 #include "solver/compare.h"
 #include "solver/fast_start.h"
 #include "solver/joint.h"
+#include "solver/study.h"
 #include "tests/test_util.h"
 
 namespace rigcal {
@@ -94,6 +95,48 @@ TEST(DepthOnly, KinectV1FromColourAndDisparityAlone) {
   const JointResult lin = RunJoint(in, linear_start, jo);
   ASSERT_EQ(lin.calib.depth->model, "linear");
   EXPECT_GT(DepthCorrectionRms(*sim.truth.depth, *lin.calib.depth, 1000.0), 3 * herrera_mm);
+}
+
+// What a user can get wrong with a depth-only rig, each named: too few board frames with depth, a
+// depth map of another size than the ir camera, depth maps without any measurement, herrera on depth
+// in mm (kinect-v1 at observation level: corners without images).
+TEST(DepthOnly, BadInputIsNamed) {
+  Scenario sc = ReadScenario(ScenarioPath("kinect-v1"));
+  sc.level = SimulationLevel::kObservations;
+  const SimulatedDataset sim = Simulate(sc, 2);
+  const CalibrationInput good = InputFromSimulation(sim);
+  const StagedResult start = FastStart(good);  // the left poses
+  auto error_of = [&](const CalibrationInput& in) -> std::string {
+    RigCalibration c = start.calib;
+    std::vector<std::string> log;
+    try {
+      DepthOnlyStart(in, start.T_left_board, &c, &log);
+    } catch (const std::exception& e) {
+      return e.what();
+    }
+    return "";
+  };
+  EXPECT_EQ(error_of(good), "");
+  CalibrationInput few = good;
+  few.board_depth.resize(2);
+  EXPECT_NE(error_of(few).find("2 board frames have both a board pose from the left corners and a depth map"), std::string::npos)
+      << error_of(few);
+  CalibrationInput small = good;
+  small.board_depth[1].second = cv::Mat1w(240, 320, uint16_t(800));
+  EXPECT_NE(error_of(small).find("the depth map of frame " + good.board_depth[1].first + " is 320x240 but cameras.ir is 640x480"),
+            std::string::npos)
+      << error_of(small);
+  CalibrationInput empty = good;
+  for (auto& [stem, raw] : empty.board_depth) raw.setTo(2047);
+  EXPECT_NE(error_of(empty).find("too few board pixels with disparity to fit c0, c1"), std::string::npos) << error_of(empty);
+  StudyRunConfig config;
+  config.scenario = ReadScenario(ScenarioPath("pinhole-rgbd"));
+  try {
+    ApplyStudySetting("depth_model", "herrera", &config);
+    ADD_FAILURE() << "herrera on depth in mm was accepted";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("herrera does not work on the scenario's depth_mm depth"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace
