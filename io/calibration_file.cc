@@ -35,8 +35,8 @@ Camera ReadCamera(const cv::FileNode& node, const std::string& file, const std::
     throw Error(file, "'" + name + ".model' is '" + model + "', expected fisheye or pinhole");
   if (node["image_width"].empty() || node["image_height"].empty())
     throw Error(file, "'" + name + "' lacks image_width or image_height");
-  cam.width = static_cast<int>(node["image_width"]);
-  cam.height = static_cast<int>(node["image_height"]);
+  cam.width = ReadInt(node["image_width"], file, name + ".image_width", 1, kMaxImageSide);
+  cam.height = ReadInt(node["image_height"], file, name + ".image_height", 1, kMaxImageSide);
   cv::Mat K = ReadMatNode(node["camera_matrix"], file, name + ".camera_matrix");
   if (K.rows != 3 || K.cols != 3) throw Error(file, "'" + name + ".camera_matrix' is not 3x3");
   cv::Mat D = ReadMatNode(node["distortion_coefficients"], file, name + ".distortion_coefficients");
@@ -178,6 +178,8 @@ std::string DepthCalibration::Validate() const {
            " parameters, not " + std::to_string(params.size());
   for (double p : params)
     if (!std::isfinite(p)) return "depth model parameters are not finite";
+  if (!std::isfinite(shift_u_px) || !std::isfinite(shift_v_px) || std::abs(shift_u_px) > 1000 || std::abs(shift_v_px) > 1000)
+    return "the depth shift must be finite and within +-1000 px";
   if (!(measurement.unit_mm > 0) || !std::isfinite(measurement.unit_mm)) return "depth.unit_mm must be positive";
   if (!std::isfinite(shift_u_px) || !std::isfinite(shift_v_px)) return "depth shift is not finite";
   if (!distortion_map.empty() && !cv::checkRange(distortion_map)) return "depth.distortion_map has non-finite values";

@@ -13,6 +13,24 @@
 
 namespace rigcal {
 
+std::string DepthMapProblem(const cv::Mat1w& raw, const DepthMeasurement& m) {
+  int valid = 0, lo = 65536, hi = -1;
+  for (int v = 0; v < raw.rows; ++v)
+    for (int u = 0; u < raw.cols; ++u) {
+      const int x = raw(v, u);
+      if (!m.IsMeasurement(x)) continue;
+      ++valid, lo = std::min(lo, x), hi = std::max(hi, x);
+    }
+  if (valid == 0)
+    return m.invalid == 0 ? "no pixel has a measurement (every value is 0)"
+                          : "no pixel has a measurement (every value is the invalid value " + std::to_string(m.invalid) +
+                                (m.encoding == DepthEncoding::kDepthMm ? " or 0)" : ")");
+  if (lo == hi)
+    return "every measured pixel has the same value " + std::to_string(lo) + (lo == 65535 ? " (saturated)" : "") +
+           ": a constant map carries no depth";
+  return "";
+}
+
 const CornerObservation* CalibrationInput::Find(const std::string& camera, const std::string& stem) const {
   for (const auto& o : corners)
     if (o.camera == camera && o.stem == stem) return &o;
@@ -84,6 +102,8 @@ CalibrationInput InputFromDataset(const Dataset& ds, const InputOptions& options
     ParallelFor(static_cast<int>(files.size()), [&](int i) {
       try {
         maps[i] = ReadDepthMap(files[i].second);
+        errors[i] = DepthMapProblem(maps[i], ds.spec.depth);
+        if (!errors[i].empty()) errors[i] = files[i].second + ": " + errors[i];
       } catch (const Error& e) {
         errors[i] = e.what();
       }
@@ -96,6 +116,11 @@ CalibrationInput InputFromDataset(const Dataset& ds, const InputOptions& options
       (std::string(sensor) == "depth" ? in.board_depth : in.wall_depth).emplace_back(files[i].first, maps[i]);
     }
   }
+  // Depth was given, but none of it is depth: an error, not a calibration with an empty depth model.
+  const size_t files = (ds.Sensor("depth") ? ds.Sensor("depth")->files.size() : 0) + (ds.Sensor("wall") ? ds.Sensor("wall")->files.size() : 0);
+  if (files > 0 && in.board_depth.empty() && in.wall_depth.empty())
+    throw Error(ds.root, "none of the " + std::to_string(files) + " depth maps carries depth (for example " +
+                             (in.problems.empty() ? std::string("?") : in.problems.back()) + ")");
   return in;
 }
 

@@ -34,6 +34,10 @@ struct CalibrationInput {
   bool HasCamera(const std::string& camera) const { return spec.cameras.count(camera) > 0; }
 };
 
+// Why a raw depth map carries no depth ("" when it does): no pixel with a measurement, or one value
+// everywhere (a saturated or stuck sensor: all 65535 made a shift of 305748 px once).
+std::string DepthMapProblem(const cv::Mat1w& raw, const DepthMeasurement& m);
+
 struct InputOptions {
   DetectOptions detect;
   bool use_corner_cache = true;  // read corners.yaml when present, else detect (and write it)

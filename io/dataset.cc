@@ -40,8 +40,8 @@ DatasetSpec ReadDatasetSpec(const std::string& path) {
   if (b.empty() || !b.isMap()) throw Error(path, "missing map 'board'");
   CheckKeys(b, {"type", "cols", "rows", "square_mm", "margin_mm"}, path, "board.");
   spec.board.type = b["type"].empty() ? "chessboard" : static_cast<std::string>(b["type"]);
-  spec.board.cols = static_cast<int>(ReadNumber(b["cols"], path, "board.cols"));
-  spec.board.rows = static_cast<int>(ReadNumber(b["rows"], path, "board.rows"));
+  spec.board.cols = ReadInt(b["cols"], path, "board.cols", 2, kMaxBoardSide);
+  spec.board.rows = ReadInt(b["rows"], path, "board.rows", 2, kMaxBoardSide);
   spec.board.square_mm = ReadNumber(b["square_mm"], path, "board.square_mm");
   if (!b["margin_mm"].empty()) spec.board.margin_mm = ReadNumber(b["margin_mm"], path, "board.margin_mm");
   const std::string board_problem = spec.board.Validate();
@@ -59,8 +59,8 @@ DatasetSpec ReadDatasetSpec(const std::string& path) {
     const std::string model = n["model"].isString() ? static_cast<std::string>(n["model"]) : "";
     if (!ParseCameraModel(model, &cam.model))
       throw Error(path, "'" + where + ".model' is '" + model + "': unknown camera model (fisheye or pinhole)");
-    if (!n["width"].empty()) cam.width = static_cast<int>(ReadNumber(n["width"], path, where + ".width"));
-    if (!n["height"].empty()) cam.height = static_cast<int>(ReadNumber(n["height"], path, where + ".height"));
+    cam.width = ReadIntOr(n["width"], 0, path, where + ".width", 1, kMaxImageSide);
+    cam.height = ReadIntOr(n["height"], 0, path, where + ".height", 1, kMaxImageSide);
     if (cam.width < 0 || cam.height < 0) throw Error(path, "'" + where + "' has a negative size");
     if (!n["camera_matrix"].empty()) {
       const cv::FileNode k = n["camera_matrix"];

@@ -100,8 +100,8 @@ void WriteRectification(const std::string& path, const Rectification& rect) {
 Rectification ReadRectification(const std::string& path) {
   cv::FileStorage fs = OpenForReading(path, "rectification");
   Rectification rect;
-  rect.size = cv::Size(static_cast<int>(ReadNumber(fs["image_width"], path, "image_width")),
-                       static_cast<int>(ReadNumber(fs["image_height"], path, "image_height")));
+  rect.size = cv::Size(ReadInt(fs["image_width"], path, "image_width", 1, kMaxImageSide),
+                       ReadInt(fs["image_height"], path, "image_height", 1, kMaxImageSide));
   rect.balance = ReadNumberOr(fs["balance"], 0.0, path, "balance");
   rect.fov_scale = ReadNumberOr(fs["fov_scale"], 1.0, path, "fov_scale");
   const std::pair<const char*, cv::Mat*> mats[] = {{"R1", &rect.R1}, {"R2", &rect.R2}, {"P1", &rect.P1}, {"P2", &rect.P2}, {"Q", &rect.Q}};

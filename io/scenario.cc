@@ -18,8 +18,8 @@ Camera ReadScenarioCamera(const cv::FileNode& n, const std::string& file, const 
     throw Error(file, "'" + where + ".model' is '" + name + "': unknown camera model (fisheye or pinhole)");
   const std::vector<double> dist =
       ReadNumbers(n["distortion"], NumDistortion(model), file, where + ".distortion");
-  Camera cam = Camera::Make(model, static_cast<int>(ReadNumber(n["width"], file, where + ".width")),
-                            static_cast<int>(ReadNumber(n["height"], file, where + ".height")),
+  Camera cam = Camera::Make(model, ReadInt(n["width"], file, where + ".width", 1, kMaxImageSide),
+                            ReadInt(n["height"], file, where + ".height", 1, kMaxImageSide),
                             ReadNumber(n["fx"], file, where + ".fx"), ReadNumber(n["fy"], file, where + ".fy"),
                             ReadNumber(n["cx"], file, where + ".cx"), ReadNumber(n["cy"], file, where + ".cy"), dist);
   const std::string problem = cam.Validate();
@@ -68,8 +68,8 @@ Scenario ReadScenario(const std::string& path) {
   const cv::FileNode b = root["board"];
   if (b.empty() || !b.isMap()) throw Error(path, "missing map 'board'");
   CheckKeys(b, {"cols", "rows", "square_mm", "margin_mm"}, path, "board.");
-  sc.board.cols = static_cast<int>(ReadNumber(b["cols"], path, "board.cols"));
-  sc.board.rows = static_cast<int>(ReadNumber(b["rows"], path, "board.rows"));
+  sc.board.cols = ReadInt(b["cols"], path, "board.cols", 2, kMaxBoardSide);
+  sc.board.rows = ReadInt(b["rows"], path, "board.rows", 2, kMaxBoardSide);
   sc.board.square_mm = ReadNumber(b["square_mm"], path, "board.square_mm");
   sc.board.margin_mm = ReadNumberOr(b["margin_mm"], sc.board.square_mm, path, "board.margin_mm");
   const std::string bp = sc.board.Validate();
@@ -106,7 +106,7 @@ Scenario ReadScenario(const std::string& path) {
     const std::string enc = ReadStringOr(d["encoding"], "depth_mm", path, "depth.encoding");
     if (!ParseDepthEncoding(enc, &dc.measurement.encoding))
       throw Error(path, "'depth.encoding' is '" + enc + "': unknown depth encoding (depth_mm or kinect_disparity)");
-    dc.measurement.invalid = static_cast<int>(ReadNumberOr(d["invalid"], 0, path, "depth.invalid"));
+    dc.measurement.invalid = ReadIntOr(d["invalid"], 0, path, "depth.invalid", 0, 65535);
     dc.shift_u_px = ReadNumberOr(d["shift_u"], 0.0, path, "depth.shift_u");
     dc.shift_v_px = ReadNumberOr(d["shift_v"], 0.0, path, "depth.shift_v");
     dc.model = ReadStringOr(d["model"], "polynomial", path, "depth.model");
@@ -144,7 +144,7 @@ Scenario ReadScenario(const std::string& path) {
     ds.noise_mm = ReadNumberOr(d["noise_mm"], 0.0, path, "depth.noise_mm");
     ds.noise_mm_at_1m = ReadNumberOr(d["noise_mm_at_1m"], 0.0, path, "depth.noise_mm_at_1m");
     ds.hole_fraction = ReadNumberOr(d["hole_fraction"], 0.0, path, "depth.hole_fraction");
-    ds.edge_dropout_px = static_cast<int>(ReadNumberOr(d["edge_dropout_px"], 0, path, "depth.edge_dropout_px"));
+    ds.edge_dropout_px = ReadIntOr(d["edge_dropout_px"], 0, path, "depth.edge_dropout_px", 0, 1000);
     ds.background_mm = ReadNumberOr(d["background_mm"], 3500.0, path, "depth.background_mm");
     ds.noise_disparity = ReadNumberOr(d["noise_disparity"], 0.0, path, "depth.noise_disparity");
     if (ds.noise_disparity < 0) throw Error(path, "'depth.noise_disparity' must not be negative");
@@ -168,13 +168,13 @@ Scenario ReadScenario(const std::string& path) {
     bf.layout = ReadStringOr(f["layout"], "random", path, "board_frames.layout");
     if (bf.layout != "random" && bf.layout != "hemisphere")
       throw Error(path, "'board_frames.layout' is '" + bf.layout + "', expected random or hemisphere");
-    bf.count = static_cast<int>(ReadNumberOr(f["count"], bf.count, path, "board_frames.count"));
+    bf.count = ReadIntOr(f["count"], bf.count, path, "board_frames.count", 0, kMaxFrames);
     ReadRange(f["distance_mm"], path, "board_frames.distance_mm", &bf.min_mm, &bf.max_mm);
     bf.max_tilt_deg = ReadNumberOr(f["max_tilt_deg"], bf.max_tilt_deg, path, "board_frames.max_tilt_deg");
     bf.max_roll_deg = ReadNumberOr(f["max_roll_deg"], bf.max_roll_deg, path, "board_frames.max_roll_deg");
     bf.ir_fraction = ReadNumberOr(f["ir_fraction"], bf.ir_fraction, path, "board_frames.ir_fraction");
-    bf.planes = static_cast<int>(ReadNumberOr(f["planes"], bf.planes, path, "board_frames.planes"));
-    bf.viewpoints = static_cast<int>(ReadNumberOr(f["viewpoints"], bf.viewpoints, path, "board_frames.viewpoints"));
+    bf.planes = ReadIntOr(f["planes"], bf.planes, path, "board_frames.planes", 1, 1000);
+    bf.viewpoints = ReadIntOr(f["viewpoints"], bf.viewpoints, path, "board_frames.viewpoints", 1, 1000);
     bf.radius_mm = ReadNumberOr(f["radius_mm"], bf.radius_mm, path, "board_frames.radius_mm");
     bf.spread_deg = ReadNumberOr(f["spread_deg"], bf.spread_deg, path, "board_frames.spread_deg");
     if (bf.count < 0 || bf.planes < 1 || bf.viewpoints < 1) throw Error(path, "'board_frames' counts must be positive");
@@ -182,7 +182,7 @@ Scenario ReadScenario(const std::string& path) {
   const cv::FileNode w = root["wall_frames"];
   if (!w.empty()) {
     CheckKeys(w, {"count", "distance_mm", "max_tilt_deg"}, path, "wall_frames.");
-    sc.wall_frames.count = static_cast<int>(ReadNumberOr(w["count"], 0, path, "wall_frames.count"));
+    sc.wall_frames.count = ReadIntOr(w["count"], 0, path, "wall_frames.count", 0, kMaxFrames);
     ReadRange(w["distance_mm"], path, "wall_frames.distance_mm", &sc.wall_frames.min_mm, &sc.wall_frames.max_mm);
     sc.wall_frames.max_tilt_deg = ReadNumberOr(w["max_tilt_deg"], 8.0, path, "wall_frames.max_tilt_deg");
     if (sc.wall_frames.count > 0 && !sc.rig.depth) throw Error(path, "'wall_frames' needs 'depth'");
@@ -191,7 +191,7 @@ Scenario ReadScenario(const std::string& path) {
   if (!im.empty()) {
     CheckKeys(im, {"supersample", "blur_px", "noise_grey", "black", "white", "background"}, path, "image.");
     ImageSettings& is = sc.image;
-    is.supersample = static_cast<int>(ReadNumberOr(im["supersample"], is.supersample, path, "image.supersample"));
+    is.supersample = ReadIntOr(im["supersample"], is.supersample, path, "image.supersample", 1, 16);
     is.blur_px = ReadNumberOr(im["blur_px"], is.blur_px, path, "image.blur_px");
     is.noise_grey = ReadNumberOr(im["noise_grey"], is.noise_grey, path, "image.noise_grey");
     is.black = ReadNumberOr(im["black"], is.black, path, "image.black");

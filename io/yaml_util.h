@@ -11,6 +11,12 @@
 
 namespace rigcal {
 
+// Limits of what the readers accept (docs/conventions.md, "Limits"): far beyond any real sensor or
+// board, and small enough that nothing they size can exhaust memory.
+constexpr int kMaxImageSide = 20000;  // px (a 400-megapixel image)
+constexpr int kMaxBoardSide = 200;    // inner corners along a side
+constexpr int kMaxFrames = 100000;    // board or wall frames of a scenario
+
 // Throws rigcal::Error if `node` (a map) has a key outside `allowed`; `where` prefixes key names.
 void CheckKeys(const cv::FileNode& node, const std::set<std::string>& allowed, const std::string& file,
                const std::string& where);
@@ -18,6 +24,10 @@ void CheckKeys(const cv::FileNode& node, const std::set<std::string>& allowed, c
 double ReadNumber(const cv::FileNode& node, const std::string& file, const std::string& key);
 // A number, or `fallback` when the key is absent.
 double ReadNumberOr(const cv::FileNode& node, double fallback, const std::string& file, const std::string& key);
+// A whole number in [lo, hi] (sizes and counts: a reader bounds what it would allocate before it
+// allocates); throws naming the key, its value and the range.
+int ReadInt(const cv::FileNode& node, const std::string& file, const std::string& key, int lo, int hi);
+int ReadIntOr(const cv::FileNode& node, int fallback, const std::string& file, const std::string& key, int lo, int hi);
 std::string ReadStringOr(const cv::FileNode& node, const std::string& fallback, const std::string& file,
                          const std::string& key);
 // A list of numbers of the given length (any length when n < 0).
@@ -25,7 +35,11 @@ std::vector<double> ReadNumbers(const cv::FileNode& node, int n, const std::stri
 // Throws rigcal::Error naming the file unless it is a regular file (a FIFO, a directory, a symlink
 // loop or a device would block or fail inside the parser) of at most `max_bytes`.
 void CheckReadableFile(const std::string& path, const std::string& what, std::uintmax_t max_bytes = 1ull << 30);
-// Opens a FileStorage for reading; throws rigcal::Error naming the file if it is missing or unparsable.
+// The first key that a mapping of YAML `text` holds twice, as "parent.key" (block and flow mappings,
+// list items each their own mapping), or "" when there is none. OpenCV's parser keeps one of the
+// values without a word; the readers refuse such files instead.
+std::string FindDuplicateKey(const std::string& text);
+// Opens a FileStorage for reading (after FindDuplicateKey on its text); throws rigcal::Error naming the file if it is missing or unparsable.
 cv::FileStorage OpenForReading(const std::string& path, const std::string& what);
 
 }  // namespace rigcal

@@ -61,6 +61,11 @@ std::string Camera::Validate() const {
     if (!std::isfinite(p)) return "camera parameters are not finite";
   }
   if (!(fx() > 0) || !(fy() > 0)) return "focal lengths must be positive";
+  // Plausibility (docs/conventions.md, "Limits"): a focal length under 1 px or over 10^6 px, or a
+  // distortion coefficient beyond 1000, maps every pixel outside any image.
+  if (fx() < 1 || fy() < 1 || fx() > 1e6 || fy() > 1e6) return "focal lengths must be in [1, 1e6] px";
+  for (size_t i = 4; i < params.size(); ++i)
+    if (std::abs(params[i]) > 1e3) return "distortion coefficients must be within +-1000";
   if (width < 0 || height < 0) return "image size must not be negative";
   return "";
 }

@@ -169,6 +169,15 @@ StudyRunConfig MakeStudyRunConfig(const StudySpec& spec, const Settings& combina
 }
 
 std::vector<Settings> StudyCombinations(const StudySpec& spec) {
+  // The product is counted before it is built: a sweep of a few long lists can be astronomically big.
+  double product = 1;
+  for (const auto& [name, values] : spec.sweep) product *= static_cast<double>(values.size());
+  if (product * spec.realizations > kMaxStudyRuns) {
+    std::ostringstream s;
+    s << "the sweep has " << product << " combinations x " << spec.realizations << " realizations, more than " << kMaxStudyRuns
+      << " runs; split the study";
+    throw Error(spec.path, s.str());
+  }
   std::vector<Settings> out(1);
   for (const auto& [name, values] : spec.sweep) {
     std::vector<Settings> next;

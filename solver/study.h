@@ -15,6 +15,8 @@
 
 namespace rigcal {
 
+constexpr int kMaxStudyRuns = 10000000;  // combinations x realizations of one study
+
 struct StudyRunConfig {
   Scenario scenario;
   std::string method = "joint";  // "staged" or "joint" (joint starts from staged)

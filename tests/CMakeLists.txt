@@ -38,7 +38,8 @@ rigcal_test(io_test
   io/calibration_file_test.cc
   io/dataset_test.cc
   io/simulate_test.cc
-  io/export_test.cc)
+  io/export_test.cc
+  io/yaml_util_test.cc)
 add_dependencies(io_test rigcal)
 rigcal_test(solver_test
   test_util.cc

@@ -167,7 +167,8 @@ int RunStudy(const std::vector<std::string>& args) {
   if (!args.empty()) return UsageError("study", "takes no positional arguments");
   if (FLAGS_spec.empty()) return UsageError("study", "--spec FILE is required");
   if (FLAGS_out.empty()) return UsageError("study", "--out DIR is required");
-  if (FLAGS_realizations < 0) return UsageError("study", "--realizations must be >= 0");
+  if (FLAGS_realizations < 0 || FLAGS_realizations > 100000)
+    return UsageError("study", "--realizations must be in [0, 100000] (0 = the spec's)");
   StudySpec spec = ReadStudySpec(FLAGS_spec);
   if (FLAGS_realizations > 0) spec.realizations = FLAGS_realizations;
   const std::vector<Settings> combos = StudyCombinations(spec);

@@ -136,6 +136,11 @@ TEST(CalibrationFile, RejectsMalformedFilesWithTheKeyNamed) {
                   "has 5 values, the fisheye model has 4");
   ExpectReadError(Replace(kLeftOnly, "rows: 3\n    cols: 3", "rows: 1\n    cols: 9"), "not 3x3");
   ExpectReadError(Replace(kLeftOnly, "  image_height: 800\n", ""), "image_width or image_height");
+  // Implausible values that made empty or grey outputs, and sizes that would exhaust memory.
+  ExpectReadError(Replace(kLeftOnly, "data: [ 400., 0.", "data: [ 1e-300, 0."), "focal lengths must be in [1, 1e6] px");
+  ExpectReadError(Replace(kLeftOnly, "data: [ 0., 0., 0., 0. ]", "data: [ 1e6, 0., 0., 0. ]"), "within +-1000");
+  ExpectReadError(Replace(kLeftOnly, "image_width: 1280", "image_width: 1000000000"), "'left.image_width' is 1e+09: expected a whole number in [1, 20000]");
+  ExpectReadError(Replace(kLeftOnly, "image_width: 1280", "image_width: 0"), "'left.image_width' is 0");
   ExpectReadError(std::string(kLeftOnly) + "right:\n" + std::string(kLeftOnly).substr(std::string(kLeftOnly).find("  model")),
                   "T_left_right must be given");
   ExpectReadError(std::string(kLeftOnly) + T, "rotation part is not orthonormal");
@@ -158,6 +163,7 @@ TEST(CalibrationFile, RejectsMalformedFilesWithTheKeyNamed) {
   ExpectReadError(rig + "depth:\n  encoding: tof\n  shift_u: 3.\n  shift_v: 0.\n  unit_mm: 1.\n  " + W, "'depth.encoding' is 'tof'");
   ExpectReadError(rig + "depth:\n  encoding: kinect_disparity\n  shift_u: 3.\n  shift_v: 0.\n  unit_mm: 1.\n  " + W, "'depth.c0'");
   ExpectReadError(rig + "depth:\n  shift_u: 3.\n  shift_v: .nan\n  unit_mm: 1.\n  " + W, "shift_v");
+  ExpectReadError(rig + "depth:\n  shift_u: 1e9\n  shift_v: 0.\n  unit_mm: 1.\n  " + W, "the depth shift must be finite and within +-1000 px");
   ExpectReadError("%YAML:1.0\n---\nleft: [ 1, 2 ]\n", "'left' is not a map");
   ExpectReadError("this is not yaml {{{ [", "bad.yaml");
   try {

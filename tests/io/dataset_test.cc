@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
 
+#include "io/calibration_input.h"
 #include "io/corners_file.h"
 #include "io/error.h"
 #include "tests/test_util.h"
@@ -103,7 +104,24 @@ TEST(Dataset, RejectsBadDatasetYamlNamingTheProblem) {
                   "cameras: { left: { model: fisheye, width: 10, height: 10 } }\ndepth: { unit_mm: 1. }\n",
                   "'depth' needs an 'ir' camera");
   ExpectSpecError("%YAML:1.0\n---\nboard: { cols: 1, rows: 6, square_mm: 40. }\ncameras: { left: { model: fisheye } }\n",
-                  "at least 2x2");
+                  "'board.cols' is 1: expected a whole number in [2, 200]");
+  // Sizes that would exhaust memory, a width that overflows an int, a key given twice, a bad
+  // camera_matrix of a depth-only ir camera: each refused before anything is allocated.
+  ExpectSpecError("%YAML:1.0\n---\nboard: { cols: 100000, rows: 100000, square_mm: 40. }\ncameras: { left: { model: fisheye } }\n",
+                  "'board.cols' is 100000: expected a whole number in [2, 200]");
+  ExpectSpecError("%YAML:1.0\n---\nboard: { cols: 9, rows: 6, square_mm: 40. }\n"
+                  "cameras: { left: { model: fisheye, width: 99999999999, height: 10 } }\n",
+                  "'cameras.left.width' is");
+  ExpectSpecError("%YAML:1.0\n---\nboard: { cols: 9, rows: 6, square_mm: 40. }\n"
+                  "cameras: { left: { model: fisheye, width: 64.5, height: 10 } }\n",
+                  "'cameras.left.width' is 64.5: expected a whole number in [1, 20000]");
+  ExpectSpecError("%YAML:1.0\n---\nboard:\n   cols: 9\n   rows: 6\n   cols: 8\n   square_mm: 40.\n"
+                  "cameras: { left: { model: fisheye, width: 10, height: 10 } }\n",
+                  "the key 'board.cols' is given twice");
+  ExpectSpecError("%YAML:1.0\n---\nboard: { cols: 9, rows: 6, square_mm: 40. }\n"
+                  "cameras: { left: { model: fisheye, width: 10, height: 10 }, ir: { model: pinhole, width: 64, height: 48, "
+                  "camera_matrix: [ 0, 0, 32, 0, 580, 24, 0, 0, 1 ] } }\n",
+                  "'cameras.ir.camera_matrix' needs positive, finite focal lengths");
   ExpectSpecError("%YAML:1.0\n---\nboard: { cols: 9, rows: 6 }\ncameras: { left: { model: fisheye } }\n",
                   "missing key 'board.square_mm'");
   ExpectSpecError("%YAML:1.0\n---\nboard: { cols: 9, rows: 6, square_mm: 40. }\ncameras: { right: { model: fisheye } }\n",
@@ -111,6 +129,42 @@ TEST(Dataset, RejectsBadDatasetYamlNamingTheProblem) {
   ExpectSpecError("%YAML:1.0\n---\nboard: { cols: 9, rows: 6, square_mm: 40. }\ncameras: { left: { model: fisheye } }\n",
                   "camera 'left' has no images, so dataset.yaml must give its width and height");
   ExpectSpecError("board: [ unclosed", "dataset.yaml");
+}
+
+// A depth map without depth (all invalid, or one value everywhere: a saturated sensor's 65535) is a
+// skipped frame, named; a dataset whose depth maps all are so is an error, not a calibration with an
+// empty depth model (all 65535 once gave shift_u = 305748 px). The fixture's maps are constant (100).
+TEST(Dataset, DepthMapsWithoutDepthAreNamedAndNoDepthAtAllIsAnError) {
+  DepthMeasurement mm;
+  EXPECT_EQ(DepthMapProblem(cv::Mat1w(4, 4, uint16_t(0)), mm), "no pixel has a measurement (every value is 0)");
+  EXPECT_NE(DepthMapProblem(cv::Mat1w(4, 4, uint16_t(65535)), mm).find("the same value 65535 (saturated)"), std::string::npos);
+  cv::Mat1w good(4, 4, uint16_t(900));
+  good(1, 2) = 950;
+  EXPECT_EQ(DepthMapProblem(good, mm), "");
+  DepthMeasurement kinect;
+  kinect.encoding = DepthEncoding::kKinectDisparity;
+  kinect.invalid = 2047;
+  EXPECT_NE(DepthMapProblem(cv::Mat1w(4, 4, uint16_t(2047)), kinect).find("invalid value 2047"), std::string::npos);
+  test::TempDir dir;
+  MakeDataset(dir);
+  InputOptions io;
+  io.write_corner_cache = false;
+  try {
+    InputFromDataset(LoadDataset(dir.path()), io);
+    ADD_FAILURE() << "constant depth maps were accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("none of the 4 depth maps carries depth"), std::string::npos) << e.what();
+  }
+  cv::Mat1w ramp(48, 64);
+  for (int v = 0; v < 48; ++v)
+    for (int u = 0; u < 64; ++u) ramp(v, u) = static_cast<uint16_t>(800 + u + v);
+  ASSERT_TRUE(cv::imwrite(dir / "depth/001.png", ramp));
+  const CalibrationInput in = InputFromDataset(LoadDataset(dir.path()), io);
+  ASSERT_EQ(in.board_depth.size(), 1u);
+  EXPECT_EQ(in.board_depth[0].first, "001");
+  int named = 0;
+  for (const auto& p : in.problems) named += p.find("depth/000.png: every measured pixel has the same value 100") != std::string::npos;
+  EXPECT_EQ(named, 1);
 }
 
 TEST(Dataset, SkipsUnreadableAndEmptyImagesNamingTheFile) {
