@@ -114,6 +114,8 @@ int FitDisparityConstants(const CalibrationInput& in, const Camera& ir, const Ei
                           double shift_v_px, const std::map<std::string, Eigen::Matrix4d>& T_left_board, double* c0, double* c1) {
   const DepthMeasurement& m = in.spec.depth;
   std::vector<double> x, y;  // disparity, 1 / Z [1/m]
+  std::vector<int> frame;    // the sample's frame
+  int frames = 0;
   for (const auto& [stem, raw] : in.board_depth) {
     auto it = T_left_board.find(stem);
     if (it == T_left_board.end() || raw.cols != ir.width || raw.rows != ir.height) continue;
@@ -130,7 +132,9 @@ int FitDisparityConstants(const CalibrationInput& in, const Camera& ir, const Ei
         if (!(z_mm > 0)) continue;
         x.push_back(m.Value(raw(v, u)));
         y.push_back(1000.0 / z_mm);
+        frame.push_back(frames);
       }
+    ++frames;
   }
   auto fit = [&](const std::vector<char>& use, double* a, double* b) {
     double n = 0, sx = 0, sy = 0, sxx = 0, sxy = 0;
@@ -142,17 +146,49 @@ int FitDisparityConstants(const CalibrationInput& in, const Camera& ir, const Ei
     *a = (sy - *b * sx) / n;         // c0
     return true;
   };
-  std::vector<char> use(x.size(), 1);
+  auto median = [](std::vector<double> v) {
+    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+    return v[v.size() / 2];
+  };
+  // Robust first: one point per frame (its median disparity and median 1/Z, which a foreground
+  // object over part of the board does not move), a line through them, the frames off it (a board
+  // that moved between colour and depth) left out. Then every pixel near that line, twice.
+  std::vector<std::vector<double>> fx(frames), fy(frames);
+  for (size_t i = 0; i < x.size(); ++i) fx[frame[i]].push_back(x[i]), fy[frame[i]].push_back(y[i]);
+  std::vector<double> mx, my;
+  for (int f = 0; f < frames; ++f)
+    if (fx[f].size() >= 20) mx.push_back(median(fx[f])), my.push_back(median(fy[f]));
   double a, b;
-  if (!fit(use, &a, &b)) return 0;
-  std::vector<double> r(x.size());
-  for (size_t i = 0; i < x.size(); ++i) r[i] = std::abs(y[i] - (a + b * x[i]));
-  std::vector<double> sorted = r;
-  std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
-  const double limit = 3.0 * 1.4826 * sorted[sorted.size() / 2];
+  std::vector<char> use(mx.size(), 1);
+  auto fit_points = [&](const std::vector<double>& px, const std::vector<double>& py, const std::vector<char>& u, int min_n,
+                        double* a0, double* b0) {
+    double n = 0, sx = 0, sy = 0, sxx = 0, sxy = 0;
+    for (size_t i = 0; i < px.size(); ++i)
+      if (u[i]) n += 1, sx += px[i], sy += py[i], sxx += px[i] * px[i], sxy += px[i] * py[i];
+    const double det = n * sxx - sx * sx;
+    if (n < min_n || !(std::abs(det) > 1e-12 * n * sxx)) return false;
+    *b0 = (n * sxy - sx * sy) / det;
+    *a0 = (sy - *b0 * sx) / n;
+    return true;
+  };
+  if (!fit_points(mx, my, use, 3, &a, &b)) return 0;
+  for (int round = 0; round < 2; ++round) {
+    std::vector<double> r(mx.size());
+    for (size_t i = 0; i < mx.size(); ++i) r[i] = std::abs(my[i] - (a + b * mx[i]));
+    const double limit = std::max(3.0 * 1.4826 * median(r), 1e-6);
+    for (size_t i = 0; i < mx.size(); ++i) use[i] = r[i] <= limit;
+    if (!fit_points(mx, my, use, 3, &a, &b)) return 0;
+  }
+  std::vector<char> near(x.size(), 1);
   int kept = 0;
-  for (size_t i = 0; i < x.size(); ++i) kept += (use[i] = r[i] <= limit);
-  if (!fit(use, &a, &b)) return 0;
+  for (int round = 0; round < 2; ++round) {
+    std::vector<double> r(x.size());
+    for (size_t i = 0; i < x.size(); ++i) r[i] = std::abs(y[i] - (a + b * x[i]));
+    const double limit = std::max(3.0 * 1.4826 * median(r), 1e-9);
+    kept = 0;
+    for (size_t i = 0; i < x.size(); ++i) kept += (near[i] = r[i] <= limit);
+    if (!fit(near, &a, &b)) return 0;
+  }
   *c0 = a, *c1 = b;
   return kept;
 }
@@ -215,6 +251,7 @@ void DepthOnlyStart(const CalibrationInput& in, const std::map<std::string, Eige
                     " board depth maps)");
     }
     std::vector<PlaneFit> pl, pi;
+    std::vector<std::string> stems;
     for (const auto& [stem, raw] : in.board_depth) {
       auto it = T_left_board.find(stem);
       if (it == T_left_board.end() || raw.cols != ir.width || raw.rows != ir.height) continue;
@@ -229,9 +266,39 @@ void DepthOnlyStart(const CalibrationInput& in, const std::map<std::string, Eige
       l.n = it->second.block<3, 3>(0, 0).col(2);
       l.d = l.n.dot(it->second.block<3, 1>(0, 3));
       if (l.d < 0) l.n = -l.n, l.d = -l.d;
-      pl.push_back(l), pi.push_back(f);
+      pl.push_back(l), pi.push_back(f), stems.push_back(stem);
     }
     T_left_ir = LeftFromIrByPlanes(pl, pi);
+    // Boards whose depth disagrees with the rest (moved between colour and depth, a person in
+    // front): planes off the fit by more than 3 robust sigmas (and 10 mm or 1 deg) are left out.
+    std::vector<std::string> dropped;
+    for (int round = 0; round < 2 && pl.size() > 3; ++round) {
+      const Eigen::Matrix4d T = InverseTransform(T_left_ir);
+      std::vector<double> dist(pl.size()), ang(pl.size());
+      for (size_t i = 0; i < pl.size(); ++i) {
+        dist[i] = std::abs(pi[i].d - pl[i].d - pi[i].n.dot(T.block<3, 1>(0, 3)));
+        ang[i] = std::acos(std::clamp((T.block<3, 3>(0, 0) * pl[i].n).dot(pi[i].n), -1.0, 1.0)) * 180 / M_PI;
+      }
+      auto median = [](std::vector<double> v) {
+        std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+        return v[v.size() / 2];
+      };
+      const double dl = std::max(3 * 1.4826 * median(dist), 10.0), al = std::max(3 * 1.4826 * median(ang), 1.0);
+      std::vector<PlaneFit> kl, ki;
+      std::vector<std::string> ks;
+      for (size_t i = 0; i < pl.size(); ++i) {
+        if (dist[i] <= dl && ang[i] <= al) kl.push_back(pl[i]), ki.push_back(pi[i]), ks.push_back(stems[i]);
+        else dropped.push_back(stems[i]);
+      }
+      if (kl.size() == pl.size() || kl.size() < 3) break;
+      pl = kl, pi = ki, stems = ks;
+      T_left_ir = LeftFromIrByPlanes(pl, pi);
+    }
+    if (pass == 2 && !dropped.empty()) {
+      std::string names;
+      for (const auto& d : dropped) names += (names.empty() ? "" : ", ") + d;
+      log->push_back("depth only: the depth of board frames " + names + " disagrees with the other frames' planes; left out of the start");
+    }
     if (pass == 2) {
       s << "depth only: T_left_ir from " << pl.size() << " board planes (translation " << T_left_ir.block<3, 1>(0, 3).norm() << " mm)";
       if (disparity) s << ", Kinect c0 " << depth.params[3] << ", c1 " << depth.params[4] << " along the board rays";

@@ -167,7 +167,17 @@ std::vector<FrameRejection> JudgeFrames(JointProblem* problem, const std::set<st
     at_corner_poses = EvaluateResiduals(problem);
     for (const auto& [stem, pose] : saved) mb.left_board.at(stem) = pose;
   }
-  const double front_sign = problem->measurement().encoding == DepthEncoding::kDepthMm ? -1.0 : 1.0;
+  // In front of the board is a nearer surface: its measurement is below the prediction when the
+  // measurement grows with Z (depth in mm, and Kinect's raw disparity with c1 < 0), above it
+  // otherwise; the model's own dm/dZ at 2 m says which.
+  double dm_dz = 1.0;
+  {
+    const JointBlocks& b = problem->blocks();
+    double m;
+    if (b.has_depth && b.depth_model && !b.depth_model->Measured(b.gauge, b.depth_params.data(), 0.0, 2000.0, &m, &dm_dz, nullptr, nullptr))
+      dm_dz = 1.0;
+  }
+  const double front_sign = dm_dz > 0 ? -1.0 : 1.0;
   // (type, stem) -> figures
   std::map<std::pair<std::string, std::string>, Figures> frames;
   for (size_t i = 0; i < infos.size(); ++i) {

@@ -12,6 +12,7 @@
 #include "io/calibration_input.h"
 #include "io/scenario.h"
 #include "io/simulate.h"
+#include "solver/depth_only_start.h"
 #include "solver/fast_start.h"
 #include "solver/joint.h"
 #include "tests/solver/group_errors.h"
@@ -52,23 +53,23 @@ CalibrationInput WithoutFrames(CalibrationInput in, const std::map<std::string, 
 // 10% of the 30 board frames in each way (9 frames; seed 1: 3 moved depth, 3 right poses, 3
 // foregrounds). Measured on seed 1: all 9 left out in one round, nothing else; every group within
 // 1.00-1.1x of the run without them (docs/joint.md, "Frames left out").
-TEST(FrameRejection, DefaultRigLeavesOutEveryInconsistentFrameAndOnlyThose) {
-  const SimulatedDataset sim = Simulate(DefaultObservations(0.1), 1);
-  ASSERT_GE(sim.inconsistent.size(), 6u);
+void ExpectEveryInconsistentFrameAndOnlyThoseLeftOut(const Scenario& sc, uint64_t seed, size_t min_bad) {
+  const SimulatedDataset sim = Simulate(sc, seed);
+  ASSERT_GE(sim.inconsistent.size(), min_bad);
   const CalibrationInput in = InputFromSimulation(sim);
   const JointResult j = RunJoint(in, FastStart(in), Fast());
   EXPECT_TRUE(j.frames_judged);
   std::set<std::string> named;
   for (const FrameRejection& r : j.rejected) {
     const auto it = sim.inconsistent.find(r.stem);
-    ASSERT_NE(it, sim.inconsistent.end()) << "a good frame left out: " << r.Describe("mm");
+    ASSERT_NE(it, sim.inconsistent.end()) << "a good frame left out: " << r.Describe(in.spec.depth.Unit());
     EXPECT_TRUE(Explains(it->second, r.type)) << it->second << " frame " << r.stem << " lost its " << r.type;
     named.insert(r.stem);
   }
   for (const auto& [stem, kind] : sim.inconsistent) EXPECT_TRUE(named.count(stem)) << kind << " frame " << stem << " kept";
   // Named in the report with its figures.
   const std::string report = JointReport(j, StagedResult(), in);
-  for (const FrameRejection& r : j.rejected) EXPECT_NE(report.find(r.Describe("mm")), std::string::npos) << r.stem;
+  for (const FrameRejection& r : j.rejected) EXPECT_NE(report.find(r.Describe(in.spec.depth.Unit())), std::string::npos) << r.stem;
 
   // As good as without the bad frames: each group within 1.2x of that run's error (plus a floor of a
   // few percent of the errors' own size, for the groups whose errors are near zero in both).
@@ -84,11 +85,13 @@ TEST(FrameRejection, DefaultRigLeavesOutEveryInconsistentFrameAndOnlyThose) {
     within(e.intrinsics_px.at(cam), v, 0.02, cam + " intrinsics [px]");
     within(e.distortion_px.at(cam), r.distortion_px.at(cam), 0.01, cam + " distortion [px]");
   }
-  within(e.lr_t_mm, r.lr_t_mm, 0.01, "T_left_right t [mm]");
-  within(e.lr_rot_deg, r.lr_rot_deg, 0.001, "T_left_right rotation [deg]");
+  if (sim.truth.Has("right")) {
+    within(e.lr_t_mm, r.lr_t_mm, 0.01, "T_left_right t [mm]");
+    within(e.lr_rot_deg, r.lr_rot_deg, 0.001, "T_left_right rotation [deg]");
+  }
   within(e.li_t_mm, r.li_t_mm, 0.01, "T_left_ir t [mm]");
   within(e.li_rot_deg, r.li_rot_deg, 0.001, "T_left_ir rotation [deg]");
-  within(e.shift_px, r.shift_px, 0.005, "shift [px]");
+  if (!IsDepthOnly(in)) within(e.shift_px, r.shift_px, 0.005, "shift [px]");
   within(e.depth_mm, r.depth_mm, 0.05, "f(Z) D [mm]");
   std::cout << "with rejection / without the frames: T_left_ir " << e.li_t_mm << " / " << r.li_t_mm << " mm, f D " << e.depth_mm
             << " / " << r.depth_mm << " mm, ir " << e.intrinsics_px.at("ir") << " / " << r.intrinsics_px.at("ir") << " px\n";
@@ -99,6 +102,20 @@ TEST(FrameRejection, DefaultRigLeavesOutEveryInconsistentFrameAndOnlyThose) {
   EXPECT_TRUE(kept.rejected.empty());
   const test::GroupErrors k = test::Errors(sim.truth, kept.calib);
   EXPECT_GT(k.li_t_mm + k.depth_mm, 2 * (e.li_t_mm + e.depth_mm)) << "the bad frames did not matter";
+}
+
+TEST(FrameRejection, DefaultRigLeavesOutEveryInconsistentFrameAndOnlyThose) {
+  ExpectEveryInconsistentFrameAndOnlyThoseLeftOut(DefaultObservations(0.1), 1, 6);
+}
+
+// kinect-v1 (depth only, raw disparity, corners at observation level), 10% of the 26 board frames
+// with the board moved between colour and depth and 10% with a foreground object (no right camera).
+TEST(FrameRejection, KinectV1LeavesOutEveryInconsistentFrameAndOnlyThose) {
+  Scenario sc = ReadScenario(test::ScenarioPath("kinect-v1"));
+  sc.level = SimulationLevel::kObservations;
+  sc.inconsistent.share = 0.1;
+  sc.inconsistent.kinds = {"moved_depth", "foreground"};
+  ExpectEveryInconsistentFrameAndOnlyThoseLeftOut(sc, 1, 4);
 }
 
 // --keep keeps a frame in whatever it shows.
