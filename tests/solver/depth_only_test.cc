@@ -97,6 +97,29 @@ TEST(DepthOnly, KinectV1FromColourAndDisparityAlone) {
   EXPECT_GT(DepthCorrectionRms(*sim.truth.depth, *lin.calib.depth, 1000.0), 3 * herrera_mm);
 }
 
+// rgbd-mm, seed 1: one colour camera and a depth-only sensor in mm (polynomial model), corners at
+// observation level. Measured: depth camera f 0.39 / 0.43 px, c 1.6 / 0.41 px, T_left_ir 1.11 mm and
+// 0.14 deg, depth 1.07 mm at 1 m; the bounds are about twice that.
+TEST(DepthOnly, RgbdMillimetreSensorFromColourAndDepthAlone) {
+  const SimulatedDataset sim = Simulate(ReadScenario(ScenarioPath("rgbd-mm")), 1);
+  const CalibrationInput in = InputFromSimulation(sim);
+  ASSERT_TRUE(IsDepthOnly(in));
+  JointOptions jo;
+  jo.covariance = false;
+  const JointResult r = RunJoint(in, FastStart(in), jo);
+  const Camera& t = sim.truth.cameras.at("ir");
+  const Camera& e = r.calib.cameras.at("ir");
+  EXPECT_NEAR(e.fx(), t.fx(), 1.0);
+  EXPECT_NEAR(e.fy(), t.fy(), 1.0);
+  EXPECT_NEAR(e.cx(), t.cx(), 3.0);
+  EXPECT_NEAR(e.cy(), t.cy(), 3.0);
+  const TransformError te = CompareTransform(*sim.truth.T_left_ir, *r.calib.T_left_ir);
+  EXPECT_LT(te.rotation_deg, 0.3);
+  EXPECT_LT(te.translation_mm, 2.5);
+  EXPECT_EQ(r.calib.depth->model, "polynomial");
+  EXPECT_LT(DepthCorrectionRms(*sim.truth.depth, *r.calib.depth, 1000.0), 2.5);
+}
+
 // What a user can get wrong with a depth-only rig, each named: too few board frames with depth, a
 // depth map of another size than the ir camera, depth maps without any measurement, herrera on depth
 // in mm (kinect-v1 at observation level: corners without images).
