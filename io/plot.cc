@@ -44,10 +44,17 @@ std::string WritePlots(const std::string& dir, const std::vector<Plot>& plots) {
     script << "set terminal pngcairo size 900,600 noenhanced\n"
            << "set output " << Quoted(tmp) << "\n"
            << "set title " << Quoted(p.title) << "\nset xlabel " << Quoted(p.xlabel) << "\nset ylabel " << Quoted(p.ylabel) << "\n"
-           << "set key top left\nset grid\nset offsets graph 0.05, graph 0.05, graph 0.05, 0\nset yrange [0:*]\n"
-           << "plot ";
+           << "set key top left\nset grid\nset offsets graph 0.05, graph 0.05, graph 0.05, 0\nset yrange [0:*]\n";
+    if (!p.xticks.empty()) {
+      script << "set xrange [0.5:" << p.xticks.size() + 0.5 << "]\nset bmargin 10\nset xtics rotate by -30 (";
+      for (size_t i = 0; i < p.xticks.size(); ++i) script << (i ? ", " : "") << Quoted(p.xticks[i]) << " " << i + 1;
+      script << ")\n";
+      if (p.series.size() == 1) script << "unset key\n";
+    }
+    script << "plot ";
+    const char* style = p.xticks.empty() ? "yerrorlines" : "yerrorbars pt 7 ps 1.5";
     for (size_t i = 0; i < p.series.size(); ++i)
-      script << (i ? ", " : "") << Quoted(base.string() + ".dat") << " index " << i << " using 1:2:3 with yerrorlines title "
+      script << (i ? ", " : "") << Quoted(base.string() + ".dat") << " index " << i << " using 1:2:3 with " << style << " title "
              << Quoted(p.series[i].label);
     script << "\n";
     WriteFileAtomically(base.string() + ".dat", data.str());

@@ -14,6 +14,9 @@ struct Plot {
     std::vector<double> x, mean, three_sigma;  // points with bars mean +- three_sigma
   };
   std::vector<Series> series;
+  // Non-empty: the x values are 1..n, one per category (a sweep that is not numeric, e.g. methods),
+  // labelled with these; drawn as points with bars side by side instead of lines.
+  std::vector<std::string> xticks;
 };
 
 // Writes DIR/<stem>.png (and DIR/<stem>.dat, .gp beside it) for every plot. Each PNG is drawn into a

@@ -564,6 +564,27 @@ std::vector<Plot> StudyPlots(const StudySpec& spec, const std::vector<Settings>&
       if (!p.series.empty()) plots.push_back(p);
     }
   }
+  // No numeric axis (methods, models): each key error per combination side by side, mean and 3 sigma
+  // of the absolute error over the realizations (the paper's Fig. 2 compares its methods so).
+  if (plots.empty() && combinations.size() >= 2) {
+    for (const auto& [col, label] : keys) {
+      Plot p;
+      p.file_stem = col + "_by_combination";
+      p.title = spec.name + ": " + label + " per combination (mean, bars 3 sigma)";
+      p.xlabel = "";
+      p.ylabel = "|error| of " + col + " [" + Unit(col) + "]";
+      Plot::Series s{"mean of the absolute error over the realizations", {}, {}, {}};
+      for (size_t k = 0; k < combinations.size(); ++k) {
+        const Moments m = Of(Column(ok[k], col), true);
+        p.xticks.push_back(Label(combinations[k]));
+        if (m.n == 0) continue;
+        s.x.push_back(static_cast<double>(k + 1)), s.mean.push_back(m.mean), s.three_sigma.push_back(3 * m.sd);
+      }
+      if (s.x.empty()) continue;
+      p.series.push_back(s);
+      plots.push_back(p);
+    }
+  }
   return plots;
 }
 

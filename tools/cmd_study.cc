@@ -113,13 +113,18 @@ bool ParseShard(const std::string& text, int* k, int* n) {
   return (s >> *k >> slash >> *n) && slash == '/' && s.peek() == EOF && *n >= 1 && *k >= 1 && *k <= *n;
 }
 
-void WriteSummaryAndPlots(const std::filesystem::path& dir, const StudySpec& spec, const std::vector<Settings>& combos,
-                          const std::vector<StudyRecord>& records, const std::vector<std::string>& columns) {
+// Returns what was written besides summary.md, for the last line ("no plots" when there are none).
+std::string WriteSummaryAndPlots(const std::filesystem::path& dir, const StudySpec& spec, const std::vector<Settings>& combos,
+                                 const std::vector<StudyRecord>& records, const std::vector<std::string>& columns) {
   const std::string summary = StudySummary(spec, combos, records, columns);
   WriteFileAtomically((dir / "summary.md").string(), summary);
-  const std::string plot_problem = WritePlots((dir / "plots").string(), StudyPlots(spec, combos, records, columns));
+  const std::vector<Plot> plots = StudyPlots(spec, combos, records, columns);
+  const std::string plot_problem = WritePlots((dir / "plots").string(), plots);
   if (!plot_problem.empty()) std::cerr << "study: " << plot_problem << "\n";
   std::cout << summary;
+  if (plots.empty()) return "no plots (a single combination)";
+  if (!plot_problem.empty()) return "no plots (" + plot_problem + ")";
+  return std::to_string(plots.size()) + " plots in " + (dir / "plots").string() + "/";
 }
 
 // --merge: every shard file of one N, made from this spec, into results.csv (sorted by realization,
@@ -251,8 +256,8 @@ int RunStudy(const std::vector<std::string>& args) {
               << " min wall); `rigcal study --spec " << FLAGS_spec << " --out " << FLAGS_out << " --merge` combines the shards\n";
     return 0;
   }
-  WriteSummaryAndPlots(dir, spec, combos, records, columns);
-  std::cout << "\nwrote " << csv << ", " << (dir / "summary.md").string() << " and " << (dir / "plots").string() << "/ ("
+  const std::string plots = WriteSummaryAndPlots(dir, spec, combos, records, columns);
+  std::cout << "\nwrote " << csv << ", " << (dir / "summary.md").string() << " and " << plots << " ("
             << pending.size() << " runs in " << std::fixed << std::setprecision(1) << s / 60 << " min wall)\n";
   return 0;
 }

@@ -1,6 +1,7 @@
 #include "solver/study.h"
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 
 #include <gtest/gtest.h>
@@ -8,6 +9,7 @@
 #include "io/csv.h"
 #include "io/error.h"
 #include "io/parallel.h"
+#include "io/plot.h"
 #include "tests/test_util.h"
 
 namespace rigcal {
@@ -66,6 +68,40 @@ TEST(Study, SpecErrorsNameTheFileAndKey) {
   ASSERT_EQ(combos.size(), 6u);
   EXPECT_EQ(combos[1], (Settings{{"pixel_noise_px", "0.1"}, {"method", "joint"}}));
   EXPECT_EQ(combos[3], (Settings{{"pixel_noise_px", "0.5"}, {"method", "staged"}}));
+}
+
+// A sweep that is not numeric (methods) gets one picture per key error with the combinations side by
+// side: x = 1..n labelled by the combination, mean and 3 sigma of |error| (hand-computed here: |-1|,
+// |3| give mean 2, sd sqrt(2); 0.5, 0.5 give 0.5, 0). A numeric axis keeps its line plots.
+TEST(Study, PlotsOfMethodsSideBySide) {
+  test::TempDir dir;
+  const std::string sc = test::ScenarioPath("pinhole-stereo");
+  test::WriteText(dir / "m.yaml", "%YAML:1.0\n---\nscenario: " + sc + "\nsweep: { method: [ staged, joint ] }\n");
+  const StudySpec spec = ReadStudySpec(dir / "m.yaml");
+  const std::vector<Settings> combos = StudyCombinations(spec);
+  const std::vector<std::string> columns = StudyValueColumns(spec.scenario.rig);
+  std::vector<StudyRecord> records;
+  for (auto [c, v] : {std::pair<int, double>{0, -1.0}, {0, 3.0}, {1, 0.5}, {1, 0.5}}) {
+    StudyRecord r;
+    r.combination = c, r.ok = true, r.values["T_left_right_t_mm"] = v;
+    records.push_back(r);
+  }
+  const std::vector<Plot> plots = StudyPlots(spec, combos, records, columns);
+  const auto it = std::find_if(plots.begin(), plots.end(), [](const Plot& p) { return p.file_stem == "T_left_right_t_mm_by_combination"; });
+  ASSERT_NE(it, plots.end());
+  EXPECT_EQ(it->xticks, (std::vector<std::string>{"method staged", "method joint"}));
+  ASSERT_EQ(it->series.size(), 1u);
+  EXPECT_EQ(it->series[0].x, (std::vector<double>{1, 2}));
+  EXPECT_NEAR(it->series[0].mean[0], 2.0, 1e-12);
+  EXPECT_NEAR(it->series[0].three_sigma[0], 3 * std::sqrt(2.0), 1e-12);
+  EXPECT_NEAR(it->series[0].mean[1], 0.5, 1e-12);
+  EXPECT_NEAR(it->series[0].three_sigma[1], 0.0, 1e-12);
+  test::WriteText(dir / "n.yaml", "%YAML:1.0\n---\nscenario: " + sc + "\nsweep: { pixel_noise_px: [ 0.1, 0.5 ] }\n");
+  const StudySpec numeric = ReadStudySpec(dir / "n.yaml");
+  for (const Plot& p : StudyPlots(numeric, StudyCombinations(numeric), records, columns)) {
+    EXPECT_TRUE(p.xticks.empty()) << p.file_stem;
+    EXPECT_NE(p.file_stem.find("_vs_pixel_noise_px"), std::string::npos) << p.file_stem;
+  }
 }
 
 // The joint covariance predicts the scatter of the errors over realizations (mrcal's check): on a
