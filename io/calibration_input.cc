@@ -1,6 +1,7 @@
 #include "io/calibration_input.h"
 
 #include <algorithm>
+#include <sstream>
 #include <atomic>
 #include <filesystem>
 #include <set>
@@ -49,8 +50,34 @@ std::vector<std::string> CalibrationInput::StemsWith(const std::vector<std::stri
 
 namespace {
 
+// Why a complete board's corners cannot be a view of the board ("" when they can): a corner off
+// the image by more than 1% of its larger side (noise near the border stays in), or all of them
+// within 2 px of each other (OpenCV's calibration then fails inside with
+// "fabs(norm_u1) > 0 in InitExtrinsics" or a non-finite RMS).
+std::string DegenerateCorners(const std::vector<Eigen::Vector2d>& pts, const cv::Size& image) {
+  Eigen::Vector2d lo = pts.front(), hi = pts.front();
+  for (const auto& p : pts) {
+    if (!p.allFinite()) return "a corner is not finite";
+    const double m = std::max(2.0, 0.01 * std::max(image.width, image.height));
+    if (image.width > 0 && (p.x() < -m || p.y() < -m || p.x() > image.width + m || p.y() > image.height + m)) {
+      std::ostringstream s;
+      s << "a corner at (" << p.x() << ", " << p.y() << ") is outside the " << image.width << "x" << image.height << " image";
+      return s.str();
+    }
+    lo = lo.cwiseMin(p), hi = hi.cwiseMax(p);
+  }
+  if ((hi - lo).norm() < 2.0) return "all corners lie within 2 px of each other";
+  return "";
+}
+
 void KeepCompleteBoards(CalibrationInput* in, std::vector<CornerObservation> obs, const std::string& where) {
   for (auto& o : obs) {
+    const auto size = in->image_sizes.find(o.camera);
+    const std::string bad = o.points.empty() ? "" : DegenerateCorners(o.points, size == in->image_sizes.end() ? cv::Size() : size->second);
+    if (!bad.empty()) {
+      in->problems.push_back(where + ": (" + o.camera + ", " + o.stem + "): " + bad + "; left out of the corner steps");
+      continue;
+    }
     if (!o.Complete(in->spec.board)) {
       in->problems.push_back(where + ": (" + o.camera + ", " + o.stem + ") has " + std::to_string(o.ids.size()) +
                              " of " + std::to_string(in->spec.board.NumCorners()) +

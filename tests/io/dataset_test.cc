@@ -167,6 +167,38 @@ TEST(Dataset, DepthMapsWithoutDepthAreNamedAndNoDepthAtAllIsAnError) {
   EXPECT_EQ(named, 1);
 }
 
+// Corners that cannot be a view of the board (all at one point; one far off the image) are named
+// and left out before OpenCV sees them (it failed inside with "fabs(norm_u1) > 0 in InitExtrinsics").
+TEST(Dataset, DegenerateCornerViewsAreNamedAndLeftOut) {
+  test::TempDir dir;
+  MakeDataset(dir);
+  cv::Mat1w ramp(48, 64);
+  for (int v = 0; v < 48; ++v)
+    for (int u = 0; u < 64; ++u) ramp(v, u) = static_cast<uint16_t>(800 + u + v);
+  ASSERT_TRUE(cv::imwrite(dir / "depth/000.png", ramp));
+  BoardSpec board;
+  board.cols = 9, board.rows = 6, board.square_mm = 40;
+  auto view = [&](const std::string& stem, double scale, double shift_x) {
+    CornerObservation o{"left", stem, {}, {}};
+    for (int i = 0; i < board.NumCorners(); ++i)
+      o.ids.push_back(i), o.points.emplace_back(10 + scale * (i % 9) + (i == 5 ? shift_x : 0.0), 10 + scale * (i / 9));
+    return o;
+  };
+  WriteCorners(dir / "corners.yaml", board, {view("000", 8, 0), view("001", 0, 0), view("002", 8, 5000)});
+  InputOptions io;
+  io.write_corner_cache = false;
+  const CalibrationInput in = InputFromDataset(LoadDataset(dir.path()), io);
+  ASSERT_EQ(in.corners.size(), 1u);
+  EXPECT_EQ(in.corners[0].stem, "000");
+  auto named = [&](const std::string& what) {
+    for (const auto& p : in.problems)
+      if (p.find(what) != std::string::npos) return true;
+    return false;
+  };
+  EXPECT_TRUE(named("(left, 001): all corners lie within 2 px of each other")) << in.problems.size();
+  EXPECT_TRUE(named("(left, 002): a corner at (5050, 10) is outside the 128x80 image"));
+}
+
 TEST(Dataset, SkipsUnreadableAndEmptyImagesNamingTheFile) {
   test::TempDir dir;
   MakeDataset(dir);
