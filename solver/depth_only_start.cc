@@ -49,21 +49,15 @@ Camera StartingDepthCamera(const CalibrationInput& in, std::vector<std::string>*
 
 namespace {
 
-PlaneFit LeastSquaresPlane(const std::vector<Eigen::Vector3d>& pts) {
-  PlaneFit f;
-  if (pts.size() < 3) return f;
-  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-  for (const auto& p : pts) mean += p;
-  mean /= static_cast<double>(pts.size());
-  Eigen::Matrix3d C = Eigen::Matrix3d::Zero();
-  for (const auto& p : pts) C += (p - mean) * (p - mean).transpose();
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(C);
-  f.n = es.eigenvectors().col(0);
-  f.d = f.n.dot(mean);
-  if (f.d < 0) f.n = -f.n, f.d = -f.d;
-  f.rms_mm = std::sqrt(std::max(0.0, es.eigenvalues()(0)) / static_cast<double>(pts.size()));
-  f.points = static_cast<int>(pts.size());
-  return f;
+// 3 robust sigmas (1.4826 x the median absolute value) of residuals, for the refits below.
+double ThreeRobustSigmas(std::vector<double> r) {
+  std::nth_element(r.begin(), r.begin() + r.size() / 2, r.end());
+  return 3.0 * 1.4826 * r[r.size() / 2];
+}
+
+double Median(std::vector<double> v) {
+  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+  return v[v.size() / 2];
 }
 
 }  // namespace
@@ -83,7 +77,7 @@ cv::Mat1b BoardMask(const BoardSpec& board, const Camera& ir, const Eigen::Matri
   return mask;
 }
 
-PlaneFit FitDepthPlane(const cv::Mat1w& raw, const Camera& ir, const DepthCalibration& depth, const cv::Mat1b& mask) {
+Plane FitDepthPlane(const cv::Mat1w& raw, const Camera& ir, const DepthCalibration& depth, const cv::Mat1b& mask) {
   const DepthCorrector corrector = depth.Corrector();
   std::vector<Eigen::Vector3d> pts;
   for (int v = 0; v < raw.rows; ++v)
@@ -95,19 +89,17 @@ PlaneFit FitDepthPlane(const cv::Mat1w& raw, const Camera& ir, const DepthCalibr
       if (!ir.Unproject(Eigen::Vector2d(u + depth.shift_u_px, v + depth.shift_v_px), &ray) || !(ray.z() > 0)) continue;
       pts.push_back(z * ray / ray.z());
     }
-  if (pts.size() < 100) return PlaneFit();
-  PlaneFit f = LeastSquaresPlane(pts);
+  Plane f;
+  if (pts.size() < 100 || !FitPlane(pts, &f)) return Plane();
   // One refit without the points beyond 3 robust sigmas (board edges, a hand, the background).
   std::vector<double> r;
   for (const auto& p : pts) r.push_back(std::abs(f.n.dot(p) - f.d));
-  std::vector<double> sorted = r;
-  std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
-  const double limit = std::max(3.0 * 1.4826 * sorted[sorted.size() / 2], 1e-6);
+  const double limit = std::max(ThreeRobustSigmas(r), 1e-6);
   std::vector<Eigen::Vector3d> kept;
   for (size_t i = 0; i < pts.size(); ++i)
     if (r[i] <= limit) kept.push_back(pts[i]);
-  if (kept.size() < 100) return PlaneFit();
-  return LeastSquaresPlane(kept);
+  if (kept.size() < 100 || !FitPlane(kept, &f)) return Plane();
+  return f;
 }
 
 int FitDisparityConstants(const CalibrationInput& in, const Camera& ir, const Eigen::Matrix4d& T_left_ir, double shift_u_px,
@@ -146,10 +138,6 @@ int FitDisparityConstants(const CalibrationInput& in, const Camera& ir, const Ei
     *a = (sy - *b * sx) / n;         // c0
     return true;
   };
-  auto median = [](std::vector<double> v) {
-    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-    return v[v.size() / 2];
-  };
   // Robust first: one point per frame (its median disparity and median 1/Z, which a foreground
   // object over part of the board does not move), a line through them, the frames off it (a board
   // that moved between colour and depth) left out. Then every pixel near that line, twice.
@@ -157,7 +145,7 @@ int FitDisparityConstants(const CalibrationInput& in, const Camera& ir, const Ei
   for (size_t i = 0; i < x.size(); ++i) fx[frame[i]].push_back(x[i]), fy[frame[i]].push_back(y[i]);
   std::vector<double> mx, my;
   for (int f = 0; f < frames; ++f)
-    if (fx[f].size() >= 20) mx.push_back(median(fx[f])), my.push_back(median(fy[f]));
+    if (fx[f].size() >= 20) mx.push_back(Median(fx[f])), my.push_back(Median(fy[f]));
   double a, b;
   std::vector<char> use(mx.size(), 1);
   auto fit_points = [&](const std::vector<double>& px, const std::vector<double>& py, const std::vector<char>& u, int min_n,
@@ -175,7 +163,7 @@ int FitDisparityConstants(const CalibrationInput& in, const Camera& ir, const Ei
   for (int round = 0; round < 2; ++round) {
     std::vector<double> r(mx.size());
     for (size_t i = 0; i < mx.size(); ++i) r[i] = std::abs(my[i] - (a + b * mx[i]));
-    const double limit = std::max(3.0 * 1.4826 * median(r), 1e-6);
+    const double limit = std::max(ThreeRobustSigmas(r), 1e-6);
     for (size_t i = 0; i < mx.size(); ++i) use[i] = r[i] <= limit;
     if (!fit_points(mx, my, use, 3, &a, &b)) return 0;
   }
@@ -184,7 +172,7 @@ int FitDisparityConstants(const CalibrationInput& in, const Camera& ir, const Ei
   for (int round = 0; round < 2; ++round) {
     std::vector<double> r(x.size());
     for (size_t i = 0; i < x.size(); ++i) r[i] = std::abs(y[i] - (a + b * x[i]));
-    const double limit = std::max(3.0 * 1.4826 * median(r), 1e-9);
+    const double limit = std::max(ThreeRobustSigmas(r), 1e-9);
     kept = 0;
     for (size_t i = 0; i < x.size(); ++i) kept += (near[i] = r[i] <= limit);
     if (!fit(near, &a, &b)) return 0;
@@ -193,7 +181,7 @@ int FitDisparityConstants(const CalibrationInput& in, const Camera& ir, const Ei
   return kept;
 }
 
-Eigen::Matrix4d LeftFromIrByPlanes(const std::vector<PlaneFit>& left, const std::vector<PlaneFit>& ir) {
+Eigen::Matrix4d LeftFromIrByPlanes(const std::vector<Plane>& left, const std::vector<Plane>& ir) {
   // p_ir = R p_left + t: n_ir = R n_left and d_ir = d_left + n_ir . t.
   Eigen::Matrix3d H = Eigen::Matrix3d::Zero(), N = Eigen::Matrix3d::Zero();
   for (size_t i = 0; i < left.size(); ++i) H += left[i].n * ir[i].n.transpose(), N += ir[i].n * ir[i].n.transpose();
@@ -250,19 +238,19 @@ void DepthOnlyStart(const CalibrationInput& in, const std::map<std::string, Eige
         throw Error("depth only: too few board pixels with disparity to fit c0, c1 (" + std::to_string(in.board_depth.size()) +
                     " board depth maps)");
     }
-    std::vector<PlaneFit> pl, pi;
+    std::vector<Plane> pl, pi;
     std::vector<std::string> stems;
     for (const auto& [stem, raw] : in.board_depth) {
       auto it = T_left_board.find(stem);
       if (it == T_left_board.end() || raw.cols != ir.width || raw.rows != ir.height) continue;
       const cv::Mat1b mask = BoardMask(in.spec.board, ir, InverseTransform(T_left_ir) * it->second, 0.8, 0.0, 0.0);
       if (mask.empty()) continue;
-      const PlaneFit f = FitDepthPlane(raw, ir, depth, mask);
+      const Plane f = FitDepthPlane(raw, ir, depth, mask);
       if (f.points == 0) {
         if (pass == 2) log->push_back("depth only: depth of frame " + stem + ": fewer than 100 pixels with depth where the board is; not used for the start");
         continue;
       }
-      PlaneFit l;
+      Plane l;
       l.n = it->second.block<3, 3>(0, 0).col(2);
       l.d = l.n.dot(it->second.block<3, 1>(0, 3));
       if (l.d < 0) l.n = -l.n, l.d = -l.d;
@@ -279,12 +267,8 @@ void DepthOnlyStart(const CalibrationInput& in, const std::map<std::string, Eige
         dist[i] = std::abs(pi[i].d - pl[i].d - pi[i].n.dot(T.block<3, 1>(0, 3)));
         ang[i] = std::acos(std::clamp((T.block<3, 3>(0, 0) * pl[i].n).dot(pi[i].n), -1.0, 1.0)) * 180 / M_PI;
       }
-      auto median = [](std::vector<double> v) {
-        std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-        return v[v.size() / 2];
-      };
-      const double dl = std::max(3 * 1.4826 * median(dist), 10.0), al = std::max(3 * 1.4826 * median(ang), 1.0);
-      std::vector<PlaneFit> kl, ki;
+      const double dl = std::max(ThreeRobustSigmas(dist), 10.0), al = std::max(ThreeRobustSigmas(ang), 1.0);
+      std::vector<Plane> kl, ki;
       std::vector<std::string> ks;
       for (size_t i = 0; i < pl.size(); ++i) {
         if (dist[i] <= dl && ang[i] <= al) kl.push_back(pl[i]), ki.push_back(pi[i]), ks.push_back(stems[i]);

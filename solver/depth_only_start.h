@@ -14,6 +14,7 @@
 
 #include "io/calibration.h"
 #include "io/calibration_input.h"
+#include "residuals/geometry.h"
 
 namespace rigcal {
 
@@ -24,17 +25,11 @@ bool IsDepthOnly(const CalibrationInput& in);
 // (a Kinect v1 has 580-587 px at 640; a Structure Sensor about 570), without distortion.
 Camera StartingDepthCamera(const CalibrationInput& in, std::vector<std::string>* log);
 
-struct PlaneFit {
-  Eigen::Vector3d n = Eigen::Vector3d::Zero();  // unit normal, n . p = d with d > 0
-  double d = 0;
-  double rms_mm = 0;
-  int points = 0;
-};
 
 // The plane of the depth pixels under `mask` (raw map -> mm with `depth` without its pattern, rays
 // through `ir` and depth's shift), least squares, refitted once without the points beyond 3 robust
-// sigmas. points == 0 when fewer than 100 pixels remain.
-PlaneFit FitDepthPlane(const cv::Mat1w& raw, const Camera& ir, const DepthCalibration& depth, const cv::Mat1b& mask);
+// sigmas (residuals/geometry.h's FitPlane both times). points == 0 when fewer than 100 pixels remain.
+Plane FitDepthPlane(const cv::Mat1w& raw, const Camera& ir, const DepthCalibration& depth, const cv::Mat1b& mask);
 
 // The depth pixels of a board frame: the inner corners' quadrilateral shrunk to `shrink` about its
 // centre, through T_ir_board and the ir camera (depth pixel = ir pixel - shift). Empty when any corner
@@ -50,7 +45,7 @@ int FitDisparityConstants(const CalibrationInput& in, const Camera& ir, const Ei
 
 // T_left_ir from planes seen by both: planes_left[i] and planes_ir[i] are the same board. Throws when
 // the normals do not span 3 directions (boards all facing the same way).
-Eigen::Matrix4d LeftFromIrByPlanes(const std::vector<PlaneFit>& planes_left, const std::vector<PlaneFit>& planes_ir);
+Eigen::Matrix4d LeftFromIrByPlanes(const std::vector<Plane>& planes_left, const std::vector<Plane>& planes_ir);
 
 // Both steps over the board frames with a left pose and a depth map, twice (the second with the
 // board masks from the first transform). Fills calib->cameras["ir"] and calib->T_left_ir.

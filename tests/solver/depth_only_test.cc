@@ -30,13 +30,13 @@ TEST(DepthOnly, PlaneCorrespondencesGiveTheTransform) {
   const Eigen::Matrix4d T_ir_left = MakeTransform(Rot(0.01, -0.02, 0.005), Eigen::Vector3d(-25.0, 0.4, 1.1));
   const Eigen::Matrix3d R = T_ir_left.block<3, 3>(0, 0);
   const Eigen::Vector3d t = T_ir_left.block<3, 1>(0, 3);
-  std::vector<PlaneFit> left, ir;
+  std::vector<Plane> left, ir;
   for (const Eigen::Vector3d& n : {Eigen::Vector3d(0.3, 0.1, -1), Eigen::Vector3d(-0.4, 0.2, -1), Eigen::Vector3d(0.1, -0.5, -1),
                                    Eigen::Vector3d(0.0, 0.35, -1), Eigen::Vector3d(0.5, 0.0, -1)}) {
-    PlaneFit l;
+    Plane l;
     l.n = -n.normalized();  // facing the camera: d > 0
     l.d = 900.0 + 300.0 * left.size();
-    PlaneFit i;
+    Plane i;
     i.n = R * l.n;
     i.d = l.d + i.n.dot(t);
     left.push_back(l), ir.push_back(i);
@@ -45,7 +45,7 @@ TEST(DepthOnly, PlaneCorrespondencesGiveTheTransform) {
   EXPECT_LT(RotationDifferenceDeg(T, InverseTransform(T_ir_left)), 1e-9);
   EXPECT_LT((T.block<3, 1>(0, 3) - InverseTransform(T_ir_left).block<3, 1>(0, 3)).norm(), 1e-9);
   // Boards all facing one way leave the translation along the other two directions free: refused.
-  std::vector<PlaneFit> same(3, left[0]), same_ir(3, ir[0]);
+  std::vector<Plane> same(3, left[0]), same_ir(3, ir[0]);
   try {
     LeftFromIrByPlanes(same, same_ir);
     ADD_FAILURE() << "parallel planes were accepted";
