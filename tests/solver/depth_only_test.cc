@@ -54,6 +54,19 @@ TEST(DepthOnly, PlaneCorrespondencesGiveTheTransform) {
   }
 }
 
+// The depth camera's intrinsics and T_left_ir against the simulation's truth, within the bounds.
+void ExpectDepthCamera(const SimulatedDataset& sim, const RigCalibration& c, double f_px, double c_px, double rot_deg, double t_mm) {
+  const Camera& t = sim.truth.cameras.at("ir");
+  const Camera& e = c.cameras.at("ir");
+  EXPECT_NEAR(e.fx(), t.fx(), f_px);
+  EXPECT_NEAR(e.fy(), t.fy(), f_px);
+  EXPECT_NEAR(e.cx(), t.cx(), c_px);
+  EXPECT_NEAR(e.cy(), t.cy(), c_px);
+  const TransformError te = CompareTransform(*sim.truth.T_left_ir, *c.T_left_ir);
+  EXPECT_LT(te.rotation_deg, rot_deg);
+  EXPECT_LT(te.translation_mm, t_mm);
+}
+
 // kinect-v1, seed 1 (image level: rendered colour images, raw disparity maps, no ir images), the
 // fast start and the joint with the default model (herrera). The targets: depth camera fx, fy
 // within 1 px, cx, cy within 1.5 px, colour-to-depth rotation within 0.1 deg; the translation within
@@ -67,15 +80,9 @@ TEST(DepthOnly, KinectV1FromColourAndDisparityAlone) {
   ASSERT_TRUE(IsDepthOnly(in));
   const StagedResult start = FastStart(in);
   const JointResult r = RunJoint(in, start);
+  ExpectDepthCamera(sim, r.calib, 1.0, 1.5, 0.1, 1.5);
   const Camera& t = sim.truth.cameras.at("ir");
   const Camera& e = r.calib.cameras.at("ir");
-  EXPECT_NEAR(e.fx(), t.fx(), 1.0);
-  EXPECT_NEAR(e.fy(), t.fy(), 1.0);
-  EXPECT_NEAR(e.cx(), t.cx(), 1.5);
-  EXPECT_NEAR(e.cy(), t.cy(), 1.5);
-  const TransformError te = CompareTransform(*sim.truth.T_left_ir, *r.calib.T_left_ir);
-  EXPECT_LT(te.rotation_deg, 0.1);
-  EXPECT_LT(te.translation_mm, 1.5);
   ASSERT_EQ(r.calib.depth->model, "herrera");
   EXPECT_NEAR(r.calib.depth->params[0], 3.0946, 0.01);     // c0
   EXPECT_NEAR(r.calib.depth->params[1], -0.0028, 1e-5);    // c1
@@ -107,15 +114,7 @@ TEST(DepthOnly, RgbdMillimetreSensorFromColourAndDepthAlone) {
   JointOptions jo;
   jo.covariance = false;
   const JointResult r = RunJoint(in, FastStart(in), jo);
-  const Camera& t = sim.truth.cameras.at("ir");
-  const Camera& e = r.calib.cameras.at("ir");
-  EXPECT_NEAR(e.fx(), t.fx(), 1.0);
-  EXPECT_NEAR(e.fy(), t.fy(), 1.0);
-  EXPECT_NEAR(e.cx(), t.cx(), 3.0);
-  EXPECT_NEAR(e.cy(), t.cy(), 3.0);
-  const TransformError te = CompareTransform(*sim.truth.T_left_ir, *r.calib.T_left_ir);
-  EXPECT_LT(te.rotation_deg, 0.3);
-  EXPECT_LT(te.translation_mm, 2.5);
+  ExpectDepthCamera(sim, r.calib, 1.0, 3.0, 0.3, 2.5);
   EXPECT_EQ(r.calib.depth->model, "polynomial");
   EXPECT_LT(DepthCorrectionRms(*sim.truth.depth, *r.calib.depth, 1000.0), 2.5);
 }
