@@ -18,6 +18,14 @@ MUTATIONS=(
   "solver/fast_start.cc|s/for (double k : {0.5, 0.63, 0.8, 1.0, 1.25, 1.6, 2.0})/for (double k : {1.0})/|fast start without its focal scan"
   "io/corners_file.cc|s/if (!seen_views.insert({o.camera, o.stem}).second) {/if (false) {/|duplicate views accepted"
   "solver/joint.cc|s/p->Count(ResidualKind::kWallDepth) == 0 \&\& !o.estimate_d_without_walls/false/|D free without walls"
+  "residuals/depth_model_herrera.h|s/const T dk = m + Spatial(g, s, d, m);/const T dk = m - Spatial(g, s, d, m);/|herrera correction with the pattern's sign flipped"
+  "residuals/depth_model_linear.h|s/\*z = s\[0\] \* raw_mm + s\[1\];/*z = s[0] * raw_mm - s[1];/|linear model subtracting eta"
+  "solver/depth_only_start.cc|s/Eigen::Matrix3d R = svd.matrixV() \* svd.matrixU().transpose();/Eigen::Matrix3d R = svd.matrixU() * svd.matrixV().transpose();/|plane-correspondence rotation transposed"
+  "io/yaml_util.cc|s/if (add(\&block.back(), key)) return path(block.back().name, key);/if (false) return \"\";/|duplicate block keys accepted"
+  "io/calibration_input.cc|s/  if (lo == hi)/  if (false)/|constant depth maps accepted"
+  "solver/frame_rejection.cc|s/const double front_sign = dm_dz > 0 ? -1.0 : 1.0;/const double front_sign = dm_dz > 0 ? 1.0 : -1.0;/|'in front of the board' read the wrong way"
+  "io/yaml_util.cc|s/!(v >= lo \\&\\& v <= hi)/false/|sizes and counts without their ranges"
+  "io/calibration_input.cc|s/if ((hi - lo).norm() < 2.0)/if ((hi - lo).norm() < 0.0)/|corners all at one point accepted"
 )
 only=("$@")
 work=$(mktemp -d)
