@@ -55,6 +55,19 @@ double ThreeRobustSigmas(std::vector<double> r) {
   return 3.0 * 1.4826 * r[r.size() / 2];
 }
 
+// y = a + b x by least squares over the points with use[i]; false below min_n points or without spread in x.
+bool FitLine(const std::vector<double>& x, const std::vector<double>& y, const std::vector<char>& use, int min_n, double* a,
+             double* b) {
+  double n = 0, sx = 0, sy = 0, sxx = 0, sxy = 0;
+  for (size_t i = 0; i < x.size(); ++i)
+    if (use[i]) n += 1, sx += x[i], sy += y[i], sxx += x[i] * x[i], sxy += x[i] * y[i];
+  const double det = n * sxx - sx * sx;
+  if (n < min_n || !(std::abs(det) > 1e-12 * n * sxx)) return false;
+  *b = (n * sxy - sx * sy) / det;
+  *a = (sy - *b * sx) / n;
+  return true;
+}
+
 double Median(std::vector<double> v) {
   std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
   return v[v.size() / 2];
@@ -128,16 +141,6 @@ int FitDisparityConstants(const CalibrationInput& in, const Camera& ir, const Ei
       }
     ++frames;
   }
-  auto fit = [&](const std::vector<char>& use, double* a, double* b) {
-    double n = 0, sx = 0, sy = 0, sxx = 0, sxy = 0;
-    for (size_t i = 0; i < x.size(); ++i)
-      if (use[i]) n += 1, sx += x[i], sy += y[i], sxx += x[i] * x[i], sxy += x[i] * y[i];
-    const double det = n * sxx - sx * sx;
-    if (n < 100 || !(std::abs(det) > 1e-12 * n * sxx)) return false;
-    *b = (n * sxy - sx * sy) / det;  // c1
-    *a = (sy - *b * sx) / n;         // c0
-    return true;
-  };
   // Robust first: one point per frame (its median disparity and median 1/Z, which a foreground
   // object over part of the board does not move), a line through them, the frames off it (a board
   // that moved between colour and depth) left out. Then every pixel near that line, twice.
@@ -148,24 +151,13 @@ int FitDisparityConstants(const CalibrationInput& in, const Camera& ir, const Ei
     if (fx[f].size() >= 20) mx.push_back(Median(fx[f])), my.push_back(Median(fy[f]));
   double a, b;
   std::vector<char> use(mx.size(), 1);
-  auto fit_points = [&](const std::vector<double>& px, const std::vector<double>& py, const std::vector<char>& u, int min_n,
-                        double* a0, double* b0) {
-    double n = 0, sx = 0, sy = 0, sxx = 0, sxy = 0;
-    for (size_t i = 0; i < px.size(); ++i)
-      if (u[i]) n += 1, sx += px[i], sy += py[i], sxx += px[i] * px[i], sxy += px[i] * py[i];
-    const double det = n * sxx - sx * sx;
-    if (n < min_n || !(std::abs(det) > 1e-12 * n * sxx)) return false;
-    *b0 = (n * sxy - sx * sy) / det;
-    *a0 = (sy - *b0 * sx) / n;
-    return true;
-  };
-  if (!fit_points(mx, my, use, 3, &a, &b)) return 0;
+  if (!FitLine(mx, my, use, 3, &a, &b)) return 0;
   for (int round = 0; round < 2; ++round) {
     std::vector<double> r(mx.size());
     for (size_t i = 0; i < mx.size(); ++i) r[i] = std::abs(my[i] - (a + b * mx[i]));
     const double limit = std::max(ThreeRobustSigmas(r), 1e-6);
     for (size_t i = 0; i < mx.size(); ++i) use[i] = r[i] <= limit;
-    if (!fit_points(mx, my, use, 3, &a, &b)) return 0;
+    if (!FitLine(mx, my, use, 3, &a, &b)) return 0;
   }
   std::vector<char> near(x.size(), 1);
   int kept = 0;
@@ -175,7 +167,7 @@ int FitDisparityConstants(const CalibrationInput& in, const Camera& ir, const Ei
     const double limit = std::max(ThreeRobustSigmas(r), 1e-9);
     kept = 0;
     for (size_t i = 0; i < x.size(); ++i) kept += (near[i] = r[i] <= limit);
-    if (!fit(near, &a, &b)) return 0;
+    if (!FitLine(x, y, near, 100, &a, &b)) return 0;
   }
   *c0 = a, *c1 = b;
   return kept;

@@ -84,8 +84,9 @@ TEST(DepthOnly, KinectV1FromColourAndDisparityAlone) {
   const Camera& t = sim.truth.cameras.at("ir");
   const Camera& e = r.calib.cameras.at("ir");
   ASSERT_EQ(r.calib.depth->model, "herrera");
-  EXPECT_NEAR(r.calib.depth->params[0], 3.0946, 0.01);     // c0
-  EXPECT_NEAR(r.calib.depth->params[1], -0.0028, 1e-5);    // c1
+  ASSERT_EQ(sim.truth.depth->model, "herrera");
+  EXPECT_NEAR(r.calib.depth->params[0], sim.truth.depth->params[0], 0.01);   // c0 (3.0946 in the scenario)
+  EXPECT_NEAR(r.calib.depth->params[1], sim.truth.depth->params[1], 1e-5);   // c1 (-0.0028)
   EXPECT_EQ(r.calib.depth->shift_u_px, 0.0);               // one with the principal point: held
   const Uncertainty& u = r.calib.uncertainty.at("ir");
   for (int i = 0; i < 4; ++i) {
