@@ -12,6 +12,7 @@ PACKAGES=(
   libgtest-dev googletest
   python3-opencv python3-yaml python3-camera-calibration-parsers bc time parallel
   gnuplot-nox
+  slurm-wlm munge  # a single-node Slurm for the study-shard test (scripts/slurm_local.sh)
 )
 
 missing=()

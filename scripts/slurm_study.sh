@@ -12,5 +12,7 @@ spec=${1:?usage: sbatch --array=1-N scripts/slurm_study.sh SPEC OUT}
 out=${2:?usage: sbatch --array=1-N scripts/slurm_study.sh SPEC OUT}
 : "${SLURM_ARRAY_TASK_ID:?not a Slurm array task}"
 count=${SLURM_ARRAY_TASK_COUNT:-${SLURM_ARRAY_TASK_MAX}}
-rigcal=${RIGCAL:-$(dirname "$0")/../build/rigcal}
+# Slurm runs a copy of this script from its spool folder: the default binary is found from the
+# folder sbatch was called in (the repository), not from $0.
+rigcal=${RIGCAL:-${SLURM_SUBMIT_DIR:-.}/build/rigcal}
 exec "$rigcal" study --spec "$spec" --out "$out" --shard "${SLURM_ARRAY_TASK_ID}/${count}" --threads "${SLURM_CPUS_PER_TASK:-1}"

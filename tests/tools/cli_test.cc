@@ -4,6 +4,8 @@
 #include <filesystem>
 #include <map>
 
+#include <unistd.h>
+
 #include <gtest/gtest.h>
 
 #include "io/calibration_file.h"
@@ -91,21 +93,17 @@ TEST(Cli, CalibrateStartsAndStagedComparison) {
 // its 9th printed digit (docs/studies.md, "Shards": OpenCV's calibration of identical corners differs
 // in its last bits with the heap's layout; measured spread over 9 repeats 3.9e-9), `seconds` aside.
 // A missing shard makes the merge name the missing runs and exit 3; a shard of another spec is refused.
-TEST(Cli, StudyShardsByGnuParallelMergeToTheOneProcessResult) {
-  test::TempDir dir;
+// The small study of the shard tests: 6 runs of a pinhole pair, a few seconds each.
+std::string WriteSmallStudySpec(const test::TempDir& dir) {
   test::WriteText(dir / "small.yaml", "%YAML:1.0\n---\nname: small\nscenario: " + test::ScenarioPath("pinhole-stereo") +
                                           "\nrealizations: 3\nseed: 4\nset: { method: joint }\nsweep:\n   pixel_noise_px: [ 0.3, 1.0 ]\n");
-  const std::string spec = dir / "small.yaml";
-  auto r = test::Run(Bin() + " study --spec " + spec + " --out " + (dir / "one"));
-  ASSERT_EQ(r.exit_code, 0) << r.output;
-  r = test::Run("parallel --version");
-  ASSERT_EQ(r.exit_code, 0) << "GNU parallel is missing (scripts/setup.sh installs it)";
-  r = test::Run("parallel -j 2 " + Bin() + " study --spec " + spec + " --out " + (dir / "sharded") + " --threads 1 --shard {}/3 ::: 1 2 3");
-  ASSERT_EQ(r.exit_code, 0) << r.output;
-  r = test::Run(Bin() + " study --spec " + spec + " --out " + (dir / "sharded") + " --merge");
-  ASSERT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_NE(r.output.find("merged 3 shard files of 3"), std::string::npos) << r.output;
-  const CsvTable a = ReadCsv(dir / "one/results.csv"), b = ReadCsv(dir / "sharded/results.csv");
+  return dir / "small.yaml";
+}
+
+// Merged shards hold the one-process rows: every text field equal, every number within 2e-8 of itself
+// (docs/studies.md, "Shards": OpenCV's last bits depend on the heap layout), the run time aside.
+void ExpectSameRows(const std::string& one_csv, const std::string& merged_csv) {
+  const CsvTable a = ReadCsv(one_csv), b = ReadCsv(merged_csv);
   ASSERT_EQ(a.header, b.header);
   ASSERT_EQ(a.rows.size(), 6u);
   ASSERT_EQ(b.rows.size(), 6u);
@@ -126,6 +124,21 @@ TEST(Cli, StudyShardsByGnuParallelMergeToTheOneProcessResult) {
         EXPECT_EQ(row[c], want[c]) << key(row) << " " << h;
     }
   }
+}
+
+TEST(Cli, StudyShardsByGnuParallelMergeToTheOneProcessResult) {
+  test::TempDir dir;
+  const std::string spec = WriteSmallStudySpec(dir);
+  auto r = test::Run(Bin() + " study --spec " + spec + " --out " + (dir / "one"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  r = test::Run("parallel --version");
+  ASSERT_EQ(r.exit_code, 0) << "GNU parallel is missing (scripts/setup.sh installs it)";
+  r = test::Run("parallel -j 2 " + Bin() + " study --spec " + spec + " --out " + (dir / "sharded") + " --threads 1 --shard {}/3 ::: 1 2 3");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  r = test::Run(Bin() + " study --spec " + spec + " --out " + (dir / "sharded") + " --merge");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("merged 3 shard files of 3"), std::string::npos) << r.output;
+  ExpectSameRows(dir / "one/results.csv", dir / "sharded/results.csv");
   // A missing shard: named, exit status 3.
   std::filesystem::remove(dir / "sharded/shard-2-of-3.csv");
   std::filesystem::remove(dir / "sharded/shard-2-of-3.spec.yaml");
@@ -140,6 +153,48 @@ TEST(Cli, StudyShardsByGnuParallelMergeToTheOneProcessResult) {
   r = test::Run(Bin() + " study --spec " + spec + " --out " + (dir / "x") + " --shard 4/3");
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.output.find("--shard must be K/N"), std::string::npos) << r.output;
+}
+
+// The job-array path for real, as docs/studies.md shows it: a single-node Slurm on this machine
+// (scripts/slurm_local.sh), the shipped batch script as a 3-task array, the merge as a job that
+// depends on the array. Slurm not installed is a broken machine (scripts/setup.sh installs it) and
+// fails; Slurm installed but unable to start its daemons here is skipped with the daemon's reason.
+TEST(Cli, StudyShardsAsSlurmJobArrayMergeToTheOneProcessResult) {
+  test::TempDir dir;
+  const std::string spec = WriteSmallStudySpec(dir);
+  const std::string src = RIGCAL_SOURCE_DIR;
+  auto r = test::Run(Bin() + " study --spec " + spec + " --out " + (dir / "one"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  // munge's socket path must stay short: the cluster lives in a folder of its own under /tmp.
+  const std::string cluster = "/tmp/rigcal-slurm-" + std::to_string(::getpid());
+  struct StopCluster {
+    std::string script, dir;
+    ~StopCluster() {
+      test::Run(script + " stop " + dir);
+      std::filesystem::remove_all(dir);
+    }
+  } stop{src + "/scripts/slurm_local.sh", cluster};
+  r = test::Run(stop.script + " start " + cluster);
+  ASSERT_NE(r.exit_code, 2) << r.output;
+  if (r.exit_code != 0) GTEST_SKIP() << "Slurm is installed but could not start here: " << r.output;
+  const std::string env = "SLURM_CONF=" + cluster + "/slurm.conf RIGCAL=" + Bin() + " ";
+  r = test::Run("cd " + src + " && " + env + "sbatch --parsable --array=1-3 --cpus-per-task=1 --output=" +
+                (dir / "task-%a.log") + " scripts/slurm_study.sh " + spec + " " + (dir / "sharded"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const std::string job = r.output.substr(0, r.output.find_first_of("\n;"));
+  ASSERT_FALSE(job.empty());
+  // --wait returns when the merge job ends; a failed array cancels it (--kill-on-invalid-dep).
+  r = test::Run("timeout 400 env " + env + "sbatch --wait --kill-on-invalid-dep=yes --dependency=afterok:" + job +
+                " --output=" + (dir / "merge.log") + " --wrap '" + Bin() + " study --spec " + spec + " --out " +
+                (dir / "sharded") + " --merge'");
+  std::string logs;
+  for (const char* f : {"task-1.log", "task-2.log", "task-3.log", "merge.log"})
+    if (std::filesystem::exists(dir / f)) logs += std::string("\n== ") + f + "\n" + test::ReadText(dir / f);
+  ASSERT_EQ(r.exit_code, 0) << r.output << logs;
+  EXPECT_NE(logs.find("merged 3 shard files of 3"), std::string::npos) << logs;
+  for (int k = 1; k <= 3; ++k)
+    EXPECT_TRUE(std::filesystem::exists(dir / ("sharded/shard-" + std::to_string(k) + "-of-3.csv"))) << k;
+  ExpectSameRows(dir / "one/results.csv", dir / "sharded/results.csv");
 }
 
 // Outputs never destroy inputs: an --out or --report that is a file of the dataset (or the calibration
