@@ -13,6 +13,8 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d OPTIONAL_COMPONENTS rgbd)
 find_package(glog REQUIRED)
 find_package(gflags REQUIRED)
+# yaml-cpp reads Kalibr's and ROS's YAML (block sequences OpenCV's FileStorage refuses): rigcal import.
+find_package(yaml-cpp REQUIRED)
 find_package(Threads REQUIRED)
 
 # Warnings are for our own code; third-party headers come in as SYSTEM includes.
@@ -36,6 +38,10 @@ add_library(rigcal_core
   io/export_kalibr.cc
   io/export_json.cc
   io/export_orbslam3.cc
+  io/import_format.cc
+  io/import_opencv.cc
+  io/import_ros.cc
+  io/import_kalibr.cc
   io/detect.cc
   io/calibration_input.cc
   io/parallel.cc
@@ -70,7 +76,7 @@ add_library(rigcal_core
 )
 target_include_directories(rigcal_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_include_directories(rigcal_core SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
-target_link_libraries(rigcal_core PUBLIC Ceres::ceres Eigen3::Eigen ${OpenCV_LIBS} glog::glog Threads::Threads)
+target_link_libraries(rigcal_core PUBLIC Ceres::ceres Eigen3::Eigen ${OpenCV_LIBS} glog::glog yaml-cpp Threads::Threads)
 target_compile_options(rigcal_core PRIVATE ${RIGCAL_WARNINGS})
 
 add_executable(rigcal
@@ -79,6 +85,7 @@ add_executable(rigcal
   tools/cmd_info.cc
   tools/cmd_show.cc
   tools/cmd_export.cc
+  tools/cmd_import.cc
   tools/cmd_simulate.cc
   tools/cmd_detect.cc
   tools/cmd_staged.cc

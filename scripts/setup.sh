@@ -9,6 +9,7 @@ PACKAGES=(
   libceres-dev libeigen3-dev libsuitesparse-dev
   libopencv-dev libopencv-contrib-dev opencv-doc
   libgoogle-glog-dev libgflags-dev
+  libyaml-cpp-dev  # rigcal import: Kalibr's and ROS's YAML
   libgtest-dev googletest
   python3-opencv python3-yaml python3-camera-calibration-parsers bc time parallel
   gnuplot-nox

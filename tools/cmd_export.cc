@@ -12,7 +12,7 @@
 #include "io/export_format.h"
 #include "tools/command.h"
 
-DEFINE_string(format, "", "export format: opencv, ros, kalibr, orbslam3 or json");
+DEFINE_string(format, "", "file format: export opencv, ros, kalibr, orbslam3 or json; import opencv, ros or kalibr");
 DECLARE_string(out);
 
 namespace rigcal {
