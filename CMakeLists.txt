@@ -52,6 +52,7 @@ add_library(rigcal_core
   solver/rig_geometry.cc
   solver/staged.cc
   solver/fast_start.cc
+  solver/initial_start.cc
   solver/staged_depth.cc
   solver/joint_options.cc
   solver/joint_blocks.cc

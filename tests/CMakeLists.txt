@@ -46,6 +46,7 @@ rigcal_test(solver_test
   test_util.cc
   solver/staged_test.cc
   solver/fast_start_test.cc
+  solver/initial_start_test.cc
   solver/compare_test.cc
   solver/frame_rejection_test.cc
   solver/depth_only_test.cc

@@ -17,6 +17,7 @@
 #include "io/report_images.h"
 #include "io/error.h"
 #include "solver/fast_start.h"
+#include "solver/initial_start.h"
 #include "solver/joint.h"
 #include "solver/staged.h"
 #include "tools/command.h"
@@ -37,6 +38,7 @@ DEFINE_bool(hold_undetermined, true, "hold the shift and the depth model's shape
 DEFINE_int32(max_iterations, 50, "Ceres iterations at most");
 DEFINE_bool(covariance, true, "compute the uncertainties (the joint covariance, docs/joint.md)");
 DEFINE_string(start, "fast", "where the joint starts: fast (a closed-form guess refined per camera by Ceres; the staged procedure if that fails) or staged (the paper's OpenCV procedure)");
+DEFINE_string(initial, "", "start the joint from this calibration (e.g. from rigcal import) instead of --start; what it lacks comes from the fast start");
 DEFINE_bool(d_without_walls, false, "estimate D even without wall frames (by default it is held at the start: board depth alone lets D trade with the IR camera)");
 DEFINE_bool(reject_frames, true, "leave out whole frames whose corners of a camera or whose depth contradict the rest (docs/joint.md, \"Frames left out\")");
 DEFINE_string(keep, "", "comma-separated frame stems never left out by --reject_frames");
@@ -93,6 +95,7 @@ int RunCalibrate(const std::vector<std::string>& args) {
   {
     const std::string report = FLAGS_report.empty() ? FLAGS_out + ".report.md" : FLAGS_report;
     std::vector<std::string> inputs = DatasetFiles(ds);
+    if (!FLAGS_initial.empty()) inputs.push_back(FLAGS_initial);
     for (const std::string& out : {FLAGS_out, report}) RefuseToOverwrite(out, inputs);
     RefuseToOverwrite(report, {FLAGS_out});
   }
@@ -117,7 +120,15 @@ int RunCalibrate(const std::vector<std::string>& args) {
   };
   if (FLAGS_start == "staged" || FLAGS_compare_staged) run_staged();
   StagedResult start;
-  if (FLAGS_start == "fast") {
+  if (!FLAGS_initial.empty()) {
+    LOG(INFO) << "calibrate: start from " << FLAGS_initial;
+    start = StartFromCalibration(in, ReadCalibration(FLAGS_initial), FLAGS_initial, FLAGS_threads);
+    for (const auto& l : start.log) LOG(WARNING) << l;
+    if (start.depth && start.depth->provisional && !FLAGS_depth_model.empty()) {
+      start.calib.depth->model = FLAGS_depth_model;
+      start.calib.depth->params = start.calib.depth->Model().Identity(start.calib.depth->measurement.encoding);
+    }
+  } else if (FLAGS_start == "fast") {
     try {
       LOG(INFO) << "calibrate: fast start";
       start = FastStart(in, FLAGS_threads);
@@ -189,11 +200,12 @@ const CommandRegistrar kRegister({"calibrate", "detect, start (fast or staged), 
                                   "T_left_right, T_left_ir, every board pose and wall plane, the depth shift, W and the\n"
                                   "per-pixel D, from corner and depth residuals with robust losses. Writes CALIB with\n"
                                   "uncertainties and a report (CALIB.report.md). It starts from a closed-form guess refined\n"
-                                  "per camera (--start fast) or from the staged OpenCV procedure (--start staged);\n"
+                                  "per camera (--start fast), from the staged OpenCV procedure (--start staged) or from a\n"
+                                  "calibration made elsewhere (--initial CALIB, e.g. from rigcal import);\n"
                                   "--compare_staged puts the staged result beside the joint's in the report.",
                                   {"corner_loss", "corner_loss_scale_px", "depth_loss", "depth_loss_scale_mm", "corner_sigma_px",
                                    "depth_sigma_mm", "depth_sigma_mm_at_1m", "depth_step_px", "d_cell_px", "hold", "estimate_noise", "d_regularisation", "hold_undetermined", "max_iterations",
-                                   "covariance", "start", "compare_staged", "reject_frames", "keep", "d_without_walls", "table1_models", "full_report", "depth_model", "out", "report", "detector", "redetect", "threads"},
+                                   "covariance", "start", "initial", "compare_staged", "reject_frames", "keep", "d_without_walls", "table1_models", "full_report", "depth_model", "out", "report", "detector", "redetect", "threads"},
                                   RunCalibrate});
 
 }  // namespace

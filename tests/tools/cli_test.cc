@@ -197,6 +197,45 @@ TEST(Cli, StudyShardsAsSlurmJobArrayMergeToTheOneProcessResult) {
   ExpectSameRows(dir / "one/results.csv", dir / "sharded/results.csv");
 }
 
+// A calibration made elsewhere as the start: the true rig of a simulated dataset, put off by 3 px in
+// left fx and 5 mm in T_left_ir and stripped of its depth model, goes out as Kalibr's camchain and
+// comes back by rigcal import; calibrate --initial must reach the minimum the fast start reaches (the
+// same joint problem: equal to 1e-3 px and 1e-3 mm), far from the start it was given.
+TEST(Cli, CalibrateFromAnImportedCalibration) {
+  test::TempDir dir;
+  auto r = test::Run(Bin() + " simulate --scenario " + test::ScenarioPath("default") + " --level observations --seed 5 --out " + (dir / "ds"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  RigCalibration start = ReadCalibration(dir / "ds/ground_truth.yaml");
+  start.cameras.at("left").params[0] += 3;
+  (*start.T_left_ir)(0, 3) += 5;
+  start.depth.reset();
+  WriteCalibration(dir / "start.yaml", start);
+  r = test::Run(Bin() + " export " + (dir / "start.yaml") + " --format kalibr --out " + (dir / "kalibr"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  r = test::Run(Bin() + " import " + (dir / "kalibr/camchain.yaml") + " --format kalibr --out " + (dir / "imported.yaml"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  r = test::Run(Bin() + " calibrate " + (dir / "ds") + " --initial " + (dir / "imported.yaml") + " --out " + (dir / "c.yaml") + " --depth_step_px 4");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("calibrate: start from"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("has no depth model"), std::string::npos) << r.output;
+  r = test::Run(Bin() + " calibrate " + (dir / "ds") + " --out " + (dir / "f.yaml") + " --depth_step_px 4");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const RigCalibration a = ReadCalibration(dir / "c.yaml"), b = ReadCalibration(dir / "f.yaml");
+  for (const auto& [name, cam] : b.cameras)
+    for (size_t i = 0; i < 4; ++i) EXPECT_NEAR(a.cameras.at(name).params[i], cam.params[i], 1e-3) << name << " " << i;
+  EXPECT_GT(std::abs(a.cameras.at("left").fx() - start.cameras.at("left").fx()), 2.0) << "left fx stayed at the start";
+  EXPECT_LT((a.T_left_ir->block<3, 1>(0, 3) - b.T_left_ir->block<3, 1>(0, 3)).norm(), 1e-3);
+  EXPECT_LT((a.T_left_right->block<3, 1>(0, 3) - b.T_left_right->block<3, 1>(0, 3)).norm(), 1e-3);
+  ASSERT_TRUE(a.depth && b.depth);
+  EXPECT_NEAR(a.depth->shift_u_px, b.depth->shift_u_px, 1e-3);
+  // A start of another rig is refused by name.
+  start.cameras.at("left").width = 640;
+  WriteCalibration(dir / "other.yaml", start);
+  r = test::Run(Bin() + " calibrate " + (dir / "ds") + " --initial " + (dir / "other.yaml") + " --out " + (dir / "o.yaml"));
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.output.find("other.yaml: left is 640x800 px"), std::string::npos) << r.output;
+}
+
 // Outputs never destroy inputs: an --out or --report that is a file of the dataset (or the calibration
 // itself), or a correct-depth folder that is the maps' own folder, is an error naming it, and the input
 // is unchanged.
