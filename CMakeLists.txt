@@ -48,6 +48,7 @@ add_library(rigcal_core
   io/yaml_util.cc
   io/report_images.cc
   solver/compare.cc
+  solver/check.cc
   solver/apply.cc
   solver/rig_geometry.cc
   solver/staged.cc
@@ -87,6 +88,7 @@ add_executable(rigcal
   tools/cmd_show.cc
   tools/cmd_export.cc
   tools/cmd_import.cc
+  tools/cmd_check.cc
   tools/cmd_simulate.cc
   tools/cmd_detect.cc
   tools/cmd_staged.cc

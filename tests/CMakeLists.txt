@@ -48,6 +48,7 @@ rigcal_test(solver_test
   solver/fast_start_test.cc
   solver/initial_start_test.cc
   solver/compare_test.cc
+  solver/check_test.cc
   solver/frame_rejection_test.cc
   solver/depth_only_test.cc
   solver/joint_test.cc

@@ -236,6 +236,28 @@ TEST(Cli, CalibrateFromAnImportedCalibration) {
   EXPECT_NE(r.output.find("other.yaml: left is 640x800 px"), std::string::npos) << r.output;
 }
 
+// rigcal check's exit status is for scripts: 0 consistent, 4 inconsistent, 1 an error; --out writes
+// the report and the per-frame plot. The true rig of one simulated capture judged on another.
+TEST(Cli, CheckExitStatusSaysConsistentOrNot) {
+  test::TempDir dir;
+  auto r = test::Run(Bin() + " simulate --scenario " + test::ScenarioPath("default") + " --level observations --seed 8 --out " + (dir / "ds"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  r = test::Run(Bin() + " check " + (dir / "ds/ground_truth.yaml") + " " + (dir / "ds") + " --out " + (dir / "chk"));
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("**consistent**"), std::string::npos) << r.output;
+  EXPECT_TRUE(std::filesystem::exists(dir / "chk/check.md"));
+  EXPECT_TRUE(std::filesystem::exists(dir / "chk/check_frames.png"));
+  RigCalibration off = ReadCalibration(dir / "ds/ground_truth.yaml");
+  (*off.T_left_ir)(0, 3) += 2;
+  WriteCalibration(dir / "off.yaml", off);
+  r = test::Run(Bin() + " check " + (dir / "off.yaml") + " " + (dir / "ds"));
+  EXPECT_EQ(r.exit_code, 4) << r.output;
+  EXPECT_NE(r.output.find("INCONSISTENT"), std::string::npos) << r.output;
+  r = test::Run(Bin() + " check " + (dir / "missing.yaml") + " " + (dir / "ds"));
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("missing.yaml"), std::string::npos) << r.output;
+}
+
 // Outputs never destroy inputs: an --out or --report that is a file of the dataset (or the calibration
 // itself), or a correct-depth folder that is the maps' own folder, is an error naming it, and the input
 // is unchanged.
