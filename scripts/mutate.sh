@@ -26,6 +26,15 @@ MUTATIONS=(
   "solver/frame_rejection.cc|s/const double front_sign = dm_dz > 0 ? -1.0 : 1.0;/const double front_sign = dm_dz > 0 ? 1.0 : -1.0;/|'in front of the board' read the wrong way"
   "io/yaml_util.cc|s/!(v >= lo \\&\\& v <= hi)/false/|sizes and counts without their ranges"
   "io/calibration_input.cc|s/if ((hi - lo).norm() < 2.0)/if ((hi - lo).norm() < 0.0)/|corners all at one point accepted"
+  "io/import_kalibr.cc|s/T.block<3, 1>(0, 3) \*= 1e3;/T.block<3, 1>(0, 3) *= 1.0;/|Kalibr import keeps metres"
+  "io/import_ros.cc|s/const Eigen::Vector3d t(right.P(0, 3) \/ fx,/const Eigen::Vector3d t(-right.P(0, 3) \/ fx,/|ROS import with the baseline's sign flipped"
+  "io/import_opencv.cc|s/calib.T_left_right = InverseTransform(T_right_left);/calib.T_left_right = T_right_left;/|OpenCV import's R, T taken the wrong way round"
+  "solver/check.cc|s/calib.CameraFromLeft(to) \* InverseTransform(calib.CameraFromLeft(from))/calib.CameraFromLeft(from) * InverseTransform(calib.CameraFromLeft(to))/|check carries corners by the inverse transform"
+  "solver/check.cc|s/t.predicted_px = std::sqrt(2 \* sigma_to \* sigma_to/t.predicted_px = std::sqrt(sigma_to * sigma_to/|check's prediction per corner, not per 2D point"
+  "solver/check.cc|s/out.noise_mm = 1.4826 \* Median(diffs)/out.noise_mm = Median(diffs)/|check's depth noise without the MAD factor"
+  "solver/initial_start.cc|s/if (c.camera != \"left\") continue;/if (c.camera != \"right\") continue;/|initial start's board poses from the right camera's corners"
+  "residuals/camera_models.h|s/t2 \* (params\[5\] + t2 \* (params\[6\]/t2 * (params[6] + t2 * (params[5]/|fisheye k2 and k3 swapped"
+  "residuals/camera_models.h|s/p2 \* (r2 + T(2) \* x \* x)/p2 * (r2 + T(2) * y * y)/|pinhole tangential term with y for x"
 )
 only=("$@")
 work=$(mktemp -d)

@@ -3,6 +3,8 @@
 // puts them, reproducible output.
 #include "io/simulate.h"
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 
@@ -265,6 +267,7 @@ TEST(Simulate, ViewTruthIsConsistentAcrossViewsAndWritten) {
     const ViewDepthTruth& l = sim.view_truth.at("left").at(stem);
     const cv::Mat1w& raw = sim.images.at(stem[0] == 'w' ? "wall" : "depth").at(stem);
     int checked = 0, seen = 0, seen_with_depth = 0;
+    std::vector<double> normalised;  // (true Z - corrected measurement) / sigma
     for (int y = 5; y < r.depth_mm.rows; y += 37) {
       for (int x = 5; x < r.depth_mm.cols; x += 41) {
         const double z = r.depth_mm(y, x);
@@ -288,10 +291,30 @@ TEST(Simulate, ViewTruthIsConsistentAcrossViewsAndWritten) {
         if (d == 0) continue;
         ++seen_with_depth;
         EXPECT_NEAR(d * sim.truth.depth->measurement.unit_mm, p_ir.z(), 0.03 * p_ir.z()) << stem << " " << x << "," << y;
+        // The contract's model by hand (docs/conventions.md): the true Z is the measurement m plus
+        // (W0 + W1 m + W2 m^2) D(u, v), up to the noise (sigma = 0.8 mm (Z / 1 m)^2 here, and the
+        // rounding to whole mm).
+        const double m = d * sim.truth.depth->measurement.unit_mm;
+        const std::vector<double>& W = sim.truth.depth->params;
+        const double Dp = sim.truth.depth->D(static_cast<int>(std::lround(q.x())), static_cast<int>(std::lround(q.y())));
+        const double sigma = std::sqrt(std::pow(sc.depth.SigmaMm(p_ir.z()), 2) + 1.0 / 12);
+        normalised.push_back((p_ir.z() - (m + (W[0] + W[1] * m + W[2] * m * m) * Dp)) / sigma);
       }
     }
     EXPECT_GT(checked, 100) << stem;
     EXPECT_GT(seen_with_depth, 20) << stem;
+    // Robust (a pixel at an edge may see the other surface): for Gaussian noise the median of |x| is
+    // 0.674 and the median of x is 0. A D of the wrong sign or scale, or W applied to the true Z
+    // instead of the measurement at these depths, moves them out (f(Z) D is 2-10 mm against a sigma
+    // of 0.8-7 mm).
+    std::vector<double> abs_n;
+    for (double v : normalised) abs_n.push_back(std::abs(v));
+    std::sort(normalised.begin(), normalised.end());
+    std::sort(abs_n.begin(), abs_n.end());
+    const double med = normalised[normalised.size() / 2], med_abs = abs_n[abs_n.size() / 2];
+    EXPECT_LT(std::abs(med), 3.0 / std::sqrt(normalised.size())) << stem << ": median of (Z - corrected) / sigma";
+    EXPECT_GT(med_abs, 0.45) << stem;
+    EXPECT_LT(med_abs, 0.95) << stem;
   }
   test::TempDir dir;
   WriteSimulatedDataset(sim, dir / "d");

@@ -183,10 +183,14 @@ TEST(Cli, StudyShardsAsSlurmJobArrayMergeToTheOneProcessResult) {
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const std::string job = r.output.substr(0, r.output.find_first_of("\n;"));
   ASSERT_FALSE(job.empty());
-  // --wait returns when the merge job ends; a failed array cancels it (--kill-on-invalid-dep).
-  r = test::Run("timeout 400 env " + env + "sbatch --wait --kill-on-invalid-dep=yes --dependency=afterok:" + job +
-                " --output=" + (dir / "merge.log") + " --wrap '" + Bin() + " study --spec " + spec + " --out " +
-                (dir / "sharded") + " --merge'");
+  // The merge waits for the array (afterok); a failed array cancels it (--kill-on-invalid-dep). Both
+  // jobs are waited for by polling the queue (sbatch --wait polls with a growing interval: 30 s more).
+  r = test::Run(env + "sbatch --parsable --kill-on-invalid-dep=yes --dependency=afterok:" + job + " --output=" + (dir / "merge.log") +
+                " --wrap '" + Bin() + " study --spec " + spec + " --out " + (dir / "sharded") + " --merge'");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const std::string merge = r.output.substr(0, r.output.find_first_of("\n;"));
+  r = test::Run("for i in $(seq 2000); do [ -z \"$(" + env + "squeue -h -j " + job + "," + merge +
+                ")\" ] && exit 0; sleep 0.2; done; exit 1");
   std::string logs;
   for (const char* f : {"task-1.log", "task-2.log", "task-3.log", "merge.log"})
     if (std::filesystem::exists(dir / f)) logs += std::string("\n== ") + f + "\n" + test::ReadText(dir / f);
