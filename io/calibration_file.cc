@@ -261,13 +261,7 @@ void WriteCalibration(const std::string& path, const RigCalibration& calib,
 }
 
 RigCalibration ReadCalibration(const std::string& path) {
-  CheckReadableFile(path, "calibration file");
-  cv::FileStorage fs;
-  try {
-    if (!fs.open(path, cv::FileStorage::READ)) throw Error(path, "cannot open calibration file");
-  } catch (const cv::Exception& e) {
-    throw Error(path, "not a readable OpenCV FileStorage file");
-  }
+  const cv::FileStorage fs = OpenForReading(path, "calibration file");  // keys given twice refused
   RigCalibration calib;
   for (const char* name : kCameraNames) {
     if (!fs[name].empty()) calib.cameras[name] = ReadCamera(fs[name], path, name);

@@ -95,6 +95,13 @@ void KeepCompleteBoards(CalibrationInput* in, std::vector<CornerObservation> obs
 
 }  // namespace
 
+void CommitCornerCache(const CalibrationInput& in) {
+  if (in.pending_cache_path.empty()) return;
+  WriteCorners(in.pending_cache_path, in.spec.board, in.pending_cache);
+  LOG(INFO) << "corners: " << in.pending_cache.size() << " detected boards cached in " << in.pending_cache_path
+            << " (--redetect detects again)";
+}
+
 CalibrationInput InputFromDataset(const Dataset& ds, const InputOptions& options) {
   CalibrationInput in;
   in.spec = ds.spec;
@@ -114,10 +121,14 @@ CalibrationInput InputFromDataset(const Dataset& ds, const InputOptions& options
       }
     });
     in.problems.insert(in.problems.end(), det.problems.begin(), det.problems.end());
-    if (options.write_corner_cache) {
-      WriteCorners(cache, ds.spec.board, det.corners);
-      LOG(INFO) << "corners: detected " << det.corners.size() << " boards in " << det.images << " images, cached in " << cache;
+    // Kept for CommitCornerCache: the cache is written only when the command has succeeded, and a
+    // detection that found no board is never cached (it would keep the dataset failing after the
+    // images are fixed).
+    if (options.write_corner_cache && !det.corners.empty()) {
+      in.pending_cache_path = cache;
+      in.pending_cache = det.corners;
     }
+    LOG(INFO) << "corners: detected " << det.corners.size() << " boards in " << det.images << " images";
     KeepCompleteBoards(&in, det.corners, cache);
   }
   for (const char* sensor : {"depth", "wall"}) {

@@ -27,6 +27,9 @@ struct CalibrationInput {
   std::vector<std::pair<std::string, cv::Mat1w>> wall_depth;
   std::vector<std::string> problems;             // frames left out, each naming its file and why
   std::string source;                            // dataset folder or "simulation <scenario> seed N"
+  // A fresh detection to cache as corners.yaml once the command has succeeded (CommitCornerCache).
+  std::string pending_cache_path;
+  std::vector<CornerObservation> pending_cache;
 
   const CornerObservation* Find(const std::string& camera, const std::string& stem) const;
   // Stems with complete boards in all the given cameras, sorted.
@@ -45,8 +48,11 @@ struct InputOptions {
   int threads = 0;
 };
 
-// Throws rigcal::Error for dataset-level problems; frame-level ones end up in `problems`.
+// Throws rigcal::Error for dataset-level problems; frame-level ones end up in `problems`. A fresh
+// detection is not written: the command calls CommitCornerCache when it has succeeded.
 CalibrationInput InputFromDataset(const Dataset& ds, const InputOptions& options = {});
+// Writes the detection InputFromDataset made (if any) as the dataset's corners.yaml, atomically.
+void CommitCornerCache(const CalibrationInput& in);
 // From simulated data in memory: its noisy observations (observation level) or detections in its
 // rendered images (image level).
 CalibrationInput InputFromSimulation(const SimulatedDataset& sim, const InputOptions& options = {});

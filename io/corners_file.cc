@@ -26,13 +26,7 @@ std::string NodeString(const cv::FileNode& n) {
 std::vector<CornerObservation> ReadCorners(const std::string& path, const BoardSpec& board,
                                            const std::vector<std::string>& cameras,
                                            std::vector<std::string>* problems) {
-  CheckReadableFile(path, "corners file");
-  cv::FileStorage fs;
-  try {
-    if (!fs.open(path, cv::FileStorage::READ)) throw Error(path, "cannot open corners file");
-  } catch (const cv::Exception&) {
-    throw Error(path, "not a readable OpenCV FileStorage file");
-  }
+  const cv::FileStorage fs = OpenForReading(path, "corners file");  // keys given twice refused
   const cv::FileNode list = fs["observations"];
   if (list.empty()) return {};
   if (!list.isSeq()) throw Error(path, "'observations' is not a list");

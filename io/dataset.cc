@@ -179,7 +179,7 @@ Dataset LoadDataset(const std::string& root, const LoadOptions& options) {
       if (ec) {
         ds.problems.push_back(e.path().string() + ": cannot be read (" + ec.message() + "); skipped");
       } else if (!regular) {
-        if (!e.is_directory(ec)) ds.problems.push_back(e.path().string() + ": not a regular file; skipped");
+        ds.problems.push_back(e.path().string() + (e.is_directory(ec) ? ": a folder, not an image; skipped" : ": not a regular file; skipped"));
       } else {
         files.push_back(e.path());
       }

@@ -24,7 +24,11 @@ void CheckKeys(const cv::FileNode& node, const std::set<std::string>& allowed, c
 double ReadNumber(const cv::FileNode& node, const std::string& file, const std::string& key) {
   if (node.empty()) throw Error(file, "missing key '" + key + "'");
   if (!node.isInt() && !node.isReal()) throw Error(file, "'" + key + "' is not a number");
-  return static_cast<double>(node);
+  const double v = static_cast<double>(node);
+  // .nan and .inf are YAML numbers, but no setting of rigcal means them (a NaN noise simulated
+  // garbage without a word once).
+  if (!std::isfinite(v)) throw Error(file, "'" + key + "' is not a finite number");
+  return v;
 }
 
 double ReadNumberOr(const cv::FileNode& node, double fallback, const std::string& file, const std::string& key) {
@@ -58,9 +62,11 @@ std::vector<double> ReadNumbers(const cv::FileNode& node, int n, const std::stri
   if (node.isSeq()) {
     for (const auto& v : node) {
       if (!v.isInt() && !v.isReal()) throw Error(file, "'" + key + "' has an entry that is not a number");
+      if (!std::isfinite(static_cast<double>(v))) throw Error(file, "'" + key + "' has an entry that is not a finite number");
       out.push_back(static_cast<double>(v));
     }
   } else if (node.isInt() || node.isReal()) {
+    if (!std::isfinite(static_cast<double>(node))) throw Error(file, "'" + key + "' is not a finite number");
     out.push_back(static_cast<double>(node));
   } else {
     throw Error(file, "'" + key + "' is not a list of numbers");

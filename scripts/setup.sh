@@ -13,6 +13,7 @@ PACKAGES=(
   libgtest-dev googletest
   python3-opencv python3-yaml python3-camera-calibration-parsers bc time parallel
   gnuplot-nox
+  clang libclang-rt-14-dev  # scripts/sanitize.sh: ASan/UBSan build and libFuzzer harnesses
   slurm-wlm munge  # a single-node Slurm for the study-shard test (scripts/slurm_local.sh)
 )
 

@@ -125,7 +125,8 @@ void CheckCornerTransfers(const CalibrationInput& in, const RigCalibration& cali
           res->log.push_back(from + " -> " + to + " " + stem + ": the board does not project into " + to + " (not judged)");
           continue;
         }
-        CornerTransfer t{stem, from, to, static_cast<int>(obs->points.size())};
+        CornerTransfer t;
+        t.stem = stem, t.from = from, t.to = to, t.corners = static_cast<int>(obs->points.size());
         double sq = 0;
         for (size_t i = 0; i < obs->points.size(); ++i) sq += (obs->points[i] - px.segment<2>(2 * i)).squaredNorm();
         t.rms_px = std::sqrt(sq / t.corners);
@@ -253,7 +254,8 @@ void CheckBoardDepth(const CalibrationInput& in, const RigCalibration& calib, co
       res->log.push_back("depth " + stem + ": " + std::to_string(c.r.size()) + " depth pixels on the board, at least 100 are needed (not judged)");
       continue;
     }
-    DepthFrameCheck d{stem, "board", static_cast<int>(c.r.size())};
+    DepthFrameCheck d;
+    d.stem = stem, d.kind = "board", d.points = static_cast<int>(c.r.size());
     d.z_mm = Mean(c.z);
     d.raw_mean_mm = Mean(r.r), d.raw_rms_mm = Rms(r.r);
     d.mean_mm = Mean(c.r), d.rms_mm = Rms(c.r);
@@ -268,7 +270,8 @@ void CheckWallDepth(const CalibrationInput& in, const RigCalibration& calib, con
   for (const auto& [stem, raw] : in.wall_depth) {
     if (raw.size() != rays.size()) continue;
     const DepthMaps maps = Convert(calib, raw);
-    DepthFrameCheck d{stem, "wall"};
+    DepthFrameCheck d;
+    d.stem = stem, d.kind = "wall";
     DepthResiduals fits[2];
     for (int k = 0; k < 2; ++k) {
       const cv::Mat1f& z = k == 0 ? maps.raw : maps.corrected;
@@ -298,7 +301,9 @@ void CheckWallDepth(const CalibrationInput& in, const RigCalibration& calib, con
 void AddVerdict(const std::string& group, const std::vector<std::pair<std::string, double>>& ratios, double tolerance,
                 CheckResult* res) {
   if (ratios.empty()) return;
-  CheckVerdict v{group, static_cast<int>(ratios.size())};
+  CheckVerdict v;
+  v.group = group;
+  v.frames = static_cast<int>(ratios.size());
   double sq = 0, sum = 0;
   const std::pair<std::string, double>* worst = &ratios[0];
   for (const auto& r : ratios) {

@@ -61,5 +61,16 @@ add_dependencies(solver_test rigcal)
 rigcal_fixture_tests(solver_test StagedDefault JointDefault VerticalShift)
 rigcal_test(tools_test
   test_util.cc
-  tools/cli_test.cc)
+  tools/cli_test.cc
+  tools/bad_input_test.cc)
 add_dependencies(tools_test rigcal)
+
+# libFuzzer harnesses, one per file reader (scripts/sanitize.sh runs them on tests/fuzz/corpus/<name>).
+if(RIGCAL_FUZZ)
+  foreach(reader dataset corners calibration scenario study kalibr ros)
+    add_executable(fuzz_${reader} fuzz/fuzz_reader.cc)
+    target_link_libraries(fuzz_${reader} PRIVATE rigcal_core)
+    target_compile_definitions(fuzz_${reader} PRIVATE RIGCAL_FUZZ_TARGET="${reader}")
+    target_link_options(fuzz_${reader} PRIVATE -fsanitize=fuzzer)
+  endforeach()
+endif()

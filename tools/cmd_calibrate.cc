@@ -98,6 +98,7 @@ int RunCalibrate(const std::vector<std::string>& args) {
     if (!FLAGS_initial.empty()) inputs.push_back(FLAGS_initial);
     for (const std::string& out : {FLAGS_out, report}) RefuseToOverwrite(out, inputs);
     RefuseToOverwrite(report, {FLAGS_out});
+    for (const std::string& out : {FLAGS_out, report}) CheckOutputFile(out);
   }
   const CalibrationInput in = InputFromDataset(ds, io);
   for (const auto& p : in.problems) LOG(WARNING) << p;
@@ -191,6 +192,7 @@ int RunCalibrate(const std::vector<std::string>& args) {
   std::cout << joint_report << "\nwrote " << FLAGS_out << ", " << report_path;
   for (const auto& i : images) std::cout << ", " << i;
   std::cout << "\n";
+  CommitCornerCache(in);  // the detection is cached only now that the command has succeeded
   return 0;
 }
 

@@ -111,6 +111,7 @@ int RunCheck(const std::vector<std::string>& args) {
     std::vector<std::string> inputs = DatasetFiles(ds);
     inputs.push_back(args[0]);
     RefuseToOverwrite(report, inputs);
+    if (!FLAGS_report.empty()) CheckOutputFile(report);
   }
   const CalibrationInput in = InputFromDataset(ds, io);
   for (const auto& p : in.problems) LOG(WARNING) << p;
@@ -131,6 +132,7 @@ int RunCheck(const std::vector<std::string>& args) {
     std::cout << (FLAGS_out.empty() ? "\nwrote " : ", ") << report;
   }
   std::cout << "\n" << (r.Consistent() ? "consistent" : "INCONSISTENT") << "\n";
+  CommitCornerCache(in);  // the detection is cached only now that the command has succeeded
   return r.Consistent() ? 0 : kInconsistent;
 }
 

@@ -7,6 +7,7 @@
 #include <glog/logging.h>
 
 #include "io/detect.h"
+#include "io/error.h"
 #include "tools/command.h"
 
 DEFINE_string(detector, "sb", "corner detector: sb (findChessboardCornersSB) or classic (findChessboardCorners); both refined by cornerSubPix");
@@ -33,6 +34,10 @@ int RunDetect(const std::vector<std::string>& args) {
   });
   for (const auto& p : det.problems) LOG(WARNING) << p;
   const std::string path = (std::filesystem::path(args[0]) / "corners.yaml").string();
+  // No board in any image is a failed detection, not a result: an earlier corners.yaml stays.
+  if (det.corners.empty())
+    throw Error(args[0], "no complete " + std::to_string(ds.spec.board.cols) + "x" + std::to_string(ds.spec.board.rows) +
+                             " board in any of " + std::to_string(det.images) + " images; " + path + " is not written");
   WriteCorners(path, ds.spec.board, det.corners);
   std::map<std::string, int> per_camera;
   for (const auto& o : det.corners) per_camera[o.camera]++;

@@ -31,6 +31,7 @@ int RunImport(const std::vector<std::string>& args) {
     return UsageError("import", "--format must be one of " + names);
   }
   if (FLAGS_out.empty()) return UsageError("import", "--out CALIB is required");
+  CheckOutputFile(FLAGS_out);
   ImportOptions o;
   for (std::stringstream s(FLAGS_cameras); s.good();) {
     std::string name;

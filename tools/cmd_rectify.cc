@@ -35,20 +35,26 @@ int RunRectify(const std::vector<std::string>& args) {
   } catch (const Error& e) {
     throw Error(args[0], e.what());
   }
-  MakeDirectories(FLAGS_out);
-  const std::string rect_path = (std::filesystem::path(FLAGS_out) / "rectification.yaml").string();
-  WriteRectification(rect_path, rect);
-  std::cout << "wrote " << rect_path << ": " << rect.size.width << "x" << rect.size.height << ", f " << rect.FocalPx()
-            << " px, baseline " << rect.BaselineMm() << " mm\n";
   const std::vector<std::string> images(args.begin() + 1, args.end());
-  if (images.empty()) return 0;
-
   // Which camera each image is from: --camera, else its folder (left/ or right/ as in a dataset).
   std::vector<std::string> camera(images.size());
   for (size_t i = 0; i < images.size(); ++i) {
     camera[i] = FLAGS_camera.empty() ? std::filesystem::path(images[i]).parent_path().filename().string() : FLAGS_camera;
     if (camera[i] != "left" && camera[i] != "right")
       return UsageError("rectify", images[i] + " is not in a folder named left or right; say which with --camera");
+  }
+  MakeDirectories(FLAGS_out);
+  const std::string rect_path = (std::filesystem::path(FLAGS_out) / "rectification.yaml").string();
+  // Written last, and not at all when every image failed: a failed run leaves an earlier
+  // rectification.yaml as it was.
+  auto write_rectification = [&] {
+    WriteRectification(rect_path, rect);
+    std::cout << "wrote " << rect_path << ": " << rect.size.width << "x" << rect.size.height << ", f " << rect.FocalPx()
+              << " px, baseline " << rect.BaselineMm() << " mm\n";
+  };
+  if (images.empty()) {
+    write_rectification();
+    return 0;
   }
   std::map<std::string, std::pair<cv::Mat, cv::Mat>> maps;
   for (const char* name : {"left", "right"}) {
@@ -70,6 +76,7 @@ int RunRectify(const std::vector<std::string>& args) {
     const std::filesystem::path name = std::filesystem::path(images[i]).filename();
     WriteImageAtomically((std::filesystem::path(FLAGS_out) / camera[i] / name).replace_extension(".png").string(), out);
   });
+  if (failed < static_cast<int>(images.size())) write_rectification();
   std::cout << "rectified " << images.size() - failed << " of " << images.size() << " images into " << FLAGS_out << "\n";
   return failed > 0 ? 1 : 0;
 }

@@ -53,7 +53,6 @@ int RunRegister(const std::vector<std::string>& args) {
   }
   MakeDirectories((out / "depth").string());
   MakeDirectories((out / "disparity").string());
-  WriteRectification((out / "rectification.yaml").string(), reg->rect());
   const std::vector<std::string> maps(args.begin() + 1, args.end());
   const auto t0 = std::chrono::steady_clock::now();
   const int failed = ForEachInputFile("register", maps, [&](int i) {
@@ -67,6 +66,9 @@ int RunRegister(const std::vector<std::string>& args) {
     WriteImageAtomically((out / "depth" / name).replace_extension(".png").string(), depth);
     WriteImageAtomically((out / "disparity" / name).replace_extension(".tiff").string(), reg->Disparity(depth_mm));
   });
+  // The rectification is written last, and not when every map failed: a failed run leaves an
+  // earlier rectification.yaml as it was.
+  if (failed < static_cast<int>(maps.size())) WriteRectification((out / "rectification.yaml").string(), reg->rect());
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::cout << "registered " << maps.size() - failed << " of " << maps.size() << " depth maps into " << FLAGS_out << " ("
             << reg->OutputSize().width << "x" << reg->OutputSize().height << ", " << maps.size() / seconds

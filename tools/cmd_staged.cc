@@ -44,6 +44,7 @@ int RunStagedCommand(const std::vector<std::string>& args) {
     const std::vector<std::string> inputs = DatasetFiles(ds);
     for (const std::string& out : {FLAGS_out, report}) RefuseToOverwrite(out, inputs);
     RefuseToOverwrite(report, {FLAGS_out});
+    for (const std::string& out : {FLAGS_out, report}) CheckOutputFile(out);
   }
   const CalibrationInput in = InputFromDataset(ds, in_opts);
   for (const auto& p : in.problems) LOG(WARNING) << p;
@@ -54,6 +55,7 @@ int RunStagedCommand(const std::vector<std::string>& args) {
   const std::string report = StagedReport(r, in);
   WriteFileAtomically(report_path, report);
   std::cout << report << "\nwrote " << FLAGS_out << " and " << report_path << "\n";
+  CommitCornerCache(in);  // the detection is cached only now that the command has succeeded
   return 0;
 }
 

@@ -63,4 +63,12 @@ void RefuseToOverwrite(const std::string& out, const std::vector<std::string>& i
   }
 }
 
+void CheckOutputFile(const std::string& out) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::path parent = fs::path(out).parent_path();
+  if (!parent.empty() && !fs::is_directory(parent, ec)) throw Error(out, "cannot be written: the folder " + parent.string() + " does not exist");
+  if (fs::is_directory(out, ec)) throw Error(out, "is a folder; give a file name");
+}
+
 }  // namespace rigcal

@@ -30,6 +30,10 @@ int ForEachInputFile(const std::string& command, const std::vector<std::string>&
 // any path: links and relative paths included). Outputs never destroy inputs.
 void RefuseToOverwrite(const std::string& out, const std::vector<std::string>& inputs);
 
+// Throws rigcal::Error naming `out` when its folder does not exist or `out` is a folder: checked
+// before any work, so that a command never fails after writing some of its outputs.
+void CheckOutputFile(const std::string& out);
+
 // Prints "rigcal NAME: message" to stderr and returns the exit code for bad usage (2).
 int UsageError(const std::string& command, const std::string& message);
 
