@@ -131,6 +131,16 @@ cv::Mat ToCvMat(const Eigen::Matrix4d& T) {
 
 cv::Mat ReadMatNode(const cv::FileNode& node, const std::string& file, const std::string& key) {
   if (node.empty()) throw Error(file, "missing key '" + key + "'");
+  // OpenCV allocates rows x cols before it reads the data: a matrix whose size its data do not
+  // back asked for 64 GB once (fuzzing). The size is checked against the data first.
+  if (node.isMap() && !node["rows"].empty() && !node["cols"].empty()) {
+    const double rows = ReadNumber(node["rows"], file, key + ".rows"), cols = ReadNumber(node["cols"], file, key + ".cols");
+    const cv::FileNode data = node["data"];
+    const double n = data.isSeq() ? static_cast<double>(data.size()) : -1;
+    if (!(rows >= 0 && cols >= 0) || rows * cols != n)
+      throw Error(file, "'" + key + "' is " + std::to_string(static_cast<long long>(rows)) + "x" +
+                            std::to_string(static_cast<long long>(cols)) + " but holds " + std::to_string(static_cast<long long>(n)) + " values");
+  }
   cv::Mat m;
   try {
     node >> m;
@@ -261,52 +271,54 @@ void WriteCalibration(const std::string& path, const RigCalibration& calib,
 }
 
 RigCalibration ReadCalibration(const std::string& path) {
-  const cv::FileStorage fs = OpenForReading(path, "calibration file");  // keys given twice refused
-  RigCalibration calib;
-  for (const char* name : kCameraNames) {
-    if (!fs[name].empty()) calib.cameras[name] = ReadCamera(fs[name], path, name);
-  }
-  if (!fs["T_left_right"].empty()) calib.T_left_right = ReadTransformNode(fs["T_left_right"], path, "T_left_right");
-  if (!fs["T_left_ir"].empty()) calib.T_left_ir = ReadTransformNode(fs["T_left_ir"], path, "T_left_ir");
-  const cv::FileNode dn = fs["depth"];
-  if (!dn.empty()) calib.depth = ReadDepthBlock(dn, path);
-  const cv::FileNode un = fs["uncertainty"];
-  if (un.isMap()) {
-    for (const auto& block : un) {
-      Uncertainty u;
-      for (const auto& n : block["names"]) u.names.push_back(static_cast<std::string>(n));
-      cv::Mat s;
-      block["stddev"] >> s;
-      if (!s.empty()) {
-        s.convertTo(s, CV_64F);
-        u.stddev.assign(s.begin<double>(), s.end<double>());
-      }
-      u.determined = static_cast<int>(block["determined"]) != 0;
-      u.note = static_cast<std::string>(block["note"]);
-      calib.uncertainty[block.name()] = u;
+  return GuardFileNodes(path, "calibration file", [&] {
+    const cv::FileStorage fs = OpenForReading(path, "calibration file");  // keys given twice refused
+    RigCalibration calib;
+    for (const char* name : kCameraNames) {
+      if (!fs[name].empty()) calib.cameras[name] = ReadCamera(fs[name], path, name);
     }
-  }
-  const cv::FileNode cn = fs["covariance"];
-  if (!cn.empty()) {
-    if (!cn.isMap()) throw Error(path, "'covariance' is not a map");
-    CovarianceMatrix c;
-    for (const auto& n : cn["names"]) c.names.push_back(static_cast<std::string>(n));
-    const cv::Mat M = ReadMatNode(cn["matrix"], path, "covariance.matrix");
-    if (M.rows != M.cols || M.rows != static_cast<int>(c.names.size()))
-      throw Error(path, "'covariance.matrix' must be N x N with N = the number of covariance.names");
-    c.matrix.resize(M.rows, M.cols);
-    for (int r = 0; r < M.rows; ++r)
-      for (int k = 0; k < M.cols; ++k) c.matrix(r, k) = M.at<double>(r, k);
-    c.note = cn["note"].isString() ? static_cast<std::string>(cn["note"]) : "";
-    calib.covariance = c;
-  }
-  const cv::FileNode pn = fs["provenance"];
-  if (pn.isMap()) {
-    for (const auto& kv : pn) calib.provenance[kv.name()] = kv.isString() ? static_cast<std::string>(kv) : "";
-  }
-  const std::string problem = calib.Validate();
-  if (!problem.empty()) throw Error(path, problem);
-  return calib;
+    if (!fs["T_left_right"].empty()) calib.T_left_right = ReadTransformNode(fs["T_left_right"], path, "T_left_right");
+    if (!fs["T_left_ir"].empty()) calib.T_left_ir = ReadTransformNode(fs["T_left_ir"], path, "T_left_ir");
+    const cv::FileNode dn = fs["depth"];
+    if (!dn.empty()) calib.depth = ReadDepthBlock(dn, path);
+    const cv::FileNode un = fs["uncertainty"];
+    if (un.isMap()) {
+      for (const auto& block : un) {
+        Uncertainty u;
+        for (const auto& n : block["names"]) u.names.push_back(static_cast<std::string>(n));
+        cv::Mat s;
+        block["stddev"] >> s;
+        if (!s.empty()) {
+          s.convertTo(s, CV_64F);
+          u.stddev.assign(s.begin<double>(), s.end<double>());
+        }
+        u.determined = static_cast<int>(block["determined"]) != 0;
+        u.note = static_cast<std::string>(block["note"]);
+        calib.uncertainty[block.name()] = u;
+      }
+    }
+    const cv::FileNode cn = fs["covariance"];
+    if (!cn.empty()) {
+      if (!cn.isMap()) throw Error(path, "'covariance' is not a map");
+      CovarianceMatrix c;
+      for (const auto& n : cn["names"]) c.names.push_back(static_cast<std::string>(n));
+      const cv::Mat M = ReadMatNode(cn["matrix"], path, "covariance.matrix");
+      if (M.rows != M.cols || M.rows != static_cast<int>(c.names.size()))
+        throw Error(path, "'covariance.matrix' must be N x N with N = the number of covariance.names");
+      c.matrix.resize(M.rows, M.cols);
+      for (int r = 0; r < M.rows; ++r)
+        for (int k = 0; k < M.cols; ++k) c.matrix(r, k) = M.at<double>(r, k);
+      c.note = cn["note"].isString() ? static_cast<std::string>(cn["note"]) : "";
+      calib.covariance = c;
+    }
+    const cv::FileNode pn = fs["provenance"];
+    if (pn.isMap()) {
+      for (const auto& kv : pn) calib.provenance[kv.name()] = kv.isString() ? static_cast<std::string>(kv) : "";
+    }
+    const std::string problem = calib.Validate();
+    if (!problem.empty()) throw Error(path, problem);
+    return calib;
+  });
 }
 
 }  // namespace rigcal

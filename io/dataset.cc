@@ -30,77 +30,79 @@ std::string TypeName(const cv::Mat& m) {
 }  // namespace
 
 DatasetSpec ReadDatasetSpec(const std::string& path) {
-  cv::FileStorage store = OpenForReading(path, "a dataset folder needs dataset.yaml");
-  const cv::FileNode root = store.root();
-  if (!root.isMap()) throw Error(path, "top level is not a map");
-  CheckKeys(root, {"board", "cameras", "depth"}, path, "");
-  DatasetSpec spec;
+  return GuardFileNodes(path, "dataset.yaml", [&] {
+    cv::FileStorage store = OpenForReading(path, "a dataset folder needs dataset.yaml");
+    const cv::FileNode root = store.root();
+    if (!root.isMap()) throw Error(path, "top level is not a map");
+    CheckKeys(root, {"board", "cameras", "depth"}, path, "");
+    DatasetSpec spec;
 
-  const cv::FileNode b = root["board"];
-  if (b.empty() || !b.isMap()) throw Error(path, "missing map 'board'");
-  CheckKeys(b, {"type", "cols", "rows", "square_mm", "margin_mm"}, path, "board.");
-  spec.board.type = b["type"].empty() ? "chessboard" : static_cast<std::string>(b["type"]);
-  spec.board.cols = ReadInt(b["cols"], path, "board.cols", 2, kMaxBoardSide);
-  spec.board.rows = ReadInt(b["rows"], path, "board.rows", 2, kMaxBoardSide);
-  spec.board.square_mm = ReadNumber(b["square_mm"], path, "board.square_mm");
-  if (!b["margin_mm"].empty()) spec.board.margin_mm = ReadNumber(b["margin_mm"], path, "board.margin_mm");
-  const std::string board_problem = spec.board.Validate();
-  if (!board_problem.empty()) throw Error(path, board_problem);
+    const cv::FileNode b = root["board"];
+    if (b.empty() || !b.isMap()) throw Error(path, "missing map 'board'");
+    CheckKeys(b, {"type", "cols", "rows", "square_mm", "margin_mm"}, path, "board.");
+    spec.board.type = b["type"].empty() ? "chessboard" : static_cast<std::string>(b["type"]);
+    spec.board.cols = ReadInt(b["cols"], path, "board.cols", 2, kMaxBoardSide);
+    spec.board.rows = ReadInt(b["rows"], path, "board.rows", 2, kMaxBoardSide);
+    spec.board.square_mm = ReadNumber(b["square_mm"], path, "board.square_mm");
+    if (!b["margin_mm"].empty()) spec.board.margin_mm = ReadNumber(b["margin_mm"], path, "board.margin_mm");
+    const std::string board_problem = spec.board.Validate();
+    if (!board_problem.empty()) throw Error(path, board_problem);
 
-  const cv::FileNode c = root["cameras"];
-  if (c.empty() || !c.isMap()) throw Error(path, "missing map 'cameras'");
-  CheckKeys(c, {"left", "right", "ir"}, path, "cameras.");
-  for (const std::string& name : c.keys()) {
-    const cv::FileNode n = c[name];
-    const std::string where = "cameras." + name;
-    if (!n.isMap()) throw Error(path, "'" + where + "' is not a map");
-    CheckKeys(n, {"model", "width", "height", "camera_matrix"}, path, where + ".");
-    CameraSpec cam;
-    const std::string model = n["model"].isString() ? static_cast<std::string>(n["model"]) : "";
-    if (!ParseCameraModel(model, &cam.model))
-      throw Error(path, "'" + where + ".model' is '" + model + "': unknown camera model (fisheye or pinhole)");
-    cam.width = ReadIntOr(n["width"], 0, path, where + ".width", 1, kMaxImageSide);
-    cam.height = ReadIntOr(n["height"], 0, path, where + ".height", 1, kMaxImageSide);
-    if (cam.width < 0 || cam.height < 0) throw Error(path, "'" + where + "' has a negative size");
-    if (!n["camera_matrix"].empty()) {
-      const cv::FileNode k = n["camera_matrix"];
-      if (k.isSeq()) {
-        cam.camera_matrix = ReadNumbers(k, 9, path, where + ".camera_matrix");
-      } else {
-        const cv::Mat K = ReadMatNode(k, path, where + ".camera_matrix");
-        if (K.rows != 3 || K.cols != 3) throw Error(path, "'" + where + ".camera_matrix' must be 3x3");
-        cv::Mat Kd;
-        K.convertTo(Kd, CV_64F);
-        cam.camera_matrix.assign(Kd.begin<double>(), Kd.end<double>());
+    const cv::FileNode c = root["cameras"];
+    if (c.empty() || !c.isMap()) throw Error(path, "missing map 'cameras'");
+    CheckKeys(c, {"left", "right", "ir"}, path, "cameras.");
+    for (const std::string& name : c.keys()) {
+      const cv::FileNode n = c[name];
+      const std::string where = "cameras." + name;
+      if (!n.isMap()) throw Error(path, "'" + where + "' is not a map");
+      CheckKeys(n, {"model", "width", "height", "camera_matrix"}, path, where + ".");
+      CameraSpec cam;
+      const std::string model = n["model"].isString() ? static_cast<std::string>(n["model"]) : "";
+      if (!ParseCameraModel(model, &cam.model))
+        throw Error(path, "'" + where + ".model' is '" + model + "': unknown camera model (fisheye or pinhole)");
+      cam.width = ReadIntOr(n["width"], 0, path, where + ".width", 1, kMaxImageSide);
+      cam.height = ReadIntOr(n["height"], 0, path, where + ".height", 1, kMaxImageSide);
+      if (cam.width < 0 || cam.height < 0) throw Error(path, "'" + where + "' has a negative size");
+      if (!n["camera_matrix"].empty()) {
+        const cv::FileNode k = n["camera_matrix"];
+        if (k.isSeq()) {
+          cam.camera_matrix = ReadNumbers(k, 9, path, where + ".camera_matrix");
+        } else {
+          const cv::Mat K = ReadMatNode(k, path, where + ".camera_matrix");
+          if (K.rows != 3 || K.cols != 3) throw Error(path, "'" + where + ".camera_matrix' must be 3x3");
+          cv::Mat Kd;
+          K.convertTo(Kd, CV_64F);
+          cam.camera_matrix.assign(Kd.begin<double>(), Kd.end<double>());
+        }
+        const auto& m = cam.camera_matrix;
+        if (!(m[0] > 0) || !(m[4] > 0) || !std::isfinite(m[2]) || !std::isfinite(m[5]))
+          throw Error(path, "'" + where + ".camera_matrix' needs positive, finite focal lengths and a finite principal point");
       }
-      const auto& m = cam.camera_matrix;
-      if (!(m[0] > 0) || !(m[4] > 0) || !std::isfinite(m[2]) || !std::isfinite(m[5]))
-        throw Error(path, "'" + where + ".camera_matrix' needs positive, finite focal lengths and a finite principal point");
+      spec.cameras[name] = cam;
     }
-    spec.cameras[name] = cam;
-  }
-  if (!spec.cameras.count("left")) throw Error(path, "the rig needs a 'left' camera (the reference frame)");
+    if (!spec.cameras.count("left")) throw Error(path, "the rig needs a 'left' camera (the reference frame)");
 
-  const cv::FileNode d = root["depth"];
-  if (!d.empty()) {
-    if (!d.isMap()) throw Error(path, "'depth' is not a map");
-    CheckKeys(d, {"unit_mm", "encoding", "invalid"}, path, "depth.");
-    if (!spec.cameras.count("ir")) throw Error(path, "'depth' needs an 'ir' camera in 'cameras'");
-    spec.has_depth = true;
-    DepthMeasurement& m = spec.depth;
-    if (!d["unit_mm"].empty()) m.unit_mm = ReadNumber(d["unit_mm"], path, "depth.unit_mm");
-    if (!(m.unit_mm > 0) || !std::isfinite(m.unit_mm)) throw Error(path, "'depth.unit_mm' must be positive");
-    const std::string enc = ReadStringOr(d["encoding"], "depth_mm", path, "depth.encoding");
-    if (!ParseDepthEncoding(enc, &m.encoding))
-      throw Error(path, "'depth.encoding' is '" + enc + "': unknown depth encoding (depth_mm or kinect_disparity)");
-    if (!d["invalid"].empty()) {
-      const double inv = ReadNumber(d["invalid"], path, "depth.invalid");
-      if (inv < 0 || inv > 65535 || inv != std::floor(inv))
-        throw Error(path, "'depth.invalid' must be a whole number in 0..65535");
-      m.invalid = static_cast<int>(inv);
+    const cv::FileNode d = root["depth"];
+    if (!d.empty()) {
+      if (!d.isMap()) throw Error(path, "'depth' is not a map");
+      CheckKeys(d, {"unit_mm", "encoding", "invalid"}, path, "depth.");
+      if (!spec.cameras.count("ir")) throw Error(path, "'depth' needs an 'ir' camera in 'cameras'");
+      spec.has_depth = true;
+      DepthMeasurement& m = spec.depth;
+      if (!d["unit_mm"].empty()) m.unit_mm = ReadNumber(d["unit_mm"], path, "depth.unit_mm");
+      if (!(m.unit_mm > 0) || !std::isfinite(m.unit_mm)) throw Error(path, "'depth.unit_mm' must be positive");
+      const std::string enc = ReadStringOr(d["encoding"], "depth_mm", path, "depth.encoding");
+      if (!ParseDepthEncoding(enc, &m.encoding))
+        throw Error(path, "'depth.encoding' is '" + enc + "': unknown depth encoding (depth_mm or kinect_disparity)");
+      if (!d["invalid"].empty()) {
+        const double inv = ReadNumber(d["invalid"], path, "depth.invalid");
+        if (inv < 0 || inv > 65535 || inv != std::floor(inv))
+          throw Error(path, "'depth.invalid' must be a whole number in 0..65535");
+        m.invalid = static_cast<int>(inv);
+      }
     }
-  }
-  return spec;
+    return spec;
+  });
 }
 
 cv::Mat ReadGreyImage(const std::string& path) {

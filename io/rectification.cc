@@ -98,21 +98,23 @@ void WriteRectification(const std::string& path, const Rectification& rect) {
 }
 
 Rectification ReadRectification(const std::string& path) {
-  cv::FileStorage fs = OpenForReading(path, "rectification");
-  Rectification rect;
-  rect.size = cv::Size(ReadInt(fs["image_width"], path, "image_width", 1, kMaxImageSide),
-                       ReadInt(fs["image_height"], path, "image_height", 1, kMaxImageSide));
-  rect.balance = ReadNumberOr(fs["balance"], 0.0, path, "balance");
-  rect.fov_scale = ReadNumberOr(fs["fov_scale"], 1.0, path, "fov_scale");
-  const std::pair<const char*, cv::Mat*> mats[] = {{"R1", &rect.R1}, {"R2", &rect.R2}, {"P1", &rect.P1}, {"P2", &rect.P2}, {"Q", &rect.Q}};
-  for (const auto& [key, m] : mats) {
-    fs[key] >> *m;
-    if (m->empty()) throw Error(path, std::string("has no matrix ") + key);
-    m->convertTo(*m, CV_64F);
-  }
-  if (rect.R1.size() != cv::Size(3, 3) || rect.P1.size() != cv::Size(4, 3) || rect.P2.size() != cv::Size(4, 3))
-    throw Error(path, "R1 must be 3x3 and P1, P2 3x4");
-  return rect;
+  return GuardFileNodes(path, "rectification file", [&] {
+    cv::FileStorage fs = OpenForReading(path, "rectification");
+    Rectification rect;
+    rect.size = cv::Size(ReadInt(fs["image_width"], path, "image_width", 1, kMaxImageSide),
+                         ReadInt(fs["image_height"], path, "image_height", 1, kMaxImageSide));
+    rect.balance = ReadNumberOr(fs["balance"], 0.0, path, "balance");
+    rect.fov_scale = ReadNumberOr(fs["fov_scale"], 1.0, path, "fov_scale");
+    const std::pair<const char*, cv::Mat*> mats[] = {{"R1", &rect.R1}, {"R2", &rect.R2}, {"P1", &rect.P1}, {"P2", &rect.P2}, {"Q", &rect.Q}};
+    for (const auto& [key, m] : mats) {
+      fs[key] >> *m;
+      if (m->empty()) throw Error(path, std::string("has no matrix ") + key);
+      m->convertTo(*m, CV_64F);
+    }
+    if (rect.R1.size() != cv::Size(3, 3) || rect.P1.size() != cv::Size(4, 3) || rect.P2.size() != cv::Size(4, 3))
+      throw Error(path, "R1 must be 3x3 and P1, P2 3x4");
+    return rect;
+  });
 }
 
 }  // namespace rigcal

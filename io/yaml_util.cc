@@ -1,10 +1,18 @@
 #include "io/yaml_util.h"
 
+#include <chrono>
 #include <cmath>
+#include <condition_variable>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <memory>
+#include <mutex>
 #include <sstream>
+#include <thread>
+
+#include <yaml-cpp/yaml.h>
 
 #include "io/error.h"
 
@@ -207,21 +215,83 @@ std::string FindDuplicateKey(const std::string& text) {
   return "";
 }
 
+// OpenCV 4.6's YAML parser never returns on some malformed text (an indented key followed by a
+// line starting with "-x" at column 0; found by fuzzing, docs/robustness.md) and accepts others a
+// YAML parser refuses. Hand-written files (up to 512 KB) are judged by yaml-cpp first, for a message
+// with the line; yaml-cpp takes 1.6 s on a 5.7 MB calibration, so larger files (rigcal's own) go to
+// OpenCV alone, under OpenWithDeadline.
+void CheckYamlSyntax(const std::string& text, const std::string& path, const std::string& what) {
+  constexpr size_t kMaxChecked = 512u << 10;
+  if (text.size() > kMaxChecked) return;
+  // OpenCV's "%YAML:1.0" is not a directive yaml-cpp knows: the first line goes.
+  const bool directive = text.rfind("%YAML", 0) == 0;
+  const std::string body = directive ? text.substr(std::min(text.size(), text.find('\n') + 1)) : text;
+  try {
+    YAML::Load(body);
+  } catch (const YAML::Exception& e) {
+    throw Error(path, "not valid YAML (" + what + "): " + e.msg + " at line " + std::to_string(e.mark.line + 1 + (directive ? 1 : 0)) +
+                          ", column " + std::to_string(e.mark.column + 1));
+  }
+}
+
+// OpenCV's parse on a thread of its own, waited for at most 10 s + 2 s per MB (a 5.7 MB calibration
+// parses in 0.3 s). Some malformed text makes OpenCV 4.6's YAML parser loop for ever (found by
+// fuzzing: docs/robustness.md); then the command gets an error naming the file, and the parse is
+// abandoned on its thread (it ends with the process). RIGCAL_PARSE_DEADLINE_S overrides the limit
+// (the fuzz harnesses use 1 s).
+cv::FileStorage OpenWithDeadline(const std::string& path, const std::string& what) {
+  struct Parse {
+    std::mutex m;
+    std::condition_variable done_cv;
+    bool done = false;
+    cv::FileStorage fs;
+    std::string error;
+  };
+  auto parse = std::make_shared<Parse>();
+  std::thread([parse, path, what] {
+    cv::FileStorage fs;
+    std::string error;
+    try {
+      if (!fs.open(path, cv::FileStorage::READ)) error = "cannot open " + what;
+    } catch (const std::exception&) {
+      // cv::Exception, and std::length_error from OpenCV's parser on some malformed keys (fuzzing)
+      error = "not a readable OpenCV FileStorage YAML file (" + what + ")";
+    }
+    std::lock_guard<std::mutex> lock(parse->m);
+    parse->fs = fs, parse->error = error, parse->done = true;
+    parse->done_cv.notify_all();
+  }).detach();
+  std::error_code ec;
+  const double mb = static_cast<double>(std::filesystem::file_size(path, ec)) / (1 << 20);
+  double limit = 10.0 + 2.0 * (ec ? 0.0 : mb);
+  if (const char* env = std::getenv("RIGCAL_PARSE_DEADLINE_S")) limit = std::max(0.1, std::atof(env));
+  std::unique_lock<std::mutex> lock(parse->m);
+  if (!parse->done_cv.wait_for(lock, std::chrono::duration<double>(limit), [&] { return parse->done; }))
+    throw Error(path, "OpenCV's YAML parser did not finish within " + std::to_string(static_cast<int>(limit)) +
+                          " s: the file is malformed (" + what + ")");
+  if (!parse->error.empty()) throw Error(path, parse->error);
+  return parse->fs;
+}
+
 cv::FileStorage OpenForReading(const std::string& path, const std::string& what) {
   CheckReadableFile(path, what);
   {
     std::ifstream in(path, std::ios::binary);
     const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    if (text.find('\0') != std::string::npos) throw Error(path, "holds binary data (a NUL byte): not a YAML text file (" + what + ")");
     const std::string dup = FindDuplicateKey(text);
     if (!dup.empty()) throw Error(path, "the key '" + dup + "' is given twice (" + what + ")");
+    CheckYamlSyntax(text, path, what);
   }
-  cv::FileStorage fs;
-  try {
-    if (!fs.open(path, cv::FileStorage::READ)) throw Error(path, "cannot open " + what);
-  } catch (const cv::Exception&) {
-    throw Error(path, "not a readable OpenCV FileStorage YAML file (" + what + ")");
-  }
-  return fs;
+  return OpenWithDeadline(path, what);
+}
+
+void ThrowMalformed(const std::string& path, const std::string& what, const cv::Exception& e) {
+  const std::string m = e.what();
+  if (m.find("isMap()") != std::string::npos)
+    throw Error(path, "a value or a list where a mapping (key: value) belongs (" + what + ")");
+  if (m.find("isSeq()") != std::string::npos) throw Error(path, "a value or a mapping where a list belongs (" + what + ")");
+  throw Error(path, "malformed " + what + " (" + ShortOpenCvMessage(m) + ")");
 }
 
 }  // namespace rigcal

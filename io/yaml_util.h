@@ -42,4 +42,17 @@ std::string FindDuplicateKey(const std::string& text);
 // Opens a FileStorage for reading (after FindDuplicateKey on its text); throws rigcal::Error naming the file if it is missing or unparsable.
 cv::FileStorage OpenForReading(const std::string& path, const std::string& what);
 
+// What OpenCV's FileNode throws for a node of the wrong kind (a value or a list where a mapping
+// belongs, found by the fuzz harnesses: docs/robustness.md) as a rigcal::Error naming the file.
+[[noreturn]] void ThrowMalformed(const std::string& path, const std::string& what, const cv::Exception& e);
+// A reader's body with that translation around it.
+template <typename F>
+auto GuardFileNodes(const std::string& path, const std::string& what, F&& body) -> decltype(body()) {
+  try {
+    return body();
+  } catch (const cv::Exception& e) {
+    ThrowMalformed(path, what, e);
+  }
+}
+
 }  // namespace rigcal

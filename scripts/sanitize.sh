@@ -13,6 +13,9 @@ BUILD=${ASAN_BUILD_DIR:-build-asan}
 FUZZ_SECONDS=${FUZZ_SECONDS:-20}
 export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1:strict_string_checks=1}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-halt_on_error=1:print_stacktrace=1}
+# An input on which OpenCV's parser loops is answered with an error after this long (io/yaml_util),
+# well inside libFuzzer's -timeout.
+export RIGCAL_PARSE_DEADLINE_S=${RIGCAL_PARSE_DEADLINE_S:-1}
 
 CC=clang CXX=clang++ cmake -S . -B "$BUILD" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DRIGCAL_SANITIZE=ON -DRIGCAL_FUZZ=ON >/dev/null
 cmake --build "$BUILD" -j "$(nproc)"
@@ -20,7 +23,7 @@ cmake --build "$BUILD" -j "$(nproc)"
 if [ "${1:-}" != --fuzz-only ]; then
   # The fast tests: readers, models, the yardstick, the check, the CLI's bad input (the instrumented
   # rigcal binary). The whole joint runs are left to the Release suite (about 3x slower here).
-  FAST='^(Camera|FisheyeModel|PinholeModel|Rigid|DepthModel|DepthResidual|CalibrationFile|Dataset|YamlUtil|Export|Import|Simulate|Compare|Check|InitialStart|BadInput|Cli\.(HelpAndUsageErrors|OutputsThatAreInputsAreRefused|CheckExitStatusSaysConsistentOrNot))\.?'
+  FAST='^(FuzzFindings|Camera|FisheyeModel|PinholeModel|Rigid|DepthModel|DepthResidual|CalibrationFile|Dataset|YamlUtil|Export|Import|Simulate|Compare|Check|InitialStart|BadInput|Cli\.(HelpAndUsageErrors|OutputsThatAreInputsAreRefused|CheckExitStatusSaysConsistentOrNot))\.?'
   ctest --test-dir "$BUILD" -R "$FAST" -j "$(nproc)" --output-on-failure --timeout 900
 fi
 

@@ -177,7 +177,8 @@ RegisteredDepthUncertainty RegisteredDepthSigma(const RigCalibration& calib, con
   const int nl = static_cast<int>(left.params.size()), ni = static_cast<int>(ir.params.size());
   const int nm = static_cast<int>(b.depth_params.size());
   const bool pattern = model.HasPattern();
-  for (const auto& [label, px] : RegisteredDepthPixels(m.width, m.height)) {
+  for (const auto& [label, pixel] : RegisteredDepthPixels(m.width, m.height)) {
+    const auto px = pixel;  // C++17 lambdas cannot capture a structured binding (clang refuses)
     std::vector<std::string> names;
     for (const auto& n : IntrinsicNames(left.model)) names.push_back("left." + n);
     for (const auto& n : IntrinsicNames(ir.model)) names.push_back("ir." + n);

@@ -40,6 +40,7 @@ rigcal_test(io_test
   io/simulate_test.cc
   io/export_test.cc
   io/import_test.cc
+  io/fuzz_findings_test.cc
   io/yaml_util_test.cc)
 add_dependencies(io_test rigcal)
 rigcal_test(solver_test

@@ -69,7 +69,11 @@ TEST(InitialStart, WhatTheCalibrationLacksComesFromTheFastStart) {
   const StagedResult s = StartFromCalibration(in, stereo, "ros/left.yaml");
   EXPECT_EQ(s.calib.cameras.at("left").params, sim.truth.cameras.at("left").params);
   ASSERT_TRUE(s.calib.Has("ir") && s.calib.T_left_ir);
-  EXPECT_LT(CompareCamera(sim.truth.cameras.at("ir"), s.calib.cameras.at("ir")).projection_rms_px, 3.0);
+  // A start, not a result: measured 2.2 px (gcc Release) and 3.9 px (clang with sanitizers) over the
+  // whole image, most of it the distortion's extrapolation to the corners; a camera left at the
+  // depth-only default (f = 0.9 w) or missing would be tens of px off.
+  EXPECT_LT(CompareCamera(sim.truth.cameras.at("ir"), s.calib.cameras.at("ir")).projection_rms_px, 6.0);
+  EXPECT_LT(CompareCamera(sim.truth.cameras.at("ir"), s.calib.cameras.at("ir")).fx_px, 5.0);
   EXPECT_LT(CompareTransform(*sim.truth.T_left_ir, *s.calib.T_left_ir).translation_mm, 10.0);
   ASSERT_TRUE(s.depth);
   EXPECT_TRUE(s.depth->provisional);

@@ -180,6 +180,22 @@ std::vector<Case> Cases() {
                {"dataset.yaml", "camera_matrix"});
   dataset_edit("no board", "board:", "boardx:", {"dataset.yaml"});
   dataset_edit("no cameras", "cameras:", "camerasx:", {"dataset.yaml"});
+  // Shapes of what the fuzz harnesses found (docs/robustness.md; the inputs themselves are in
+  // tests/fuzz/corpus/*/finding-*, read by FuzzFindings.*): OpenCV's parser threw std::length_error
+  // on a key with NUL bytes, and FileNode asserted on a value or list where a mapping belongs.
+  k.push_back({"dataset.yaml with a NUL byte", "ds", [&](const std::string& d) { Replace(d + yaml, "cameras:", std::string("cameras:\n   :\xa4\x36", 10) + std::string(1, '\0') + "@"); },
+               "info {ds}", 1, {"dataset.yaml", "binary"}});
+  k.push_back({"calibration camera a list", "ds", [](const std::string& d) { test::WriteText(d + "/c.yaml", "%YAML:1.0\n---\nleft: [ 1, 2 ]\n"); },
+               "show {dir}/c.yaml", 1, {"c.yaml", "'left' is not a map"}});
+  k.push_back({"corners observation a number", "ds", [&](const std::string& d) { test::WriteText(d + corners, "%YAML:1.0\n---\nobservations: [ 3, 4 ]\n"); },
+               "info {ds}", 0, {"corners.yaml", "observation 0"}});
+  k.push_back({"scenario board_frames a number", "", [](const std::string& d) {
+                 test::WriteText(d + "/sc.yaml", test::ReadText(test::ScenarioPath("default")));
+                 Replace(d + "/sc.yaml", "board_frames: { layout: random, count: 30,", "board_frames: 3\nunused: { count: 30,");
+               }, "simulate --scenario {dir}/sc.yaml --out {out}", 1, {"sc.yaml"}});
+  k.push_back({"study set a number", "", [](const std::string& d) {
+                 test::WriteText(d + "/s.yaml", "%YAML:1.0\n---\nname: s\nscenario: " + test::ScenarioPath("pinhole-stereo") + "\nset: 3\n");
+               }, "study --spec {dir}/s.yaml --out {out}", 1, {"s.yaml", "set must be a map"}});
   // --- images and depth maps -------------------------------------------------------------------
   k.push_back({"image not an image", "img", [](const std::string& d) { test::WriteText(d + "/ds/left/03.jpg", "not a jpeg"); }, "info {ds}", 0,
                {"03.jpg"}});
