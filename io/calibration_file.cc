@@ -131,16 +131,7 @@ cv::Mat ToCvMat(const Eigen::Matrix4d& T) {
 
 cv::Mat ReadMatNode(const cv::FileNode& node, const std::string& file, const std::string& key) {
   if (node.empty()) throw Error(file, "missing key '" + key + "'");
-  // OpenCV allocates rows x cols before it reads the data: a matrix whose size its data do not
-  // back asked for 64 GB once (fuzzing). The size is checked against the data first.
-  if (node.isMap() && !node["rows"].empty() && !node["cols"].empty()) {
-    const double rows = ReadNumber(node["rows"], file, key + ".rows"), cols = ReadNumber(node["cols"], file, key + ".cols");
-    const cv::FileNode data = node["data"];
-    const double n = data.isSeq() ? static_cast<double>(data.size()) : -1;
-    if (!(rows >= 0 && cols >= 0) || rows * cols != n)
-      throw Error(file, "'" + key + "' is " + std::to_string(static_cast<long long>(rows)) + "x" +
-                            std::to_string(static_cast<long long>(cols)) + " but holds " + std::to_string(static_cast<long long>(n)) + " values");
-  }
+  CheckMatrixNode(node, file, key);
   cv::Mat m;
   try {
     node >> m;
@@ -287,6 +278,7 @@ RigCalibration ReadCalibration(const std::string& path) {
         Uncertainty u;
         for (const auto& n : block["names"]) u.names.push_back(static_cast<std::string>(n));
         cv::Mat s;
+        if (!block["stddev"].empty()) CheckMatrixNode(block["stddev"], path, "uncertainty.stddev");
         block["stddev"] >> s;
         if (!s.empty()) {
           s.convertTo(s, CV_64F);

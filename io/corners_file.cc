@@ -56,6 +56,7 @@ std::vector<CornerObservation> ReadCorners(const std::string& path, const BoardS
       }
       cv::Mat pts;
       try {
+        if (!node["points"].empty()) CheckMatrixNode(node["points"], path, "points");
         node["points"] >> pts;
       } catch (const cv::Exception&) {
         pts.release();

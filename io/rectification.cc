@@ -107,6 +107,7 @@ Rectification ReadRectification(const std::string& path) {
     rect.fov_scale = ReadNumberOr(fs["fov_scale"], 1.0, path, "fov_scale");
     const std::pair<const char*, cv::Mat*> mats[] = {{"R1", &rect.R1}, {"R2", &rect.R2}, {"P1", &rect.P1}, {"P2", &rect.P2}, {"Q", &rect.Q}};
     for (const auto& [key, m] : mats) {
+      if (!fs[key].empty()) CheckMatrixNode(fs[key], path, key);
       fs[key] >> *m;
       if (m->empty()) throw Error(path, std::string("has no matrix ") + key);
       m->convertTo(*m, CV_64F);

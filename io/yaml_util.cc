@@ -286,6 +286,16 @@ cv::FileStorage OpenForReading(const std::string& path, const std::string& what)
   return OpenWithDeadline(path, what);
 }
 
+void CheckMatrixNode(const cv::FileNode& node, const std::string& file, const std::string& key) {
+  if (!node.isMap() || node["rows"].empty() || node["cols"].empty()) return;
+  const double rows = ReadNumber(node["rows"], file, key + ".rows"), cols = ReadNumber(node["cols"], file, key + ".cols");
+  const cv::FileNode data = node["data"];
+  const double n = data.isSeq() ? static_cast<double>(data.size()) : -1;
+  if (!(rows >= 0 && cols >= 0) || rows * cols != n)
+    throw Error(file, "'" + key + "' is " + std::to_string(static_cast<long long>(rows)) + "x" +
+                          std::to_string(static_cast<long long>(cols)) + " but holds " + std::to_string(static_cast<long long>(n)) + " values");
+}
+
 void ThrowMalformed(const std::string& path, const std::string& what, const cv::Exception& e) {
   const std::string m = e.what();
   if (m.find("isMap()") != std::string::npos)

@@ -42,6 +42,11 @@ std::string FindDuplicateKey(const std::string& text);
 // Opens a FileStorage for reading (after FindDuplicateKey on its text); throws rigcal::Error naming the file if it is missing or unparsable.
 cv::FileStorage OpenForReading(const std::string& path, const std::string& what);
 
+// OpenCV allocates rows x cols of an !!opencv-matrix before it reads the data: a matrix whose size
+// its data do not back asked for 64 GB once (fuzzing). Throws rigcal::Error naming file and key
+// unless rows x cols is the number of values in `data` (nodes that are not such matrices pass).
+void CheckMatrixNode(const cv::FileNode& node, const std::string& file, const std::string& key);
+
 // What OpenCV's FileNode throws for a node of the wrong kind (a value or a list where a mapping
 // belongs, found by the fuzz harnesses: docs/robustness.md) as a rigcal::Error naming the file.
 [[noreturn]] void ThrowMalformed(const std::string& path, const std::string& what, const cv::Exception& e);

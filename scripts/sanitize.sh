@@ -36,7 +36,7 @@ for reader in dataset corners calibration scenario study kalibr ros; do
   log=$BUILD/fuzz_$reader.log
   if "$BUILD/tests/fuzz_$reader" "$work" -max_total_time="$FUZZ_SECONDS" -timeout=10 -rss_limit_mb=2048 \
        -max_len=65536 -artifact_prefix="$findings/$reader-" >"$log" 2>&1; then
-    echo "fuzz $reader: $(grep -Eo '#[0-9]+ *DONE.*' "$log" | tail -1) (no finding in ${FUZZ_SECONDS} s)"
+    echo "fuzz $reader: $(grep -Eo 'Done [0-9]+ runs' "$log" | tail -1) in ${FUZZ_SECONDS} s, no finding"
   else
     echo "fuzz $reader: FINDING (input in $findings, report $log):"
     grep -E "ERROR|SUMMARY|terminate|what\(\)" "$log" | head -5

@@ -161,6 +161,8 @@ TEST(Staged, OpenCvSampleStereoPairsAgreeWithDirectStereoCalibrate) {
   }
   const Dataset ds = LoadDataset(dir.path());
   const CalibrationInput in = InputFromDataset(ds);
+  EXPECT_FALSE(std::filesystem::exists(dir / "corners.yaml")) << "the corners cache waits for the command's success";
+  CommitCornerCache(in);
   EXPECT_TRUE(std::filesystem::exists(dir / "corners.yaml"));
   const std::vector<std::string> pairs = in.StemsWith({"left", "right"});
   EXPECT_GE(pairs.size(), 10u) << "boards found in both images";
