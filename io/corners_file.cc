@@ -60,6 +60,8 @@ std::vector<CornerObservation> ReadCorners(const std::string& path, const BoardS
         node["points"] >> pts;
       } catch (const cv::Exception&) {
         pts.release();
+      } catch (const Error&) {
+        pts.release();  // rows x cols not backed by its data: this observation only is malformed
       }
       if (pts.empty() || pts.cols != 2) {
         skip("(" + o.camera + ", " + o.stem + ") points must be an N x 2 matrix");

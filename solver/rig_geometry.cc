@@ -2,10 +2,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <sstream>
 #include <stdexcept>
 
+#include <Eigen/Geometry>
 #include <opencv2/calib3d.hpp>
 
+#include "io/error.h"
 #include "io/rectification.h"
 #include "residuals/rigid.h"
 
@@ -120,12 +123,29 @@ bool BoardPoseFromCorners(const Camera& cam, const BoardSpec& board, const std::
   return (*T_cam_board)(2, 3) > 0;
 }
 
+void CheckViewsAgree(const std::string& name, const std::vector<Eigen::Matrix3d>& R_views, const Eigen::Matrix3d& R_mean) {
+  if (R_views.size() < 3) return;
+  std::vector<double> deg;
+  for (const auto& R : R_views) deg.push_back(Eigen::AngleAxisd(R_mean.transpose() * R).angle() * 180 / M_PI);
+  std::nth_element(deg.begin(), deg.begin() + deg.size() / 2, deg.end());
+  const double median = deg[deg.size() / 2];
+  if (median > kMaxViewDisagreementDeg) {
+    std::ostringstream m;
+    m.precision(3);
+    m << "left-" << name << ": the views' transforms from the two cameras' board poses disagree (median " << median
+      << " deg from their mean over " << R_views.size() << " views): the corners of one camera are not in the board's order "
+      << "of the other's (reversed or rotated by another detector?) or not of the same board; check corners.yaml";
+    throw Error(m.str());
+  }
+}
+
 Eigen::Matrix4d RigFromBoardPoses(const CalibrationInput& in, const Camera& left, const std::string& name, const Camera& cam,
                                   const std::vector<std::string>& views, double* rms, std::vector<std::string>* used) {
   const BoardSpec& board = in.spec.board;
   Eigen::Vector4d q_sum = Eigen::Vector4d::Zero();
   std::vector<double> t_views[3];
   std::vector<Eigen::Matrix4d> T_left_board;
+  std::vector<Eigen::Matrix3d> R_views;
   used->clear();
   for (const auto& s : views) {
     Eigen::Matrix4d T_lb, T_ib;
@@ -138,6 +158,7 @@ Eigen::Matrix4d RigFromBoardPoses(const CalibrationInput& in, const Camera& left
     if (q_sum.dot(qv) < 0) qv = -qv;
     q_sum += qv;
     for (int k = 0; k < 3; ++k) t_views[k].push_back(T_li(k, 3));
+    R_views.push_back(T_li.topLeftCorner<3, 3>());
     T_left_board.push_back(T_lb);
     used->push_back(s);
   }
@@ -150,6 +171,7 @@ Eigen::Matrix4d RigFromBoardPoses(const CalibrationInput& in, const Camera& left
     t(k) = t_views[k][t_views[k].size() / 2];
   }
   const Eigen::Matrix4d T = MakeTransform(Eigen::Quaterniond(q_sum(0), q_sum(1), q_sum(2), q_sum(3)).toRotationMatrix(), t);
+  CheckViewsAgree(name, R_views, T.topLeftCorner<3, 3>());
   double sq = 0;
   int n = 0;
   for (size_t v = 0; v < used->size(); ++v) {

@@ -35,6 +35,14 @@ void Table1Geometry(const RigCalibration& calib, const CalibrationInput& in, Tab
 bool BoardPoseFromCorners(const Camera& cam, const BoardSpec& board, const std::vector<Eigen::Vector2d>& pts,
                           Eigen::Matrix4d* T_cam_board);
 
+// The median angle between each view's transform (from the two cameras' own board poses) and their
+// mean above which the two cameras' corners cannot be of one rigid pair. Measured
+// (RigGeometry.* in tests/solver/staged_test.cc): 8 of OpenCV's sample pairs 0.15 deg, and 29.7 deg
+// with one camera's corners reversed; the default rig at 1 px corner noise stays below the limit.
+constexpr double kMaxViewDisagreementDeg = 10.0;
+// Throws rigcal::Error naming the pair and the likely cause when the median disagreement exceeds it.
+void CheckViewsAgree(const std::string& name, const std::vector<Eigen::Matrix3d>& R_views, const Eigen::Matrix3d& R_mean);
+
 // T_left_cam (maps points of camera `name` into left) from the views' board poses in both cameras,
 // each from its own corners through its own model: rotations averaged as quaternions, translations
 // as the mean. `rms` gets the camera's corner RMS through left's poses and the result, `used` the

@@ -169,6 +169,13 @@ RigResult CalibrateRig(const CalibrationInput& in, CameraModelType stereo_model,
     r.views["right"] = right.views;
     std::vector<std::string> both;
     std::set_intersection(left.views.begin(), left.views.end(), right.views.begin(), right.views.end(), std::back_inserter(both));
+    {
+      // stereoCalibrate returns a confident wrong pair (RMS 40 px, 177 deg) when one camera's corners
+      // are in another order: the views' own transforms are checked to agree first.
+      double rms = NAN;
+      std::vector<std::string> used;
+      RigFromBoardPoses(in, left.cam, "right", right.cam, both, &rms, &used);
+    }
     const cv::Mat K1 = CvCameraMatrix(left.cam), D1 = CvDistortion(left.cam);
     const cv::Mat K2 = CvCameraMatrix(right.cam), D2 = CvDistortion(right.cam);
     const cv::Size size = in.image_sizes.at("left");
@@ -234,6 +241,11 @@ RigResult CalibrateRig(const CalibrationInput& in, CameraModelType stereo_model,
     r.views["ir"] = ir.views;
     std::vector<std::string> both;
     std::set_intersection(left.views.begin(), left.views.end(), ir.views.begin(), ir.views.end(), std::back_inserter(both));
+    {
+      double rms = NAN;  // the corner orders of left and ir checked to agree, as for the stereo pair
+      std::vector<std::string> used;
+      RigFromBoardPoses(in, left.cam, "ir", ir.cam, both, &rms, &used);
+    }
     const cv::Mat K_rect = P1(cv::Rect(0, 0, 3, 3)).clone();
     const cv::Mat K_ir = CvCameraMatrix(ir.cam), D_ir = CvDistortion(ir.cam);
     cv::Mat R, T;

@@ -2,6 +2,7 @@
 // cv::stereoCalibrate on OpenCV's own sample pairs, and on every failure mode it must survive.
 #include "solver/staged.h"
 
+#include <algorithm>
 #include <filesystem>
 #include <iostream>
 
@@ -11,6 +12,7 @@
 
 #include "io/calibration_file.h"
 #include "io/error.h"
+#include "io/scenario.h"
 #include "io/simulate.h"
 #include "residuals/rigid.h"
 #include "solver/compare.h"
@@ -142,6 +144,47 @@ TEST(Staged, PinholeStereoScenarioWithinTolerance) {
 
 // OpenCV's sample stereo pairs (real images, 9x6 corners): detection finds the boards, and the
 // staged stereo result equals a direct cv::stereoCalibrate on the same corners.
+// One camera's corners in another order than the other's (reversed: what another detector may
+// write) cannot be one rigid pair: named before stereoCalibrate returns a confident wrong answer (RMS
+// 40 px, 177 deg, exit 0 once). Good pairs pass: OpenCV's sample pairs, and the default rig at 1 px.
+TEST(RigGeometry, CornersOfOneCameraInAnotherOrderAreNamed) {
+  const std::string data = "/usr/share/doc/opencv-doc/examples/data";
+  ASSERT_TRUE(std::filesystem::exists(data + "/left01.jpg")) << "opencv-doc is not installed (scripts/setup.sh installs it)";
+  test::TempDir dir;
+  test::WriteText(dir / "dataset.yaml", "%YAML:1.0\n---\nboard: { type: chessboard, cols: 9, rows: 6, square_mm: 25. }\n"
+                                        "cameras: { left: { model: pinhole }, right: { model: pinhole } }\n");
+  for (const char* side : {"left", "right"}) {
+    std::filesystem::create_directories(dir / side);
+    for (const char* stem : {"01", "02", "03", "04", "05", "06", "07", "08"})
+      std::filesystem::copy_file(data + "/" + side + stem + ".jpg", dir / (std::string(side) + "/" + stem + ".jpg"));
+  }
+  CalibrationInput in = InputFromDataset(LoadDataset(dir.path()));
+  const StagedResult good = RunStaged(in);
+  const Camera left = good.calib.cameras.at("left"), right = good.calib.cameras.at("right");
+  double rms = NAN;
+  std::vector<std::string> used;
+  EXPECT_NO_THROW(RigFromBoardPoses(in, left, "right", right, in.StemsWith({"left", "right"}), &rms, &used));
+  for (auto& o : in.corners)
+    if (o.camera == "left") std::reverse(o.points.begin(), o.points.end());
+  try {
+    RigFromBoardPoses(in, left, "right", right, in.StemsWith({"left", "right"}), &rms, &used);
+    ADD_FAILURE() << "reversed corners accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("left-right: the views' transforms"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(RunStaged(in), Error);
+  // The default rig at 1 px corner noise: its views' transforms agree within the limit.
+  Scenario sc = ReadScenario(ScenarioPath("default"));
+  sc.level = SimulationLevel::kObservations;
+  sc.pixel_noise_px = 1.0;
+  const SimulatedDataset sim = Simulate(sc, 4);
+  const CalibrationInput noisy = InputFromSimulation(sim);
+  for (const char* name : {"right", "ir"})
+    EXPECT_NO_THROW(RigFromBoardPoses(noisy, sim.truth.cameras.at("left"), name, sim.truth.cameras.at(name),
+                                      noisy.StemsWith({"left", name}), &rms, &used))
+        << name;
+}
+
 TEST(Staged, OpenCvSampleStereoPairsAgreeWithDirectStereoCalibrate) {
   const std::string data = "/usr/share/doc/opencv-doc/examples/data";
   ASSERT_TRUE(std::filesystem::exists(data + "/left01.jpg")) << "opencv-doc is not installed (scripts/setup.sh installs it): a missing prerequisite fails";
