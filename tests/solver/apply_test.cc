@@ -8,6 +8,7 @@
 
 #include "io/calibration_file.h"
 #include "io/error.h"
+#include "io/rectification.h"
 #include "io/simulate.h"
 #include "solver/compare.h"
 #include "tests/test_util.h"
@@ -178,6 +179,33 @@ TEST(Rectify, ImagesAndBadInput) {
   const cv::Mat out = cv::imread(dir / "out/left/a.png", cv::IMREAD_UNCHANGED);
   ASSERT_EQ(out.size(), cv::Size(1280, 800));
   EXPECT_EQ(out.at<uchar>(400, 640), 200) << "the centre of a uniform image stays uniform";
+  // Where each rectified pixel comes from, by hand: its ray R1^T K'^-1 (u, v, 1) through the left
+  // camera's model (pinned to cv::fisheye elsewhere). On a 16-bit image linear in x and y, bilinear
+  // resampling is exact: the rectified value is the function at that source point to within 1 (an
+  // identity, a transposed or a right-camera remap is thousands off).
+  cv::Mat1w ramp(800, 1280);
+  for (int y = 0; y < ramp.rows; ++y)
+    for (int x = 0; x < ramp.cols; ++x) ramp(y, x) = static_cast<uint16_t>(20 * x + 10 * y);
+  ASSERT_TRUE(cv::imwrite(dir / "left/ramp.png", ramp));
+  r = test::Run(base + " " + (dir / "left/ramp.png") + " --out " + (dir / "out5"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const cv::Mat1w rect_img = cv::imread(dir / "out5/left/ramp.png", cv::IMREAD_UNCHANGED);
+  const Rectification rect = ReadRectification(dir / "out5/rectification.yaml");
+  const Camera& left = sc.rig.cameras.at("left");
+  const double f = rect.P1.at<double>(0, 0), cx = rect.P1.at<double>(0, 2), cy = rect.P1.at<double>(1, 2);
+  Eigen::Matrix3d R1;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) R1(i, j) = rect.R1.at<double>(i, j);
+  int checked = 0;
+  for (int v = 40; v < 800; v += 97)
+    for (int u = 40; u < 1280; u += 131) {
+      const Eigen::Vector3d ray = R1.transpose() * Eigen::Vector3d((u - cx) / f, (v - cy) / rect.P1.at<double>(1, 1), 1.0);
+      Eigen::Vector2d src;
+      if (!left.Project(ray, &src) || src.x() < 1 || src.y() < 1 || src.x() > 1278 || src.y() > 798) continue;
+      EXPECT_NEAR(rect_img(v, u), 20 * src.x() + 10 * src.y(), 1.0) << u << "," << v;
+      ++checked;
+    }
+  EXPECT_GT(checked, 30);
   r = test::Run(base + " " + (dir / "elsewhere/b.png") + " --out " + (dir / "out2"));
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.output.find("not in a folder named left or right; say which with --camera"), std::string::npos) << r.output;
