@@ -62,21 +62,12 @@ YAML::Node LoadYamlFile(const std::string& path, const std::string& what) {
   std::stringstream text;
   text << f.rdbuf();
   if (!f && !f.eof()) throw Error(path, "cannot be read (" + what + ")");
-  // Kalibr and ROS write "%YAML:1.0"-free YAML; a file OpenCV wrote starts with that directive,
-  // which yaml-cpp does not know: strip it.
-  std::string s = text.str();
-  if (s.rfind("%YAML:", 0) == 0) s = s.substr(s.find('\n') == std::string::npos ? s.size() : s.find('\n') + 1);
+  const std::string s = text.str();
   if (const std::string dup = FindDuplicateKey(s); !dup.empty())
     throw Error(path, "the key '" + dup + "' is given twice (" + what + ")");
-  try {
-    YAML::Node root = YAML::Load(s);
-    if (!root.IsMap()) throw Error(path, "is not a YAML mapping (" + what + ")");
-    return root;
-  } catch (const YAML::Exception& e) {
-    std::ostringstream m;
-    m << "not valid YAML (" << what << "): " << e.msg << " at line " << e.mark.line + 1 << ", column " << e.mark.column + 1;
-    throw Error(path, m.str());
-  }
+  YAML::Node root = ParseYamlText(s, path, what);
+  if (!root.IsMap()) throw Error(path, "is not a YAML mapping (" + what + ")");
+  return root;
 }
 
 std::vector<double> YamlNumbers(const YAML::Node& node, const std::string& key, int count, const std::string& file) {

@@ -215,6 +215,18 @@ std::string FindDuplicateKey(const std::string& text) {
   return "";
 }
 
+YAML::Node ParseYamlText(const std::string& text, const std::string& path, const std::string& what) {
+  // OpenCV's "%YAML:1.0" is not a directive yaml-cpp knows: the first line goes.
+  const bool directive = text.rfind("%YAML", 0) == 0;
+  const std::string body = directive ? text.substr(std::min(text.size(), text.find('\n') + 1)) : text;
+  try {
+    return YAML::Load(body);
+  } catch (const YAML::Exception& e) {
+    throw Error(path, "not valid YAML (" + what + "): " + e.msg + " at line " + std::to_string(e.mark.line + 1 + (directive ? 1 : 0)) +
+                          ", column " + std::to_string(e.mark.column + 1));
+  }
+}
+
 // OpenCV 4.6's YAML parser never returns on some malformed text (an indented key followed by a
 // line starting with "-x" at column 0; found by fuzzing, docs/robustness.md) and accepts others a
 // YAML parser refuses. Hand-written files (up to 512 KB) are judged by yaml-cpp first, for a message
@@ -222,16 +234,7 @@ std::string FindDuplicateKey(const std::string& text) {
 // OpenCV alone, under OpenWithDeadline.
 void CheckYamlSyntax(const std::string& text, const std::string& path, const std::string& what) {
   constexpr size_t kMaxChecked = 512u << 10;
-  if (text.size() > kMaxChecked) return;
-  // OpenCV's "%YAML:1.0" is not a directive yaml-cpp knows: the first line goes.
-  const bool directive = text.rfind("%YAML", 0) == 0;
-  const std::string body = directive ? text.substr(std::min(text.size(), text.find('\n') + 1)) : text;
-  try {
-    YAML::Load(body);
-  } catch (const YAML::Exception& e) {
-    throw Error(path, "not valid YAML (" + what + "): " + e.msg + " at line " + std::to_string(e.mark.line + 1 + (directive ? 1 : 0)) +
-                          ", column " + std::to_string(e.mark.column + 1));
-  }
+  if (text.size() <= kMaxChecked) ParseYamlText(text, path, what);
 }
 
 // OpenCV's parse on a thread of its own, waited for at most 10 s + 2 s per MB (a 5.7 MB calibration

@@ -9,6 +9,10 @@
 
 #include <opencv2/core.hpp>
 
+namespace YAML {
+class Node;
+}
+
 namespace rigcal {
 
 // Limits of what the readers accept (docs/conventions.md, "Limits"): far beyond any real sensor or
@@ -46,6 +50,11 @@ cv::FileStorage OpenForReading(const std::string& path, const std::string& what)
 // its data do not back asked for 64 GB once (fuzzing). Throws rigcal::Error naming file and key
 // unless rows x cols is the number of values in `data` (nodes that are not such matrices pass).
 void CheckMatrixNode(const cv::FileNode& node, const std::string& file, const std::string& key);
+
+// `text` (a file's contents; OpenCV's "%YAML:1.0" first line skipped) parsed by yaml-cpp, or a
+// rigcal::Error naming the file, the parser's reason and the line in the file. Used for Kalibr's and
+// ROS's files (rigcal import) and as the syntax check of OpenForReading.
+YAML::Node ParseYamlText(const std::string& text, const std::string& path, const std::string& what);
 
 // What OpenCV's FileNode throws for a node of the wrong kind (a value or a list where a mapping
 // belongs, found by the fuzz harnesses: docs/robustness.md) as a rigcal::Error naming the file.
