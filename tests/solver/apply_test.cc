@@ -67,7 +67,29 @@ TEST(Apply, CorrectDepthCommandSkipsBadMapsAndGoesOn) {
   EXPECT_NE(r.output.find("corrected 1 of 3"), std::string::npos) << r.output;
   const cv::Mat out = cv::imread(dir / "out/a.png", cv::IMREAD_UNCHANGED);
   ASSERT_EQ(out.type(), CV_16UC1);
-  EXPECT_EQ(cv::norm(cv::Mat1w(out), CorrectDepthMap(*sc.rig.depth, raw).depth, cv::NORM_INF), 0.0);
+  ASSERT_EQ(out.size(), raw.size());
+  // The contract's equation by hand (docs/conventions.md, Depth): Z = raw x unit_mm, Z' = Z + (W0 + W1 Z
+  // + W2 Z^2) D(u, v), written rounded to mm; no measurement stays 0.
+  const DepthCalibration& m = *sc.rig.depth;
+  ASSERT_EQ(m.model, "polynomial");
+  ASSERT_EQ(m.params.size(), 3u);
+  int measured = 0;
+  double largest_correction = 0;
+  for (int v = 0; v < raw.rows; ++v)
+    for (int u = 0; u < raw.cols; ++u) {
+      const uint16_t o = cv::Mat1w(out)(v, u);
+      if (raw(v, u) == 0) {
+        ASSERT_EQ(o, 0) << u << "," << v;
+        continue;
+      }
+      const double z = raw(v, u) * m.measurement.unit_mm;
+      const double corrected = z + (m.params[0] + m.params[1] * z + m.params[2] * z * z) * m.distortion_map(v, u);
+      ASSERT_LE(std::abs(o - corrected), 0.5 + 1e-3) << u << "," << v;
+      largest_correction = std::max(largest_correction, std::abs(corrected - z));
+      ++measured;
+    }
+  EXPECT_GT(measured, 0.9 * raw.total());
+  EXPECT_GT(largest_correction, 5.0) << "the scenario's correction must be large enough to see";
 }
 
 }  // namespace
@@ -222,7 +244,7 @@ TEST(Rectify, ImagesAndBadInput) {
   EXPECT_NE(r.output.find("mono.yaml: rectification needs a stereo pair"), std::string::npos) << r.output;
 }
 
-// register through the CLI: the written depth and disparity agree with the in-memory registration;
+// register through the CLI: the written depth is the wall computed by hand, the disparity is f B / Z;
 // calibrations without depth or ir and bad maps get clear errors while the other maps go on.
 TEST(Register, CommandWritesDepthAndDisparityAndSkipsBadMaps) {
   test::TempDir dir;
@@ -237,23 +259,48 @@ TEST(Register, CommandWritesDepthAndDisparityAndSkipsBadMaps) {
   EXPECT_NE(r.output.find("missing.png"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("registered 1 of 4"), std::string::npos) << r.output;
   const Rectification rect = ReadRectification(dir / "out/rectification.yaml");
-  const cv::Mat1f expected = DepthRegistration(sc.rig, rect).Register(raw);
   const cv::Mat depth = cv::imread(dir / "out/depth/a.png", cv::IMREAD_UNCHANGED);
   const cv::Mat disparity = cv::imread(dir / "out/disparity/a.tiff", cv::IMREAD_UNCHANGED);
   ASSERT_EQ(depth.type(), CV_16UC1);
   ASSERT_EQ(disparity.type(), CV_32FC1);
   ASSERT_EQ(depth.size(), rect.size);
+  // The wall z = 1500 mm of the ir frame, by hand into the rectified left frame (X_rect = R1 (R X_ir +
+  // t) with T_left_ir = [R t]): normal n = R1 R e_z, offset 1500 + n . R1 t; the depth a rectified pixel
+  // sees is Z = offset / (n . K'^-1 (u, v, 1)).
+  Eigen::Matrix3d R1;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) R1(i, j) = rect.R1.at<double>(i, j);
+  const Eigen::Matrix4d& T = *sc.rig.T_left_ir;
+  const Eigen::Vector3d n = R1 * T.topLeftCorner<3, 3>() * Eigen::Vector3d::UnitZ();
+  const double offset = 1500.0 + n.dot(R1 * T.topRightCorner<3, 1>());
+  const double fx = rect.P1.at<double>(0, 0), fy = rect.P1.at<double>(1, 1), cx = rect.P1.at<double>(0, 2),
+               cy = rect.P1.at<double>(1, 2);
+  const double fb = rect.FocalPx() * rect.BaselineMm();
   int filled = 0;
+  double sum = 0, sq = 0;
   for (int y = 0; y < depth.rows; ++y)
     for (int x = 0; x < depth.cols; ++x) {
-      const float e = expected(y, x);
-      ASSERT_EQ(e > 0, depth.at<uint16_t>(y, x) > 0) << x << "," << y;
-      if (!(e > 0)) continue;
+      const double z = depth.at<uint16_t>(y, x), d = disparity.at<float>(y, x);
+      ASSERT_EQ(z > 0, d > 0) << x << "," << y;
+      if (!(z > 0)) continue;
       ++filled;
-      EXPECT_LE(std::abs(depth.at<uint16_t>(y, x) - e), 0.5f + 1e-3f);
-      EXPECT_NEAR(disparity.at<float>(y, x), rect.FocalPx() * rect.BaselineMm() / e, 1e-3);
+      const double wall = offset / n.dot(Eigen::Vector3d((x - cx) / fx, (y - cy) / fy, 1.0));
+      sum += z - wall;
+      sq += (z - wall) * (z - wall);
+      // The disparity belongs to the unrounded depth that was written rounded.
+      EXPECT_NEAR(d * z, fb, fb * 0.5 / z + 1e-2) << x << "," << y;
     }
-  EXPECT_GT(filled, 50000);
+  // Measured (seed 4): 134325 pixels filled (13% of the view: the ir camera sees less than the fisheye
+  // one), mean -0.002 mm, RMS 1.32 mm against a depth noise of 0.8 x 1.5^2 = 1.8 mm per pixel (the
+  // interpolation between depth pixels averages some of it away).
+  ASSERT_GT(filled, 100000);
+  const double noise = sc.depth.noise_mm_at_1m * 1.5 * 1.5;
+  const double mean = sum / filled, rms = std::sqrt(sq / filled);
+  std::cout << "register command: filled " << double(filled) / depth.total() << ", mean " << mean << " mm, RMS " << rms
+            << " mm, noise " << noise << " mm\n";
+  EXPECT_LT(std::abs(mean), 0.3);
+  EXPECT_GT(rms, 0.3 * noise);
+  EXPECT_LT(rms, 1.2 * noise);
 
   for (const char* lacks : {"depth", "ir"}) {
     RigCalibration c = sc.rig;

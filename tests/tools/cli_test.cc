@@ -7,6 +7,8 @@
 #include <unistd.h>
 
 #include <gtest/gtest.h>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
 
 #include "io/calibration_file.h"
 #include "io/csv.h"
@@ -16,6 +18,15 @@ namespace rigcal {
 namespace {
 
 std::string Bin() { return test::RigcalBinary(); }
+
+// The number that follows `label` after the first `anchor` of `text` (NaN when there is none).
+double NumberAfter(const std::string& text, const std::string& anchor, const std::string& label) {
+  const size_t a = text.find(anchor);
+  if (a == std::string::npos) return NAN;
+  const size_t l = text.find(label, a + anchor.size());
+  if (l == std::string::npos) return NAN;
+  return std::strtod(text.c_str() + l + label.size(), nullptr);
+}
 
 TEST(Cli, HelpAndUsageErrors) {
   auto r = test::Run(Bin() + " help");
@@ -44,22 +55,52 @@ TEST(Cli, CalibrateWritesCalibrationReportAndPictures) {
   const std::string calib = dir / "c.yaml";
   r = test::Run(Bin() + " calibrate " + (dir / "ds") + " --out " + calib + " --depth_step_px 4");
   ASSERT_EQ(r.exit_code, 0) << r.output;
-  for (const char* suffix : {"", ".report.md", ".D.png", ".residuals_left.png", ".residuals_right.png", ".residuals_ir.png", ".frames.png"})
-    EXPECT_TRUE(std::filesystem::exists(calib + suffix)) << suffix;
+  // Every picture is an image with something in it (a blank or constant one is a broken plot).
+  for (const char* suffix : {".D.png", ".residuals_left.png", ".residuals_right.png", ".residuals_ir.png", ".frames.png"}) {
+    const cv::Mat img = cv::imread(calib + suffix, cv::IMREAD_GRAYSCALE);
+    ASSERT_FALSE(img.empty()) << suffix;
+    EXPECT_GE(std::min(img.cols, img.rows), 200) << suffix;
+    cv::Scalar mean, stddev;
+    cv::meanStdDev(img, mean, stddev);
+    EXPECT_GT(stddev[0], 5.0) << suffix << " is (nearly) uniform";
+  }
   const RigCalibration c = ReadCalibration(calib);
-  EXPECT_EQ(c.cameras.size(), 3u);
-  EXPECT_TRUE(c.uncertainty.count("left"));
+  const RigCalibration truth = ReadCalibration(dir / "ds/ground_truth.yaml");
+  ASSERT_EQ(c.cameras.size(), 3u);
+  ASSERT_TRUE(c.T_left_ir && c.T_left_right && c.depth);
+  // The answer itself, against the truth (measured, seed 5: |dfx| left 0.003 right 0.05 ir 0.12 px,
+  // |dc| up to 0.84 px; T_left_right 0.15 mm, T_left_ir 0.34 mm; shift_u 0.04 px), with sigmas of
+  // 0.33-0.68 px that must be neither absent nor inflated.
+  for (const char* cam : {"left", "right", "ir"}) {
+    ASSERT_TRUE(c.uncertainty.count(cam)) << cam;
+    const Uncertainty& u = c.uncertainty.at(cam);
+    for (int i = 0; i < 4; ++i) {
+      EXPECT_LT(std::abs(c.cameras.at(cam).params[i] - truth.cameras.at(cam).params[i]), 2.0) << cam << " " << i;
+      EXPECT_GT(u.stddev.at(i), 0.1) << cam << " " << i;
+      EXPECT_LT(u.stddev.at(i), 1.5) << cam << " " << i;
+    }
+  }
+  const double t_ir = (c.T_left_ir->topRightCorner<3, 1>() - truth.T_left_ir->topRightCorner<3, 1>()).norm();
+  const double t_right = (c.T_left_right->topRightCorner<3, 1>() - truth.T_left_right->topRightCorner<3, 1>()).norm();
+  EXPECT_LT(t_ir, 1.0);
+  EXPECT_LT(t_right, 0.5);
+  EXPECT_LT(std::abs(c.depth->shift_u_px - truth.depth->shift_u_px), 0.4);
   const std::string report = test::ReadText(calib + ".report.md");
   // The default start is the fast one: the report says the staged procedure did not run.
   for (const char* s : {"linear solver:", "Estimated noise", "| joint | fisheye", "staged OpenCV procedure was not run"})
     EXPECT_NE(report.find(s), std::string::npos) << s;
   EXPECT_EQ(report.find("| staged | fisheye"), std::string::npos) << "staged rows without a staged run";
+  // compare prints the translation errors computed here from the two files' matrices.
   r = test::Run(Bin() + " compare " + calib + " " + (dir / "ds/ground_truth.yaml"));
   EXPECT_EQ(r.exit_code, 0) << r.output;
-  EXPECT_NE(r.output.find("T_left_ir: rotation"), std::string::npos) << r.output;
+  EXPECT_NEAR(NumberAfter(r.output, "T_left_ir: rotation", "translation "), t_ir, 1e-4) << r.output;
+  EXPECT_NEAR(NumberAfter(r.output, "T_left_right: rotation", "translation "), t_right, 1e-4) << r.output;
+  // show prints the file's values with their sigmas.
   r = test::Run(Bin() + " show " + calib);
   EXPECT_EQ(r.exit_code, 0);
-  EXPECT_NE(r.output.find("+-"), std::string::npos) << "uncertainties shown";
+  EXPECT_NEAR(NumberAfter(r.output, "ir: pinhole", "fx "), c.cameras.at("ir").fx(), 1e-4) << r.output;
+  EXPECT_NEAR(NumberAfter(r.output, "ir: pinhole", "+- "), c.uncertainty.at("ir").stddev[0], 1e-3) << r.output;
+  EXPECT_NEAR(NumberAfter(r.output, "shift [px]:", "u "), c.depth->shift_u_px, 1e-4) << r.output;
 }
 
 // --compare_staged puts the staged procedure's rows and report beside the joint's; --start staged
