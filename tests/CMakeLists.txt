@@ -32,7 +32,8 @@ rigcal_test(residuals_test
   residuals/camera_models_test.cc
   residuals/rigid_test.cc
   residuals/depth_model_test.cc
-  residuals/depth_residual_test.cc)
+  residuals/depth_residual_test.cc
+  residuals/geometry_test.cc)
 rigcal_test(io_test
   test_util.cc
   io/calibration_file_test.cc
@@ -41,7 +42,8 @@ rigcal_test(io_test
   io/export_test.cc
   io/import_test.cc
   io/fuzz_findings_test.cc
-  io/yaml_util_test.cc)
+  io/yaml_util_test.cc
+  io/detect_test.cc)
 add_dependencies(io_test rigcal)
 rigcal_test(solver_test
   test_util.cc

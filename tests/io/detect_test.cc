@@ -1,0 +1,165 @@
+// Chessboard detection against boards drawn here by hand: both detectors find the corners where the
+// drawing puts them (OpenCV's pixel-centre convention), in the contract's order (corner 0 at the
+// black outer square, index i + j * cols), whichever way the board is turned.
+#include "io/detect.h"
+
+#include <cmath>
+#include <iostream>
+
+#include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
+
+namespace rigcal {
+namespace {
+
+constexpr int kSquarePx = 40, kX0 = 160, kY0 = 120;
+
+// Squares (a, b) for a in [-1, cols], b in [-1, rows] on white, (-1, -1) black (docs/conventions.md,
+// Board); square (a, b) covers pixel columns kX0 + a s .. kX0 + (a + 1) s - 1, so inner corner (i, j)
+// is the boundary between two pixel columns: at x = kX0 + i s - 0.5 in OpenCV's convention (the
+// centre of pixel k is at k). Blurred a little, as a lens would.
+cv::Mat DrawBoard(const BoardSpec& b, cv::Size size) {
+  cv::Mat1b img(size, uchar(230));
+  for (int a = -1; a <= b.cols - 1; ++a)
+    for (int c = -1; c <= b.rows - 1; ++c)
+      if (BoardSpec::SquareIsBlack(a, c))
+        img(cv::Rect(kX0 + a * kSquarePx, kY0 + c * kSquarePx, kSquarePx, kSquarePx)).setTo(25);
+  cv::GaussianBlur(img, img, cv::Size(0, 0), 1.2);
+  return img;
+}
+
+Eigen::Vector2d DrawnCorner(const BoardSpec& b, int index) {
+  return Eigen::Vector2d(kX0 + (index % b.cols) * kSquarePx - 0.5, kY0 + (index / b.cols) * kSquarePx - 0.5);
+}
+
+BoardSpec Board(int cols, int rows) {
+  BoardSpec b;
+  b.cols = cols;
+  b.rows = rows;
+  b.square_mm = 30;
+  return b;
+}
+
+double WorstError(const Detection& d, const std::vector<Eigen::Vector2d>& expected) {
+  double worst = 0;
+  for (size_t i = 0; i < expected.size(); ++i) worst = std::max(worst, (d.points[i] - expected[i]).norm());
+  return worst;
+}
+
+class DetectBoth : public ::testing::TestWithParam<Detector> {};
+
+// 9 x 6 inner corners (cols + rows odd: the colours decide the order). Measured worst corner error
+// after cornerSubPix: below 1e-6 px for both detectors (the drawing is symmetric about each corner);
+// a half-pixel convention error would be 0.7 px.
+TEST_P(DetectBoth, CornersWhereTheyAreDrawnInTheContractOrder) {
+  const BoardSpec b = Board(9, 6);
+  const cv::Size size(640, 480);
+  const cv::Mat img = DrawBoard(b, size);
+  DetectOptions opt;
+  opt.detector = GetParam();
+  const Detection d = DetectChessboard(img, b, opt);
+  ASSERT_TRUE(d.found) << d.problem;
+  ASSERT_EQ(d.points.size(), 54u);
+  EXPECT_FALSE(d.order_ambiguous);
+  std::vector<Eigen::Vector2d> expected;
+  for (int i = 0; i < b.NumCorners(); ++i) expected.push_back(DrawnCorner(b, i));
+  std::cout << DetectorName(GetParam()) << ": worst corner error " << WorstError(d, expected) << " px\n";
+  EXPECT_LT(WorstError(d, expected), 0.1) << DetectorName(GetParam());
+
+  // Turned by 180 degrees, pixel (x, y) goes to (w - 1 - x, h - 1 - y); corner 0 is still the one at
+  // the black outer square, now at the bottom right.
+  cv::Mat turned;
+  cv::rotate(img, turned, cv::ROTATE_180);
+  const Detection t = DetectChessboard(turned, b, opt);
+  ASSERT_TRUE(t.found) << t.problem;
+  std::vector<Eigen::Vector2d> expected_turned;
+  for (const auto& p : expected) expected_turned.emplace_back(size.width - 1 - p.x(), size.height - 1 - p.y());
+  EXPECT_LT(WorstError(t, expected_turned), 0.1) << DetectorName(GetParam());
+
+  // Turned by 90 degrees (clockwise: (x, y) -> (h - 1 - y, x)): the same, 6 columns now run down.
+  cv::Mat quarter;
+  cv::rotate(img, quarter, cv::ROTATE_90_CLOCKWISE);
+  const Detection q = DetectChessboard(quarter, b, opt);
+  ASSERT_TRUE(q.found) << q.problem;
+  std::vector<Eigen::Vector2d> expected_quarter;
+  for (const auto& p : expected) expected_quarter.emplace_back(size.height - 1 - p.y(), p.x());
+  EXPECT_LT(WorstError(q, expected_quarter), 0.1) << DetectorName(GetParam());
+}
+
+// 8 x 6 (cols + rows even): the board looks the same turned by 180 degrees. The order is flagged as
+// decided by position, with corner 0 the one nearest the image's top left, turned or not.
+TEST_P(DetectBoth, SymmetricBoardIsFlaggedAndStartsTopLeft) {
+  const BoardSpec b = Board(8, 6);
+  const cv::Size size(640, 480);
+  const cv::Mat img = DrawBoard(b, size);
+  DetectOptions opt;
+  opt.detector = GetParam();
+  std::vector<Eigen::Vector2d> expected;
+  for (int i = 0; i < b.NumCorners(); ++i) expected.push_back(DrawnCorner(b, i));
+  const Detection d = DetectChessboard(img, b, opt);
+  ASSERT_TRUE(d.found) << d.problem;
+  EXPECT_TRUE(d.order_ambiguous);
+  EXPECT_LT(WorstError(d, expected), 0.1);
+  cv::Mat turned;
+  cv::rotate(img, turned, cv::ROTATE_180);
+  const Detection t = DetectChessboard(turned, b, opt);
+  ASSERT_TRUE(t.found) << t.problem;
+  EXPECT_TRUE(t.order_ambiguous);
+  // The turned board's top-left corner is the original's last one: expected order reversed and turned.
+  std::vector<Eigen::Vector2d> expected_turned;
+  for (auto it = expected.rbegin(); it != expected.rend(); ++it) expected_turned.emplace_back(size.width - 1 - it->x(), size.height - 1 - it->y());
+  EXPECT_LT(WorstError(t, expected_turned), 0.1);
+  EXPECT_LT(t.points[0].x(), t.points.back().x());
+  EXPECT_LT(t.points[0].y(), t.points.back().y());
+}
+
+INSTANTIATE_TEST_SUITE_P(Detectors, DetectBoth, ::testing::Values(Detector::kSectorBased, Detector::kClassic),
+                         [](const auto& info) { return std::string(DetectorName(info.param)); });
+
+// Without refinement the classic detector's own estimate is used: near the drawing (measured 0.14 px
+// worst), and the refined corners are closer (a skipped cornerSubPix must not pass as refined).
+TEST(Detect, RefinementMovesCornersOntoTheDrawing) {
+  const BoardSpec b = Board(9, 6);
+  const cv::Mat img = DrawBoard(b, cv::Size(640, 480));
+  std::vector<Eigen::Vector2d> expected;
+  for (int i = 0; i < b.NumCorners(); ++i) expected.push_back(DrawnCorner(b, i));
+  DetectOptions raw;
+  raw.detector = Detector::kClassic;
+  raw.refine = false;
+  const Detection r = DetectChessboard(img, b, raw);
+  ASSERT_TRUE(r.found) << r.problem;
+  DetectOptions refined = raw;
+  refined.refine = true;
+  const Detection f = DetectChessboard(img, b, refined);
+  ASSERT_TRUE(f.found);
+  std::cout << "classic unrefined " << WorstError(r, expected) << " px, refined " << WorstError(f, expected) << " px\n";
+  EXPECT_LT(WorstError(r, expected), 1.5);
+  EXPECT_LT(WorstError(f, expected), 0.1);
+  EXPECT_LT(WorstError(f, expected), WorstError(r, expected));
+}
+
+// No board, an empty image, a board of another size: not found, with the reason.
+TEST(Detect, NotFoundSaysWhy) {
+  const BoardSpec b = Board(9, 6);
+  for (Detector det : {Detector::kSectorBased, Detector::kClassic}) {
+    DetectOptions opt;
+    opt.detector = det;
+    Detection d = DetectChessboard(cv::Mat1b(480, 640, uchar(128)), b, opt);
+    EXPECT_FALSE(d.found);
+    EXPECT_EQ(d.problem, "no complete 9x6 board found") << DetectorName(det);
+    d = DetectChessboard(cv::Mat(), b, opt);
+    EXPECT_FALSE(d.found);
+    EXPECT_EQ(d.problem, "empty image");
+    d = DetectChessboard(DrawBoard(Board(7, 4), cv::Size(640, 480)), b, opt);
+    EXPECT_FALSE(d.found) << DetectorName(det) << ": a 7x4 board taken for 9x6";
+  }
+  Detector parsed;
+  EXPECT_TRUE(ParseDetector("classic", &parsed));
+  EXPECT_EQ(parsed, Detector::kClassic);
+  EXPECT_TRUE(ParseDetector("sb", &parsed));
+  EXPECT_EQ(parsed, Detector::kSectorBased);
+  EXPECT_FALSE(ParseDetector("harris", &parsed));
+}
+
+}  // namespace
+}  // namespace rigcal
