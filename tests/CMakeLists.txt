@@ -43,7 +43,8 @@ rigcal_test(io_test
   io/import_test.cc
   io/fuzz_findings_test.cc
   io/yaml_util_test.cc
-  io/detect_test.cc)
+  io/detect_test.cc
+  io/rectification_test.cc)
 add_dependencies(io_test rigcal)
 rigcal_test(solver_test
   test_util.cc
