@@ -60,7 +60,8 @@ rigcal_test(solver_test
   solver/joint_parts_test.cc
   solver/joint_targets_test.cc
   solver/apply_test.cc
-  solver/study_test.cc)
+  solver/study_test.cc
+  solver/options_test.cc)
 add_dependencies(solver_test rigcal)
 rigcal_fixture_tests(solver_test StagedDefault JointDefault VerticalShift)
 rigcal_test(tools_test

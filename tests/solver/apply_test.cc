@@ -338,3 +338,75 @@ TEST(Register, MissingDepthStaysMissing) {
 
 }  // namespace
 }  // namespace rigcal
+
+namespace rigcal {
+namespace {
+
+// Registration options, each switched on and off on maps made here: a uniform wall at 1.5 m, with one
+// depth pixel missing, and a step between 1000 and 1100 mm (10%) down the middle.
+class RegistrationOptionsTest : public ::testing::Test {
+ protected:
+  void SetUp() override { sc_ = ReadScenario(test::ScenarioPath("default")); sc_.rig.depth->distortion_map.setTo(0); }
+  cv::Mat1f Register(const cv::Mat1w& raw, const RegistrationOptions& o) const {
+    return DepthRegistration(sc_.rig, ComputeRectification(sc_.rig), o).Register(raw);
+  }
+  Scenario sc_;
+};
+
+// Single missing depth pixels (every third pixel of every third row: each has its 8 neighbours)
+// leave holes in the view unless fill_holes fills them (then the view is the complete map's).
+TEST_F(RegistrationOptionsTest, FillHoles) {
+  const cv::Mat1w full(480, 640, uint16_t(1500));
+  cv::Mat1w holed = full.clone();
+  for (int v = 1; v < 479; v += 3)
+    for (int u = 1; u < 639; u += 3) holed(v, u) = 0;
+  RegistrationOptions on, off;
+  off.fill_holes = false;
+  const int complete = cv::countNonZero(Register(full, on));
+  const int with_fill = cv::countNonZero(Register(holed, on));
+  const int without_fill = cv::countNonZero(Register(holed, off));
+  std::cout << "fill_holes: complete " << complete << ", filled " << with_fill << ", unfilled " << without_fill << "\n";
+  // Measured: 134340 pixels complete and filled, 104316 unfilled.
+  EXPECT_EQ(with_fill, complete);
+  EXPECT_LT(without_fill, 0.95 * complete) << "missing pixels must leave holes when not filled";
+  EXPECT_GT(without_fill, 0.3 * complete) << "holes of single pixels, not more";
+}
+
+// A 10% step is a discontinuity for max_step 0.05 (nothing registered between the two depths) and a
+// surface for max_step 0.2 (triangles across it give depths in between). Stripes 8 px wide make 79
+// such steps. The walls are z = 1000 and
+// 1100 mm in the ir frame; T_left_ir's 1.4 degrees tilt them by at most 15 mm over the view.
+TEST_F(RegistrationOptionsTest, MaxStepDecidesWhatIsBridged) {
+  cv::Mat1w step(480, 640, uint16_t(1000));
+  for (int u = 8; u < 640; u += 16) step.colRange(u, u + 8).setTo(1100);  // 79 steps
+  RegistrationOptions strict, loose;
+  loose.max_step = 0.2;
+  strict.occlusion_guard_px = loose.occlusion_guard_px = 0;
+  auto between = [](const cv::Mat1f& m) { return cv::countNonZero((m > 1030.f) & (m < 1070.f)); };
+  const int strict_between = between(Register(step, strict)), loose_between = between(Register(step, loose));
+  std::cout << "max_step: pixels between the two depths, 0.05: " << strict_between << ", 0.2: " << loose_between << "\n";
+  EXPECT_EQ(strict_between, 0);
+  EXPECT_GT(loose_between, 1000);  // measured 8413
+}
+
+// The far side of the step next to the near side is what the sensor sees and the left camera may not:
+// the guard drops far pixels within its radius of a nearer surface, never near ones.
+TEST_F(RegistrationOptionsTest, OcclusionGuardDropsFarPixelsNextToNearOnes) {
+  cv::Mat1w step(480, 640, uint16_t(1100));
+  step.colRange(0, 320).setTo(1000);
+  RegistrationOptions guarded, open;
+  open.occlusion_guard_px = 0;
+  const cv::Mat1f g = Register(step, guarded), o = Register(step, open);
+  const int near_g = cv::countNonZero(g > 0.f & g < 1050.f), near_o = cv::countNonZero(o > 0.f & o < 1050.f);
+  const int far_g = cv::countNonZero(g > 1050.f), far_o = cv::countNonZero(o > 1050.f);
+  std::cout << "occlusion guard: near " << near_g << " / " << near_o << ", far " << far_g << " / " << far_o << "\n";
+  EXPECT_EQ(near_g, near_o);
+  EXPECT_LT(far_g, far_o);
+  // About the guard's radius (4 depth px, scaled into the view) times the step's length in the view:
+  // measured 1000 of 67678 far pixels dropped.
+  EXPECT_GT(far_o - far_g, 500);
+  EXPECT_LT(far_o - far_g, 0.2 * far_o);
+}
+
+}  // namespace
+}  // namespace rigcal
