@@ -78,6 +78,7 @@ add_library(rigcal_core
   solver/frame_rejection.cc
   solver/joint_residuals.cc
   solver/joint_noise.cc
+  solver/joint_detail.cc
   solver/joint_uncertainty.cc
   solver/model_check.cc
   solver/projection_uncertainty.cc

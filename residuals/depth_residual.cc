@@ -134,7 +134,7 @@ bool DepthResidualBlock::Predict(double const* const* p, int row, double* z_plan
   ThetaDelta(*s_.rays, p[0], p[1], n_ir_, delta);
   double x, y;
   LiveRay(*s_.rays, r.pixel, delta, &x, &y);
-  double d = 0;
+  double d = r.d_fixed ? *r.d_fixed : 0.0;
   for (int k = 0; k < s_.num_d; ++k) d += r.d_weight[k] * p[3 + k][0];
   const int g = 3 + s_.num_d;
   double z;
@@ -167,7 +167,7 @@ bool DepthResidualBlock::Evaluate(double const* const* p, double* residuals, dou
     if (!s_.rays->valid[row.pixel]) return false;
     double x, y;
     LiveRay(*s_.rays, row.pixel, delta, &x, &y);
-    double d = 0;
+    double d = row.d_fixed ? *row.d_fixed : 0.0;
     for (int k = 0; k < s_.num_d; ++k) d += row.d_weight[k] * p[3 + k][0];
     // Plane depth along the ray and its derivatives in (x, y) and in the plane's own parameters.
     double z, dz_dx, dz_dy, dz_dplane[4] = {0, 0, 0, 0};  // board: d/d(n0, n1, n2, nd); wall: d/d(m0, m1, m2)

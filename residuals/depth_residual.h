@@ -61,7 +61,10 @@ struct DepthRow {
   int pixel = 0;                 // index into the rays
   double measured = 0;           // measurement: mm (depth_mm) or disparity units
   double inv_sigma = 1;          // 1 / sigma in the measurement's unit
-  double d_weight[5] = {0, 0, 0, 0, 0};  // on the block's D blocks: D = sum w_k d_k
+  double d_weight[5] = {0, 0, 0, 0, 0};  // on the block's D blocks: D = sum w_k d_k (+ *d_fixed)
+  // A term of D that the solve holds and updates between solves (the per-pixel detail, read at each
+  // evaluation; no derivative), or nullptr.
+  const double* d_fixed = nullptr;
   const ceres::LossFunction* loss = nullptr;  // the row's robust loss, applied inside the block
 };
 

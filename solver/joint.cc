@@ -14,6 +14,7 @@
 #include "solver/depth_samples.h"
 #include "solver/frame_rejection.h"
 #include "solver/joint_blocks.h"
+#include "solver/joint_detail.h"
 #include "solver/joint_noise.h"
 #include "solver/joint_problem.h"
 #include "solver/joint_uncertainty.h"
@@ -113,7 +114,6 @@ MarginalOptions CovarianceOptions(const JointProblem& p, int threads) {
   const JointBlocks& b = p.blocks();
   MarginalOptions mo;
   mo.threads = threads;
-  for (const double& d : b.dmap.fine) mo.diagonal_blocks.push_back(&d);
   mo.block_name = [&b](const double* block) -> std::string {
     for (const auto& [cam, v] : b.intr)
       if (block == v.data()) return cam;
@@ -217,6 +217,16 @@ Holds DecideHolds(JointProblem* p, const JointBlocks& start, const JointOptions&
     cands[i].hold();
   }
   return h;
+}
+
+void LogDetail(const std::string& when, const DetailUpdate& u, JointResult* res) {
+  if (u.pixels == 0) return;
+  std::ostringstream msg;
+  msg << "per-pixel detail of D " << when << ": " << u.pixels << " pixels, RMS " << std::setprecision(3) << u.rms
+      << " (change " << u.rms_change << ") in mm of f(2 m) D, shrunk by " << u.shrink;
+  if (!u.kept) msg << ": below its own noise, not estimated (D is the grid)";
+  LOG(INFO) << "joint: " << msg.str();
+  res->log.push_back(msg.str());
 }
 
 // The cameras from their corners alone: the same blocks in a problem without depth residuals.
@@ -404,7 +414,14 @@ JointResult RunJoint(const CalibrationInput& in, const StagedResult& init, const
   const auto ts = std::chrono::steady_clock::now();
   // The first solve only starts the noise estimate and the second solve: a relative cost change of
   // 1e-6 (0.2 of the default rig's cost of 2e5) is close enough; the second converges to 1e-9.
+  // A per-pixel detail of D is estimated at the start and after each solve (solver/joint_detail.h),
+  // so that no solve, and no decision on what the data determine, sees D without it; the noise is
+  // that of the residuals the detail leaves. (Estimated only after the first solve, the grid took
+  // what it could of a fine pattern there and D's modes were held at that: f(Z) D 0.5 mm off at 2 m.)
+  const bool detail = b.dmap.detail && b.has_depth && b.depth_model->HasPattern();
+  if (detail) LogDetail("at the start", UpdateDetail(p), &res);
   ceres::Solver::Summary summary = SolveStep(p, "first solve", 0, o.estimate_noise ? 1e-6 : 1e-10);
+  if (detail) LogDetail("after the first solve", UpdateDetail(p), &res);
   // The noise first: what the data determine is judged with sigmas in the data's own scale (with the
   // noise model's 0.1 px against 0.3 px corners, a shift known to 1.5 px looked known to 0.5 px).
   if (o.estimate_noise) {
@@ -421,11 +438,20 @@ JointResult RunJoint(const CalibrationInput& in, const StagedResult& init, const
   const bool holds_changed = decided.shift_u != holds.shift_u || decided.shift_v != holds.shift_v ||
                              decided.depth_params != holds.depth_params || decided.d_modes != holds.d_modes;
   if (holds_changed) p->SetHolds(decided);
-  if (o.estimate_noise || holds_changed) {
+  if (o.estimate_noise || holds_changed || detail) {
     // From the first solution with the first's trust region: no steps spent growing it again.
     const double radius = summary.iterations.empty() ? 0.0 : summary.iterations.back().trust_region_radius;
     const ceres::Solver::Summary second = SolveStep(p, "second solve", radius, 1e-9);
     summary.iterations.insert(summary.iterations.end(), second.iterations.begin() + 1, second.iterations.end());
+    if (detail) {
+      const DetailUpdate u = UpdateDetail(p);
+      LogDetail("after the second solve", u, &res);
+      if (u.rms_change > 0) {
+        const double r2 = second.iterations.empty() ? radius : second.iterations.back().trust_region_radius;
+        const ceres::Solver::Summary third = SolveStep(p, "third solve (after the detail of D)", r2, 1e-9);
+        summary.iterations.insert(summary.iterations.end(), third.iterations.begin() + 1, third.iterations.end());
+      }
+    }
     summary.termination_type = second.termination_type;
     summary.message = second.message;
     summary.final_cost = second.final_cost;

@@ -5,6 +5,8 @@
 #include <stdexcept>
 #include <utility>
 
+#include <Eigen/SparseCholesky>
+#include <Eigen/SparseCore>
 #include <opencv2/core.hpp>
 
 #include "io/error.h"
@@ -47,6 +49,50 @@ int DepthMapBlocks::Blocks(int u, int v, double** blocks, double* weights) {
   blocks[n] = &fine[static_cast<size_t>(v) * width + u];
   weights[n++] = 1.0;
   return n;
+}
+
+void RemoveGridPart(const DepthMapBlocks& map, const std::vector<double>& weight, std::vector<double>* values) {
+  DepthMapBlocks& m = const_cast<DepthMapBlocks&>(map);
+  const int n = static_cast<int>(m.nodes.size());
+  std::vector<Eigen::Triplet<double>> t;
+  Eigen::VectorXd rhs = Eigen::VectorXd::Zero(n);
+  // Normal equations of the bilinear fit: each pixel touches at most four nodes.
+  for (int v = 0; v < m.height; ++v)
+    for (int u = 0; u < m.width; ++u) {
+      const size_t px = static_cast<size_t>(v) * m.width + u;
+      const double wp = weight[px];
+      if (!(wp > 0)) continue;
+      double* blocks[5];
+      double w[5];
+      const int k = m.Blocks(u, v, blocks, w) - (m.detail ? 1 : 0);
+      for (int a = 0; a < k; ++a) {
+        const int ia = static_cast<int>(blocks[a] - m.nodes.data());
+        rhs[ia] += wp * w[a] * (*values)[px];
+        for (int b = 0; b < k; ++b) t.emplace_back(ia, static_cast<int>(blocks[b] - m.nodes.data()), wp * w[a] * w[b]);
+      }
+    }
+  // A node no pixel reaches gets a tiny ridge (it stays 0).
+  double scale = 0;
+  for (double wp : weight) scale = std::max(scale, wp);
+  for (int i = 0; i < n; ++i) t.emplace_back(i, i, 1e-9 * std::max(scale, 1e-300));
+  Eigen::SparseMatrix<double> A(n, n);
+  A.setFromTriplets(t.begin(), t.end());
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> solver(A);
+  const Eigen::VectorXd c = solver.solve(rhs);
+  for (int v = 0; v < m.height; ++v)
+    for (int u = 0; u < m.width; ++u) {
+      const size_t px = static_cast<size_t>(v) * m.width + u;
+      if (!(weight[px] > 0)) {
+        (*values)[px] = 0.0;
+        continue;
+      }
+      double* blocks[5];
+      double w[5];
+      const int k = m.Blocks(u, v, blocks, w) - (m.detail ? 1 : 0);
+      double fit = 0;
+      for (int a = 0; a < k; ++a) fit += w[a] * c[blocks[a] - m.nodes.data()];
+      (*values)[px] -= fit;
+    }
 }
 
 double DepthMapBlocks::At(int u, int v) const {
@@ -129,10 +175,9 @@ void SetDepthStart(const CalibrationInput& in, const DepthCalibration& d0, const
   for (int j = 0; j < m.ny; ++j)
     for (int i = 0; i < m.nx; ++i)
       m.nodes[j * m.nx + i] = k * d0.D(std::min(i * m.cell, size.width - 1), std::min(j * m.cell, size.height - 1));
-  if (!m.detail) return;
-  // The start's detail: what the grid does not carry of the start's own map.
-  for (int v = 0; v < size.height; ++v)
-    for (int u = 0; u < size.width; ++u) m.fine[static_cast<size_t>(v) * size.width + u] = k * d0.D(u, v) - m.At(u, v);
+  // The detail starts at 0: the first update after the first solve estimates it from the data with
+  // its shrinkage (solver/joint_detail.h). The staged start's per-pixel D from 3 walls is mostly
+  // noise, and taken whole it led the first solve astray (ir fx 17 px off).
 }
 
 JointBlocks BlocksFromStart(const CalibrationInput& in, const StagedResult& start, const JointOptions& o,
@@ -171,7 +216,11 @@ RigCalibration CalibrationFromBlocks(const JointBlocks& b, const RigCalibration&
   const double rms = std::sqrt(cv::mean(D.mul(D), any ? estimated : cv::noArray())[0]);
   double k = rms > 0 ? rms : 1.0;
   if (model.AllowsNegativeScale() && cv::mean(D, any ? estimated : cv::noArray())[0] < 0) k = -k;
-  d.distortion_map = D * (1.0 / k);
+  // Scaled in this function's own buffer: `d` is a copy of the start, whose map shares its pixels
+  // with the start's; assigning D * (1 / k) to it would write into them (cv::Mat::create keeps a
+  // buffer of the right size), changing the caller's start in place.
+  D *= 1.0 / k;
+  d.distortion_map = D;
   d.params = model.FromSolve(b.gauge, b.depth_params.data(), k);
   return c;
 }

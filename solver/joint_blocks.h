@@ -38,6 +38,12 @@ struct DepthMapBlocks {
   Eigen::Vector2d NodePosition(int index) const;
 };
 
+// Removes from `values` (one per pixel of the map, row major) their weighted least-squares fit by the
+// map's bilinear grid (weight per pixel; pixels of weight 0 are set to 0). With the data's information
+// per pixel as the weight, the result is the closest map, in the data's own metric, that the grid
+// cannot express (solver/joint_detail.h).
+void RemoveGridPart(const DepthMapBlocks& map, const std::vector<double>& weight, std::vector<double>* values);
+
 // The board poses in one array ordered by stem. Ceres orders the blocks of an elimination group by
 // their address (ParameterBlockOrdering holds a std::set<double*>), and the order decides the order
 // of the sums in the Schur complement: storage whose address order is the stem order makes the

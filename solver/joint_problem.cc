@@ -62,18 +62,6 @@ struct SecondDifference {
   const double* scale;
 };
 
-// w x * scale: the per-pixel detail of D shrunk towards the grid.
-struct DetailPrior {
-  DetailPrior(double w, const double* scale) : w(w), scale(scale) {}
-  template <typename T>
-  bool operator()(const T* x, T* r) const {
-    r[0] = x[0] * T(w * *scale);
-    return true;
-  }
-  double w;
-  const double* scale;
-};
-
 // D's low-order modes (least-squares coefficients of 1, x, y, x y over the data nodes) held near
 // their value when the prior was set: only for modes the data leave free.
 class ModePrior : public ceres::CostFunction {
@@ -221,13 +209,11 @@ void JointProblem::AddDepthResiduals() {
   const DepthMeasurement& meas = in_.spec.depth;
   const int n_model = static_cast<int>(b_->depth_params.size());
   DepthMapBlocks& dmap = b_->dmap;
-  std::vector<double> node_info(dmap.nodes.size(), 0.0), pixel_info;
-  if (dmap.detail) pixel_info.assign(dmap.fine.size(), 0.0);
-  // Rows are grouped into one block per frame and D cell (with a per-pixel detail, per sample): they
-  // share the plane and the D nodes, so that a block is one dense Jacobian and one Schur update.
+  std::vector<double> node_info(dmap.nodes.size(), 0.0);
+  // Rows are grouped into one block per frame and D cell: they share the plane and the D nodes, so
+  // that a block is one dense Jacobian and one Schur update.
   auto key = [&](const DepthSample& s) -> long {
-    const long cell = dmap.detail ? static_cast<long>(s.v) * dmap.width + s.u
-                                  : std::min(s.v / dmap.cell, dmap.ny - 2) * static_cast<long>(dmap.nx) + std::min(s.u / dmap.cell, dmap.nx - 2);
+    const long cell = std::min(s.v / dmap.cell, dmap.ny - 2) * static_cast<long>(dmap.nx) + std::min(s.u / dmap.cell, dmap.nx - 2);
     return ((static_cast<long>(s.wall) * 100000 + s.frame) << 32) + cell;
   };
   std::vector<int> order(samples_.size());
@@ -267,12 +253,15 @@ void JointProblem::AddDepthResiduals() {
       if (model.HasPattern()) {
         double* blocks[5];
         double weights[5];
-        const int n = dmap.Blocks(s.u, s.v, blocks, weights);
+        int n = dmap.Blocks(s.u, s.v, blocks, weights);
+        // The per-pixel detail is no parameter of the solve: it is read by the row and estimated
+        // between solves (solver/joint_detail.h).
+        if (dmap.detail) row.d_fixed = blocks[--n];
         for (int j = 0; j < n; ++j) {
           auto it = std::find(d_blocks.begin(), d_blocks.end(), blocks[j]);
           if (it == d_blocks.end()) d_blocks.push_back(blocks[j]), it = d_blocks.end() - 1;
           const size_t slot = it - d_blocks.begin();
-          if (slot >= 5) continue;  // cannot happen: a cell's four nodes (and one detail)
+          if (slot >= 5) continue;  // cannot happen: a cell's four nodes
           row.d_weight[slot] = weights[j];
         }
       }
@@ -291,7 +280,7 @@ void JointProblem::AddDepthResiduals() {
     std::vector<const DepthSample*> kept_samples;
     std::vector<double> dm_dd_kept;
     for (size_t r = 0; r < rows.size(); ++r) {
-      double z_plane, m_pred, dm_dd, d = 0;
+      double z_plane, m_pred, dm_dd, d = rows[r].d_fixed ? *rows[r].d_fixed : 0.0;
       for (int j = 0; j < setup.num_d; ++j) d += rows[r].d_weight[j] * *d_blocks[j];
       if (!probe.Predict(params.data(), static_cast<int>(r), &z_plane, &m_pred) ||
           !model.Measured(b_->gauge, b_->depth_params.data(), d, z_plane, &m_pred, nullptr, &dm_dd, nullptr)) {
@@ -323,8 +312,7 @@ void JointProblem::AddDepthResiduals() {
         const double w = kept[r].d_weight[j];
         if (w == 0.0) continue;
         const double* blk = d_blocks[j];
-        if (!dmap.fine.empty() && blk >= dmap.fine.data() && blk < dmap.fine.data() + dmap.fine.size()) pixel_info[blk - dmap.fine.data()] += g2;
-        else node_info[blk - dmap.nodes.data()] += w * w * g2;
+        node_info[blk - dmap.nodes.data()] += w * w * g2;
       }
     }
   }
@@ -334,15 +322,10 @@ void JointProblem::AddDepthResiduals() {
     if (node_info[i] > 0) data_nodes_.push_back(static_cast<int>(i)), infos.push_back(node_info[i]);
   node_information_ = infos.empty() ? 0.0 : Median(infos);
   if (dmap.detail) {
-    // The per-pixel detail is shrunk towards the grid by a prior worth one typical pixel's data.
-    std::vector<double> p;
-    for (double x : pixel_info)
-      if (x > 0) p.push_back(x);
-    const double w = p.empty() ? 1.0 : std::sqrt(Median(p));
-    for (size_t i = 0; i < dmap.fine.size(); ++i)
-      if (problem_->HasParameterBlock(&dmap.fine[i]))
-        regularisers_.push_back(problem_->AddResidualBlock(
-            new ceres::AutoDiffCostFunction<DetailPrior, 1, 1>(new DetailPrior(w, &reg_inv_scale_)), nullptr, &dmap.fine[i]));
+    std::vector<char> has(dmap.fine.size(), 0);
+    for (const ResidualInfo& i : infos_)
+      if (IsDepthKind(i.kind)) has[static_cast<size_t>(i.where.y()) * dmap.width + static_cast<size_t>(i.where.x())] = 1;
+    detail_pixels_ = static_cast<int>(std::count(has.begin(), has.end(), 1));
   }
   const int board = Count(ResidualKind::kBoardDepth), wall = Count(ResidualKind::kWallDepth);
   LOG(INFO) << "joint: " << board << " board and " << wall << " wall depth residuals in " << blocks_.size() << " residual blocks";
@@ -424,7 +407,6 @@ void JointProblem::SetHolds(const Holds& h) {
       set(dp, all);
     }
     for (double& d : b_->dmap.nodes) set(&d, named.count("D") > 0);
-    for (double& d : b_->dmap.fine) set(&d, named.count("D") > 0);
     SetModePriors(named.count("D") ? std::vector<int>() : h.d_modes);
   }
 }
@@ -446,26 +428,23 @@ ceres::Solver::Options JointProblem::SolverOptions() const {
     for (double* p : all)
       if (!problem_->IsParameterBlockConstant(p)) reduced += problem_->ParameterBlockTangentSize(p);
   }
-  so.linear_solver_type = reduced - (b_->dmap.detail ? static_cast<int>(b_->dmap.fine.size()) : 0) <= 4000 ? ceres::DENSE_SCHUR
-                                                                                                           : ceres::SPARSE_SCHUR;
+  so.linear_solver_type = reduced <= 4000 ? ceres::DENSE_SCHUR : ceres::SPARSE_SCHUR;
   so.minimizer_progress_to_stdout = false;
   so.logging_type = ceres::SILENT;
-  // The Schur complement's e-blocks: each board pose (every residual touches at most one); with a
-  // per-pixel detail of D, the detail instead (each depth residual has exactly one),
-  // leaving the reduced system of the grid, intrinsics, extrinsics, poses and planes.
+  // The Schur complement's e-blocks: each board pose (every residual touches at most one), leaving the
+  // reduced system of the grid, intrinsics, extrinsics and planes.
   std::vector<double*> all;
   problem_->GetParameterBlocks(&all);
-  std::set<const double*> poses, nodes, fine;
+  std::set<const double*> poses, nodes;
   for (auto& [stem, pose] : b_->left_board) poses.insert(pose.data());
   for (double& d : b_->dmap.nodes) nodes.insert(&d);
-  for (double& d : b_->dmap.fine) fine.insert(&d);
-  // Board poses only, without a detail: eliminating a wall's plane would couple every pair of the D
-  // nodes its rows reach (1.6 M products per wall and iteration); kept in the reduced system, a wall
-  // adds 3 values to it and its blocks only their own few products.
-  const std::set<const double*>& e_blocks = b_->dmap.detail ? fine : poses;
+  // Board poses only: eliminating a wall's plane would couple every pair of the D nodes its rows reach
+  // (1.6 M products per wall and iteration); kept in the reduced system, a wall adds 3 values to it
+  // and its blocks only their own few products.
+  const std::set<const double*>& e_blocks = poses;
   // Ceres orders a group's blocks by their address (a std::set<double*>), and that order is the
   // order of the sums in the Schur complement. So a group holds only blocks of one array whose
-  // address order is fixed (the poses by stem, D's nodes and detail by pixel), and every other block
+  // address order is fixed (the poses by stem, D's nodes by pixel), and every other block
   // has a group of its own in the order it was added: the same arithmetic in every process, whatever
   // its heap did before (docs/studies.md, "Shards"). In the reduced system D's nodes come first,
   // so that a sparse factorisation eliminates them before the blocks every residual touches.
@@ -537,8 +516,7 @@ cv::Mat1b JointProblem::EstimatedDPixels() const {
 int JointProblem::NumDParameters() const {
   int n = 0;
   for (const double& d : b_->dmap.nodes) n += problem_->HasParameterBlock(const_cast<double*>(&d));
-  for (const double& d : b_->dmap.fine) n += problem_->HasParameterBlock(const_cast<double*>(&d));
-  return n;
+  return n + detail_pixels_;
 }
 
 }  // namespace rigcal

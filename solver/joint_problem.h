@@ -111,6 +111,7 @@ class JointProblem {
   double noise_scale_[kNumResidualKinds] = {1, 1, 1, 1, 1};
   double inv_noise_scale_[kNumResidualKinds] = {1, 1, 1, 1, 1};
   double reg_inv_scale_ = 1.0;  // D's regularisers follow the depth residuals' noise scale
+  int detail_pixels_ = 0;       // pixels with depth rows (their detail is estimated between solves)
   std::vector<ResidualInfo> infos_;
   std::vector<ceres::ResidualBlockId> blocks_;  // data residual blocks in infos_ order (a depth block has many rows)
   bool apply_row_losses_ = true;                // depth blocks apply their rows' losses themselves

@@ -42,7 +42,12 @@ TEST(JointBlocks, GaugeInAndOutKeepsTheCalibration) {
   // At a node the grid holds k D there: k = f(2 m) = 1.5e-3 * 2000 + 6e-7 * 2000^2 = 5.4 mm.
   EXPECT_NEAR(b.dmap.nodes[3 * b.dmap.nx + 5], 5.4 * sim.truth.depth->D(5 * 16, 3 * 16), 1e-5);
   const cv::Mat1b all(480, 640, uchar(1));
+  const cv::Mat1f truth_d = sim.truth.depth->distortion_map.clone();
   const RigCalibration back = CalibrationFromBlocks(b, sim.truth, all);
+  // The start is not touched: its D shares pixels with the copy the result is made from (an
+  // assignment into them once overwrote the caller's start with the result).
+  EXPECT_EQ(cv::norm(sim.truth.depth->distortion_map, truth_d, cv::NORM_INF), 0.0);
+  EXPECT_NE(back.depth->distortion_map.data, sim.truth.depth->distortion_map.data);
   for (const auto& [name, cam] : sim.truth.cameras)
     for (size_t i = 0; i < cam.params.size(); ++i) EXPECT_DOUBLE_EQ(back.cameras.at(name).params[i], cam.params[i]) << name;
   EXPECT_LT((*back.T_left_ir - *sim.truth.T_left_ir).cwiseAbs().maxCoeff(), 1e-12);
@@ -142,6 +147,104 @@ TEST(JointNoise, EstimatesTheSimulatedNoise) {
     EXPECT_GT(p.NoiseScale(k), 0.5) << ResidualKindName(k);
     EXPECT_LT(p.NoiseScale(k), 0.8) << ResidualKindName(k);
   }
+}
+
+}  // namespace
+}  // namespace rigcal
+
+namespace rigcal {
+namespace {
+
+// f(Z) D at raw depth 2 m on every 4th pixel of every 4th row (the wall samples at depth_step_px 4),
+// estimated against true: RMS in mm.
+double SampledCorrectionRms(const DepthCalibration& truth, const DepthCalibration& est) {
+  const DepthCorrector t = truth.Corrector(), e = est.Corrector();
+  double sq = 0, sum = 0;
+  int n = 0;
+  for (int v = 0; v < truth.distortion_map.rows; v += 4)
+    for (int u = 0; u < truth.distortion_map.cols; u += 4) {
+      double zt, ze;
+      if (!t.Corrected(truth.D(u, v), 2000.0, &zt) || !e.Corrected(est.D(u, v), 2000.0, &ze)) continue;
+      sq += (ze - zt) * (ze - zt);
+      sum += ze - zt;
+      ++n;
+    }
+  return std::sqrt(sq / std::max(1, n));
+}
+
+// A pattern finer than the 16 px grid (waves of 9 px) on nearly noise-free data (0.01 px; 0.01 mm at
+// 1 m and 0.1 mm steps), started at the truth with D without the waves: the per-pixel detail
+// (d_cell_px 1, solver/joint_detail.h) carries what the grid cannot, and the geometry stays at the
+// truth. Measured (seed 3, 20 boards, 3 walls): f(Z) D error at the samples at 2 m, grid 1.08 mm,
+// detail 0.076 mm; ir intrinsics within 0.05 px, shift 0.011 px, T_left_ir 0.054 mm. The first
+// versions were far off here: a detail solved for with a prior of a pixel's data (ir fx 1.5 px), the
+// same with 1% of it (0.6 mm of f(Z) D), fixed priors between solves (ir fx 1.3 px).
+TEST(JointDetail, PerPixelDetailCarriesAFinePatternAndKeepsTheGeometry) {
+  Scenario sc = ReadScenario(ScenarioPath("default"));
+  sc.level = SimulationLevel::kObservations;
+  sc.board_frames.count = 20;
+  sc.wall_frames.count = 3;
+  sc.pixel_noise_px = 0.01;
+  sc.depth.noise_mm_at_1m = 0.01;
+  sc.depth.pattern.wave_period_px = 9;
+  sc.rig.depth->measurement.unit_mm = 0.1;  // rounding to 0.1 mm: the 1 mm steps' noise, 10 times smaller
+  sc.rig.depth->distortion_map = MakeDepthPattern(sc.depth.pattern, 640, 480);
+  const SimulatedDataset sim = Simulate(sc, 3);
+  const CalibrationInput in = InputFromSimulation(sim);
+  JointOptions o;
+  // The start: the truth, but D without the waves (what a smooth start, e.g. the staged one, knows).
+  StagedResult start = TruthAsStart(sim);
+  DepthPattern smooth = sc.depth.pattern;
+  smooth.waves = 0;
+  start.calib.depth->distortion_map = MakeDepthPattern(smooth, 640, 480);
+  o.depth_step_px = 4;
+  o.covariance = false;
+  o.d_cell_px = 16;
+  const JointResult grid = RunJoint(in, start, o);
+  o.d_cell_px = 1;
+  const JointResult detail = RunJoint(in, start, o);
+  for (const JointResult* r : {&grid, &detail}) {
+    std::cout << (r == &grid ? "grid" : "detail") << ": ir";
+    for (int i = 0; i < 4; ++i) std::cout << " " << r->calib.cameras.at("ir").params[i] - sim.truth.cameras.at("ir").params[i];
+    std::cout << " px, shift " << r->calib.depth->shift_u_px - sim.truth.depth->shift_u_px << " "
+              << r->calib.depth->shift_v_px - sim.truth.depth->shift_v_px << " px, T_left_ir "
+              << (r->calib.T_left_ir->topRightCorner<3, 1>() - sim.truth.T_left_ir->topRightCorner<3, 1>()).norm() << " mm\n";
+  }
+  const double grid_rms = SampledCorrectionRms(*sim.truth.depth, *grid.calib.depth);
+  const double detail_rms = SampledCorrectionRms(*sim.truth.depth, *detail.calib.depth);
+  std::cout << "f(Z) D error at the samples, 2 m: grid " << grid_rms << " mm, detail " << detail_rms << " mm\n";
+  EXPECT_GT(grid_rms, 0.8) << "the waves must be beyond the grid, or the test shows nothing";
+  EXPECT_LT(detail_rms, 0.2 * grid_rms);
+  EXPECT_LT(detail_rms, 0.2);
+  const Camera& ir = detail.calib.cameras.at("ir");
+  for (int i = 0; i < 4; ++i) EXPECT_LT(std::abs(ir.params[i] - sim.truth.cameras.at("ir").params[i]), 0.15) << i;
+  EXPECT_LT(std::abs(detail.calib.depth->shift_u_px - sim.truth.depth->shift_u_px), 0.05);
+  EXPECT_LT(std::abs(detail.calib.depth->shift_v_px - sim.truth.depth->shift_v_px), 0.05);
+  EXPECT_LT((detail.calib.T_left_ir->topRightCorner<3, 1>() - sim.truth.T_left_ir->topRightCorner<3, 1>()).norm(), 0.15);
+  EXPECT_EQ(detail.d_parameters, grid.d_parameters + 19200) << "a detail per sampled pixel (640 x 480 / 16)";
+}
+
+// A smooth pattern under realistic noise (0.3 px, 0.8 mm at 1 m, 3 walls): the pixels' estimates are
+// mostly noise (shrinkage 0.84-0.999 measured), so the detail is not estimated, the log says so, and
+// the answer is the grid's. Kept at a sixth of its size, such a detail moved ir fx by 13 px.
+TEST(JointDetail, APatternBelowItsNoiseIsNotEstimated) {
+  const SimulatedDataset sim = SmallDefault(10, 3, 0.3, 5);
+  const CalibrationInput in = InputFromSimulation(sim);
+  JointOptions o;
+  o.depth_step_px = 4;
+  o.covariance = false;
+  const JointResult grid = RunJoint(in, TruthAsStart(sim), o);
+  o.d_cell_px = 1;
+  const JointResult detail = RunJoint(in, TruthAsStart(sim), o);
+  int said = 0;
+  for (const auto& l : detail.log) said += l.find("below its own noise, not estimated") != std::string::npos;
+  EXPECT_GE(said, 1);
+  // Equal to 1e-9 of each value (measured 1e-13: the detail's evaluations refresh the ray cache).
+  for (const auto& [name, cam] : grid.calib.cameras)
+    for (size_t i = 0; i < cam.params.size(); ++i)
+      EXPECT_NEAR(detail.calib.cameras.at(name).params[i], cam.params[i], 1e-9 * std::max(1.0, std::abs(cam.params[i]))) << name;
+  EXPECT_NEAR(detail.calib.depth->shift_u_px, grid.calib.depth->shift_u_px, 1e-9);
+  EXPECT_LT(cv::norm(detail.calib.depth->distortion_map, grid.calib.depth->distortion_map, cv::NORM_INF), 1e-6);
 }
 
 }  // namespace

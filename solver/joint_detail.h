@@ -1,0 +1,25 @@
+// The per-pixel detail of D (JointOptions::d_cell_px = 1, docs/joint.md "Per-pixel D"): estimated
+// between the solves, not in them. Inside a solve it is a fixed term of each depth row; after a solve
+// each pixel's detail takes one Gauss-Newton step on its own rows (robustly weighted, shrunk towards
+// the grid by a prior worth 1% of a typical pixel's data), and then loses whatever the 16 px grid can
+// carry (its least-squares bilinear part), so that the detail holds only what the grid cannot. A
+// solved-for detail traded with the geometry: its mean and slopes are a depth bias no wall can see,
+// and from the truth on nearly noise-free data ir fx came out 1.5 px off.
+#pragma once
+
+#include "solver/joint_problem.h"
+
+namespace rigcal {
+
+struct DetailUpdate {
+  int pixels = 0;           // pixels whose detail was estimated (with depth rows)
+  double rms = 0;           // of the detail after the update (solve units: mm of f(Z_ref) D)
+  double rms_change = 0;    // of the update
+  double shrink = 0;        // typical share of a pixel's own estimate given up to the prior (0..1)
+  bool kept = true;         // false: the pattern is below its noise (shrink > 0.5); the detail is 0
+};
+
+// No-op (pixels = 0) without a detail, without a pattern, or with D held.
+DetailUpdate UpdateDetail(JointProblem* problem);
+
+}  // namespace rigcal
