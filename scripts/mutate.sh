@@ -35,6 +35,13 @@ MUTATIONS=(
   "solver/initial_start.cc|s/if (c.camera != \"left\") continue;/if (c.camera != \"right\") continue;/|initial start's board poses from the right camera's corners"
   "residuals/camera_models.h|s/t2 \* (params\[5\] + t2 \* (params\[6\]/t2 * (params[6] + t2 * (params[5]/|fisheye k2 and k3 swapped"
   "residuals/camera_models.h|s/p2 \* (r2 + T(2) \* x \* x)/p2 * (r2 + T(2) * y * y)/|pinhole tangential term with y for x"
+  "io/detect.cc|s/if (found \&\& options.refine \&\& /if (false \&\& options.refine \&\& /|cornerSubPix skipped"
+  "residuals/geometry.cc|s/if (d < 0) normal = -normal, d = -d;/(void)0;/|plane normal not oriented away from the origin"
+  "solver/apply.cc|s/if (!valid \&\& options_.fill_holes \&\& /if (!valid \&\& false \&\& /|registration never fills holes"
+  "solver/joint_blocks.cc|s/  D \*= 1.0 \/ k;//;s/  d.distortion_map = D;/  d.distortion_map = D * (1.0 \/ k);/|the result written into the start's D (aliasing)"
+  "solver/joint_detail.cc|s/constexpr double kMaxShrink = 0.5;/constexpr double kMaxShrink = 1.0;/|a per-pixel detail kept when it is noise"
+  "io/rectification.cc|s/fs << \"R1\" << rect.R1 << \"R2\" << rect.R2/fs << \"R1\" << rect.R2 << \"R2\" << rect.R1/|rectification file with R1 and R2 swapped"
+  "solver/staged.cc|s/if (min_views < 3)/if (min_views < 2)/|staged options accept 2 views"
 )
 only=("$@")
 work=$(mktemp -d)
