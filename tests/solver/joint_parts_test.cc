@@ -249,3 +249,65 @@ TEST(JointDetail, APatternBelowItsNoiseIsNotEstimated) {
 
 }  // namespace
 }  // namespace rigcal
+
+namespace rigcal {
+namespace {
+
+// Without noise estimation the given sigmas are the noise: doubling every given sigma (corners and
+// depth) leaves the answer and doubles every reported sigma; with it, the data's own noise decides
+// whatever was given. (Doubling the corners' alone raised left fx's sigma only 1.3x: the board depth
+// informs it too.)
+TEST(JointSolve, WithoutNoiseEstimationTheGivenSigmasSetTheUncertainty) {
+  const SimulatedDataset sim = SmallDefault(10, 3, 0.3, 5);
+  const CalibrationInput in = InputFromSimulation(sim);
+  auto run = [&](double scale, bool estimate) {
+    JointOptions o;
+    o.depth_step_px = 8;
+    o.corner_sigma_px *= scale;
+    o.depth_sigma_mm *= scale;
+    o.depth_sigma_mm_at_1m *= scale;
+    o.estimate_noise = estimate;
+    return RunJoint(in, TruthAsStart(sim), o);
+  };
+  const JointResult a = run(1, false), b = run(2, false), c = run(1, true), d = run(2, true);
+  EXPECT_TRUE(a.noise.empty());
+  EXPECT_TRUE(b.noise.empty());
+  EXPECT_EQ(c.noise.size(), 5u);
+  for (const char* cam : {"left", "ir"}) {
+    const double sa = a.calib.uncertainty.at(cam).stddev[0], sb = b.calib.uncertainty.at(cam).stddev[0],
+                 sc = c.calib.uncertainty.at(cam).stddev[0], sd = d.calib.uncertainty.at(cam).stddev[0];
+    std::cout << cam << " fx sigma: given x1 " << sa << ", x2 " << sb << "; estimated from x1 " << sc << ", from x2 " << sd << "\n";
+    EXPECT_NEAR(sb / sa, 2.0, 0.04) << cam;
+    EXPECT_NEAR(sd / sc, 1.0, 0.02) << cam;
+    // Nearly the same answer (measured 0.024 / 0.041 px: the robust losses' scales are in px and mm).
+    EXPECT_NEAR(b.calib.cameras.at(cam).fx(), a.calib.cameras.at(cam).fx(), 0.1) << cam;
+  }
+  // The given corner sigma (0.1 px) is a third of the data's 0.3 px: estimated, the sigmas grow.
+  EXPECT_GT(c.calib.uncertainty.at("left").stddev[0], 1.5 * a.calib.uncertainty.at("left").stddev[0]);
+}
+
+// D's priors (d_regularisation) switched off in a solve: the solve still converges to about the same
+// answer (the data decide D where they are), and D is not the same (the priors act where data are
+// few). Measured (seed 5, 10 boards, 3 walls, every 8th pixel: thin data, f(Z) D off by 7.0 mm at 2 m
+// with the priors and 6.9 mm without, both from the truth; the same before this session's changes).
+TEST(JointSolve, DPriorsOff) {
+  const SimulatedDataset sim = SmallDefault(10, 3, 0.3, 5);
+  const CalibrationInput in = InputFromSimulation(sim);
+  JointOptions o;
+  o.depth_step_px = 8;
+  o.covariance = false;
+  const JointResult with = RunJoint(in, TruthAsStart(sim), o);
+  o.d_regularisation = 0;
+  const JointResult without = RunJoint(in, TruthAsStart(sim), o);
+  ASSERT_TRUE(with.converged && without.converged);
+  const double e_with = DepthCorrectionRms(*sim.truth.depth, *with.calib.depth, 2000.0);
+  const double e_without = DepthCorrectionRms(*sim.truth.depth, *without.calib.depth, 2000.0);
+  std::cout << "f(Z) D error at 2 m: with priors " << e_with << " mm, without " << e_without << " mm\n";
+  EXPECT_GT(cv::norm(with.calib.depth->distortion_map, without.calib.depth->distortion_map, cv::NORM_INF), 1e-3);
+  EXPECT_LT(e_without, 1.5 * e_with);
+  EXPECT_LT(e_with, 1.5 * e_without);
+  EXPECT_LT(e_with, 10.0);
+}
+
+}  // namespace
+}  // namespace rigcal
