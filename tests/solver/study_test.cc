@@ -3,8 +3,11 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <iostream>
 
 #include <gtest/gtest.h>
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
 
 #include "io/csv.h"
 #include "io/error.h"
@@ -171,8 +174,14 @@ TEST(Study, CommandRecordsFailuresAndResumes) {
   EXPECT_EQ(ok, 4);
   // Same realization, same data: the joint refinement improves on its staged start.
   for (const auto& [real, j] : err["joint"]) {
+    std::cout << "realization " << real << ": T_left_ir error joint " << j.first << " mm (staged " << err["staged"][real].first
+              << "), |ir fx error| joint " << j.second << " px (staged " << err["staged"][real].second << ")\n";
     EXPECT_LT(j.first, err["staged"][real].first) << "realization " << real;
     EXPECT_LT(j.second, err["staged"][real].second) << "realization " << real;
+    // And within about twice the measured errors (seed 4: 15.6 and 19.7 mm, 0.13 and 0.11 px; 6 planes
+    // from 3 viewpoints without IR images is little data).
+    EXPECT_LT(j.first, 40.0) << "realization " << real;
+    EXPECT_LT(j.second, 0.3) << "realization " << real;
   }
   EXPECT_NE(r.output.find("failed: "), std::string::npos) << "failures are reported as they happen";
   const std::string summary = test::ReadText(dir / "out/summary.md");
@@ -180,7 +189,12 @@ TEST(Study, CommandRecordsFailuresAndResumes) {
   EXPECT_NE(summary.find("| hemisphere_viewpoints 3, method joint | 2/2 |"), std::string::npos) << summary;
   EXPECT_NE(summary.find("| hemisphere_viewpoints 1, method joint | 0/2 |"), std::string::npos) << summary;
   EXPECT_NE(summary.find("x left (pinhole calibrate): only"), std::string::npos) << "failure reasons are counted in the summary";
-  EXPECT_TRUE(std::filesystem::exists(dir / "out/plots/T_left_ir_t_mm_vs_hemisphere_viewpoints.png"));
+  // The plot is a picture with something drawn in it.
+  const cv::Mat plot = cv::imread(dir / "out/plots/T_left_ir_t_mm_vs_hemisphere_viewpoints.png", cv::IMREAD_GRAYSCALE);
+  ASSERT_FALSE(plot.empty());
+  cv::Scalar plot_mean, plot_std;
+  cv::meanStdDev(plot, plot_mean, plot_std);
+  EXPECT_GT(plot_std[0], 5.0) << "a blank plot";
 
   // Resume: nothing to do, the file stays as it was.
   const std::string before = test::ReadText(dir / "out/results.csv");
