@@ -397,7 +397,7 @@ TEST_F(RegistrationOptionsTest, OcclusionGuardDropsFarPixelsNextToNearOnes) {
   RegistrationOptions guarded, open;
   open.occlusion_guard_px = 0;
   const cv::Mat1f g = Register(step, guarded), o = Register(step, open);
-  const int near_g = cv::countNonZero(g > 0.f & g < 1050.f), near_o = cv::countNonZero(o > 0.f & o < 1050.f);
+  const int near_g = cv::countNonZero((g > 0.f) & (g < 1050.f)), near_o = cv::countNonZero((o > 0.f) & (o < 1050.f));
   const int far_g = cv::countNonZero(g > 1050.f), far_o = cv::countNonZero(o > 1050.f);
   std::cout << "occlusion guard: near " << near_g << " / " << near_o << ", far " << far_g << " / " << far_o << "\n";
   EXPECT_EQ(near_g, near_o);
