@@ -175,8 +175,8 @@ void SetDepthStart(const CalibrationInput& in, const DepthCalibration& d0, const
   for (int j = 0; j < m.ny; ++j)
     for (int i = 0; i < m.nx; ++i)
       m.nodes[j * m.nx + i] = k * d0.D(std::min(i * m.cell, size.width - 1), std::min(j * m.cell, size.height - 1));
-  // The detail starts at 0: the first update after the first solve estimates it from the data with
-  // its shrinkage (solver/joint_detail.h). The staged start's per-pixel D from 3 walls is mostly
+  // The detail starts at 0: its first update, before the first solve, estimates it from the data
+  // with its shrinkage (solver/joint_detail.h). The staged start's per-pixel D from 3 walls is mostly
   // noise, and taken whole it led the first solve astray (ir fx 17 px off).
 }
 

@@ -27,9 +27,14 @@ DetailUpdate UpdateDetail(JointProblem* p) {
   // Each depth row depends on its own pixel's detail only: one evaluation with every detail moved by
   // kStep gives every row's derivative.
   const std::vector<double> r0 = p->Residuals();
+  const std::vector<double> saved = m.fine;
   for (double& d : m.fine) d += kStep;
   const std::vector<double> r1 = p->Residuals();
-  for (double& d : m.fine) d -= kStep;
+  std::copy(saved.begin(), saved.end(), m.fine.begin());  // in place: the depth rows point into m.fine
+  size_t expected = 0;
+  for (const ResidualInfo& info : p->infos()) expected += IsDepthKind(info.kind) ? 1 : 2;
+  // An evaluation that failed (a row without a prediction) returns no residuals: no update then.
+  if (r0.size() != expected || r1.size() != expected) return out;
   std::vector<double> gr(m.fine.size(), 0.0), gg(m.fine.size(), 0.0), rr(m.fine.size(), 0.0);
   std::vector<int> rows(m.fine.size(), 0);
   size_t k = 0;
