@@ -226,7 +226,8 @@ TEST(JointDetail, PerPixelDetailCarriesAFinePatternAndKeepsTheGeometry) {
 
 // A smooth pattern under realistic noise (0.3 px, 0.8 mm at 1 m, 3 walls): the pixels' estimates are
 // mostly noise (shrinkage 0.84-0.999 measured), so the detail is not estimated, the log says so, and
-// the answer is the grid's. Kept at a sixth of its size, such a detail moved ir fx by 13 px.
+// the answer is the grid's. (On 12 boards and 3 walls with 9 px waves, shrinkage 0.84, the detail kept
+// at a sixth of its size moved ir fx by 13 px.)
 TEST(JointDetail, APatternBelowItsNoiseIsNotEstimated) {
   const SimulatedDataset sim = SmallDefault(10, 3, 0.3, 5);
   const CalibrationInput in = InputFromSimulation(sim);
