@@ -4,6 +4,7 @@
 #include "io/detect.h"
 
 #include <cmath>
+#include <functional>
 #include <iostream>
 
 #include <gtest/gtest.h>
@@ -46,6 +47,22 @@ double WorstError(const Detection& d, const std::vector<Eigen::Vector2d>& expect
   return worst;
 }
 
+// Detects the board on `img` turned by `rotate` (cv::rotate's code) and checks every corner against
+// `expected` carried through the same turn.
+Detection ExpectTurnedCorners(const cv::Mat& img, int rotate, const BoardSpec& b, const DetectOptions& opt,
+                              const std::vector<Eigen::Vector2d>& expected,
+                              const std::function<Eigen::Vector2d(const Eigen::Vector2d&)>& turn) {
+  cv::Mat turned;
+  cv::rotate(img, turned, rotate);
+  const Detection t = DetectChessboard(turned, b, opt);
+  EXPECT_TRUE(t.found) << t.problem;
+  if (!t.found) return t;
+  std::vector<Eigen::Vector2d> expected_turned;
+  for (const auto& p : expected) expected_turned.push_back(turn(p));
+  EXPECT_LT(WorstError(t, expected_turned), 0.1) << DetectorName(opt.detector) << ", turned " << rotate;
+  return t;
+}
+
 class DetectBoth : public ::testing::TestWithParam<Detector> {};
 
 // 9 x 6 inner corners (cols + rows odd: the colours decide the order). Measured worst corner error
@@ -68,22 +85,11 @@ TEST_P(DetectBoth, CornersWhereTheyAreDrawnInTheContractOrder) {
 
   // Turned by 180 degrees, pixel (x, y) goes to (w - 1 - x, h - 1 - y); corner 0 is still the one at
   // the black outer square, now at the bottom right.
-  cv::Mat turned;
-  cv::rotate(img, turned, cv::ROTATE_180);
-  const Detection t = DetectChessboard(turned, b, opt);
-  ASSERT_TRUE(t.found) << t.problem;
-  std::vector<Eigen::Vector2d> expected_turned;
-  for (const auto& p : expected) expected_turned.emplace_back(size.width - 1 - p.x(), size.height - 1 - p.y());
-  EXPECT_LT(WorstError(t, expected_turned), 0.1) << DetectorName(GetParam());
-
+  ExpectTurnedCorners(img, cv::ROTATE_180, b, opt, expected,
+                      [&](const Eigen::Vector2d& p) { return Eigen::Vector2d(size.width - 1 - p.x(), size.height - 1 - p.y()); });
   // Turned by 90 degrees (clockwise: (x, y) -> (h - 1 - y, x)): the same, 6 columns now run down.
-  cv::Mat quarter;
-  cv::rotate(img, quarter, cv::ROTATE_90_CLOCKWISE);
-  const Detection q = DetectChessboard(quarter, b, opt);
-  ASSERT_TRUE(q.found) << q.problem;
-  std::vector<Eigen::Vector2d> expected_quarter;
-  for (const auto& p : expected) expected_quarter.emplace_back(size.height - 1 - p.y(), p.x());
-  EXPECT_LT(WorstError(q, expected_quarter), 0.1) << DetectorName(GetParam());
+  ExpectTurnedCorners(img, cv::ROTATE_90_CLOCKWISE, b, opt, expected,
+                      [&](const Eigen::Vector2d& p) { return Eigen::Vector2d(size.height - 1 - p.y(), p.x()); });
 }
 
 // 8 x 6 (cols + rows even): the board looks the same turned by 180 degrees. The order is flagged as
@@ -100,15 +106,11 @@ TEST_P(DetectBoth, SymmetricBoardIsFlaggedAndStartsTopLeft) {
   ASSERT_TRUE(d.found) << d.problem;
   EXPECT_TRUE(d.order_ambiguous);
   EXPECT_LT(WorstError(d, expected), 0.1);
-  cv::Mat turned;
-  cv::rotate(img, turned, cv::ROTATE_180);
-  const Detection t = DetectChessboard(turned, b, opt);
-  ASSERT_TRUE(t.found) << t.problem;
-  EXPECT_TRUE(t.order_ambiguous);
   // The turned board's top-left corner is the original's last one: expected order reversed and turned.
-  std::vector<Eigen::Vector2d> expected_turned;
-  for (auto it = expected.rbegin(); it != expected.rend(); ++it) expected_turned.emplace_back(size.width - 1 - it->x(), size.height - 1 - it->y());
-  EXPECT_LT(WorstError(t, expected_turned), 0.1);
+  const Detection t = ExpectTurnedCorners(img, cv::ROTATE_180, b, opt, {expected.rbegin(), expected.rend()},
+                                          [&](const Eigen::Vector2d& p) { return Eigen::Vector2d(size.width - 1 - p.x(), size.height - 1 - p.y()); });
+  EXPECT_TRUE(t.order_ambiguous);
+  ASSERT_EQ(t.points.size(), expected.size());
   EXPECT_LT(t.points[0].x(), t.points.back().x());
   EXPECT_LT(t.points[0].y(), t.points.back().y());
 }
