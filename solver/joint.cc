@@ -419,9 +419,14 @@ JointResult RunJoint(const CalibrationInput& in, const StagedResult& init, const
   // that of the residuals the detail leaves. (Estimated only after the first solve, the grid took
   // what it could of a fine pattern there and D's modes were held at that: f(Z) D 0.5 mm off at 2 m.)
   const bool detail = b.dmap.detail && b.has_depth && b.depth_model->HasPattern();
-  if (detail) LogDetail("at the start", UpdateDetail(p), &res);
+  DetailUpdate last_detail;
+  auto update_detail = [&](const std::string& when) {
+    last_detail = UpdateDetail(p);
+    LogDetail(when, last_detail, &res);
+  };
+  if (detail) update_detail("at the start");
   ceres::Solver::Summary summary = SolveStep(p, "first solve", 0, o.estimate_noise ? 1e-6 : 1e-10);
-  if (detail) LogDetail("after the first solve", UpdateDetail(p), &res);
+  if (detail) update_detail("after the first solve");
   // The noise first: what the data determine is judged with sigmas in the data's own scale (with the
   // noise model's 0.1 px against 0.3 px corners, a shift known to 1.5 px looked known to 0.5 px).
   if (o.estimate_noise) {
@@ -444,9 +449,8 @@ JointResult RunJoint(const CalibrationInput& in, const StagedResult& init, const
     const ceres::Solver::Summary second = SolveStep(p, "second solve", radius, 1e-9);
     summary.iterations.insert(summary.iterations.end(), second.iterations.begin() + 1, second.iterations.end());
     if (detail) {
-      const DetailUpdate u = UpdateDetail(p);
-      LogDetail("after the second solve", u, &res);
-      if (u.rms_change > 0) {
+      update_detail("after the second solve");
+      if (last_detail.rms_change > 0) {
         const double r2 = second.iterations.empty() ? radius : second.iterations.back().trust_region_radius;
         const ceres::Solver::Summary third = SolveStep(p, "third solve (after the detail of D)", r2, 1e-9);
         summary.iterations.insert(summary.iterations.end(), third.iterations.begin() + 1, third.iterations.end());
@@ -458,6 +462,8 @@ JointResult RunJoint(const CalibrationInput& in, const StagedResult& init, const
     res.full_report = summary.FullReport() + "\n--- second solve (estimated noise, held parameters) ---\n" + second.FullReport();
   }
   res.solve_seconds = Seconds(ts);
+  res.d_detail_kept = detail && last_detail.pixels > 0 && last_detail.kept;
+  res.d_parameters = p->NumDParameters() - (detail && !res.d_detail_kept ? p->NumDetailPixels() : 0);
   res.brief_report = summary.BriefReport();
   if (res.full_report.empty()) res.full_report = summary.FullReport();
   res.iterations = static_cast<int>(summary.iterations.size()) - 1;

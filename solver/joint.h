@@ -40,6 +40,7 @@ struct JointResult {
   double solve_seconds = 0, setup_seconds = 0, covariance_seconds = 0;
   bool converged = false;
   int depth_residuals = 0, d_parameters = 0, d_cell_px = 1;
+  bool d_detail_kept = false;  // d_cell_px 1: the per-pixel detail was estimated (not below its noise)
   std::vector<std::string> noise;  // estimated noise per residual type (when estimate_noise)
   std::vector<std::string> held;   // parameters held because the data do not determine them, with the figures
   ModelCheck model_check;

@@ -324,7 +324,7 @@ void JointProblem::AddDepthResiduals() {
   if (dmap.detail) {
     std::vector<char> has(dmap.fine.size(), 0);
     for (const ResidualInfo& i : infos_)
-      if (IsDepthKind(i.kind)) has[static_cast<size_t>(i.where.y()) * dmap.width + static_cast<size_t>(i.where.x())] = 1;
+      if (i.kind == ResidualKind::kWallDepth) has[static_cast<size_t>(i.where.y()) * dmap.width + static_cast<size_t>(i.where.x())] = 1;
     detail_pixels_ = static_cast<int>(std::count(has.begin(), has.end(), 1));
   }
   const int board = Count(ResidualKind::kBoardDepth), wall = Count(ResidualKind::kWallDepth);

@@ -90,7 +90,8 @@ class JointProblem {
   int Count(ResidualKind k) const;
   // Pixels of the depth image whose D is estimated (a D block of theirs is in the problem).
   cv::Mat1b EstimatedDPixels() const;
-  int NumDParameters() const;
+  int NumDParameters() const;  // grid nodes in the problem, plus the pixels a per-pixel detail may have
+  int NumDetailPixels() const { return detail_pixels_; }
   // The nodes of D touched by data, and each node's information from the data at the start.
   const std::vector<int>& DataNodes() const { return data_nodes_; }
 
@@ -111,7 +112,7 @@ class JointProblem {
   double noise_scale_[kNumResidualKinds] = {1, 1, 1, 1, 1};
   double inv_noise_scale_[kNumResidualKinds] = {1, 1, 1, 1, 1};
   double reg_inv_scale_ = 1.0;  // D's regularisers follow the depth residuals' noise scale
-  int detail_pixels_ = 0;       // pixels with depth rows (their detail is estimated between solves)
+  int detail_pixels_ = 0;       // pixels with wall rows (their detail is estimated between solves)
   std::vector<ResidualInfo> infos_;
   std::vector<ceres::ResidualBlockId> blocks_;  // data residual blocks in infos_ order (a depth block has many rows)
   bool apply_row_losses_ = true;                // depth blocks apply their rows' losses themselves

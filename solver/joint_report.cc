@@ -54,7 +54,9 @@ std::string JointReport(const JointResult& j, const StagedResult& staged, const 
     << " iterations (two solves: the second with the estimated noise and the held parameters), setup " << j.setup_seconds
     << " s, solve " << j.solve_seconds << " s, covariance " << j.covariance_seconds << " s; " << j.depth_residuals
     << " depth residuals, " << j.d_parameters << " D values ("
-    << (j.d_cell_px == 1 ? std::string("a 16 px grid with a per-pixel detail") : "grid of " + std::to_string(j.d_cell_px) + " px cells, bilinear")
+    << (j.d_cell_px != 1  ? "grid of " + std::to_string(j.d_cell_px) + " px cells, bilinear"
+        : j.d_detail_kept ? std::string("a 16 px grid with a per-pixel detail")
+                          : std::string("a 16 px grid; the per-pixel detail was left out, below its own noise"))
     << ")\n\n";
   if (!j.covariance_method.empty()) s << "covariance: " << j.covariance_method << "\n\n";
   if (!j.noise.empty()) {

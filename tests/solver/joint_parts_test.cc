@@ -221,6 +221,7 @@ TEST(JointDetail, PerPixelDetailCarriesAFinePatternAndKeepsTheGeometry) {
   EXPECT_LT(std::abs(detail.calib.depth->shift_u_px - sim.truth.depth->shift_u_px), 0.05);
   EXPECT_LT(std::abs(detail.calib.depth->shift_v_px - sim.truth.depth->shift_v_px), 0.05);
   EXPECT_LT((detail.calib.T_left_ir->topRightCorner<3, 1>() - sim.truth.T_left_ir->topRightCorner<3, 1>()).norm(), 0.15);
+  EXPECT_TRUE(detail.d_detail_kept);
   EXPECT_EQ(detail.d_parameters, grid.d_parameters + 19200) << "a detail per sampled pixel (640 x 480 / 16)";
 }
 
@@ -240,6 +241,8 @@ TEST(JointDetail, APatternBelowItsNoiseIsNotEstimated) {
   int said = 0;
   for (const auto& l : detail.log) said += l.find("below its own noise, not estimated") != std::string::npos;
   EXPECT_GE(said, 1);
+  EXPECT_FALSE(detail.d_detail_kept);
+  EXPECT_EQ(detail.d_parameters, grid.d_parameters) << "the report counts no detail it left out";
   // Equal to 1e-9 of each value (measured 1e-13: the detail's evaluations refresh the ray cache).
   for (const auto& [name, cam] : grid.calib.cameras)
     for (size_t i = 0; i < cam.params.size(); ++i)
