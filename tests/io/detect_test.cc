@@ -29,8 +29,18 @@ cv::Mat DrawBoard(const BoardSpec& b, cv::Size size) {
   return img;
 }
 
-Eigen::Vector2d DrawnCorner(const BoardSpec& b, int index) {
-  return Eigen::Vector2d(kX0 + (index % b.cols) * kSquarePx - 0.5, kY0 + (index / b.cols) * kSquarePx - 0.5);
+// Every corner where DrawBoard puts it, in the contract's order.
+std::vector<Eigen::Vector2d> DrawnCorners(const BoardSpec& b) {
+  std::vector<Eigen::Vector2d> pts;
+  for (int i = 0; i < b.NumCorners(); ++i) pts.emplace_back(kX0 + (i % b.cols) * kSquarePx - 0.5, kY0 + (i / b.cols) * kSquarePx - 0.5);
+  return pts;
+}
+
+DetectOptions With(Detector detector, bool refine = true) {
+  DetectOptions o;
+  o.detector = detector;
+  o.refine = refine;
+  return o;
 }
 
 BoardSpec Board(int cols, int rows) {
@@ -72,14 +82,12 @@ TEST_P(DetectBoth, CornersWhereTheyAreDrawnInTheContractOrder) {
   const BoardSpec b = Board(9, 6);
   const cv::Size size(640, 480);
   const cv::Mat img = DrawBoard(b, size);
-  DetectOptions opt;
-  opt.detector = GetParam();
+  const DetectOptions opt = With(GetParam());
   const Detection d = DetectChessboard(img, b, opt);
   ASSERT_TRUE(d.found) << d.problem;
   ASSERT_EQ(d.points.size(), 54u);
   EXPECT_FALSE(d.order_ambiguous);
-  std::vector<Eigen::Vector2d> expected;
-  for (int i = 0; i < b.NumCorners(); ++i) expected.push_back(DrawnCorner(b, i));
+  const std::vector<Eigen::Vector2d> expected = DrawnCorners(b);
   std::cout << DetectorName(GetParam()) << ": worst corner error " << WorstError(d, expected) << " px\n";
   EXPECT_LT(WorstError(d, expected), 0.1) << DetectorName(GetParam());
 
@@ -98,10 +106,8 @@ TEST_P(DetectBoth, SymmetricBoardIsFlaggedAndStartsTopLeft) {
   const BoardSpec b = Board(8, 6);
   const cv::Size size(640, 480);
   const cv::Mat img = DrawBoard(b, size);
-  DetectOptions opt;
-  opt.detector = GetParam();
-  std::vector<Eigen::Vector2d> expected;
-  for (int i = 0; i < b.NumCorners(); ++i) expected.push_back(DrawnCorner(b, i));
+  const DetectOptions opt = With(GetParam());
+  const std::vector<Eigen::Vector2d> expected = DrawnCorners(b);
   const Detection d = DetectChessboard(img, b, opt);
   ASSERT_TRUE(d.found) << d.problem;
   EXPECT_TRUE(d.order_ambiguous);
@@ -123,16 +129,10 @@ INSTANTIATE_TEST_SUITE_P(Detectors, DetectBoth, ::testing::Values(Detector::kSec
 TEST(Detect, RefinementMovesCornersOntoTheDrawing) {
   const BoardSpec b = Board(9, 6);
   const cv::Mat img = DrawBoard(b, cv::Size(640, 480));
-  std::vector<Eigen::Vector2d> expected;
-  for (int i = 0; i < b.NumCorners(); ++i) expected.push_back(DrawnCorner(b, i));
-  DetectOptions raw;
-  raw.detector = Detector::kClassic;
-  raw.refine = false;
-  const Detection r = DetectChessboard(img, b, raw);
+  const std::vector<Eigen::Vector2d> expected = DrawnCorners(b);
+  const Detection r = DetectChessboard(img, b, With(Detector::kClassic, false));
   ASSERT_TRUE(r.found) << r.problem;
-  DetectOptions refined = raw;
-  refined.refine = true;
-  const Detection f = DetectChessboard(img, b, refined);
+  const Detection f = DetectChessboard(img, b, With(Detector::kClassic, true));
   ASSERT_TRUE(f.found);
   std::cout << "classic unrefined " << WorstError(r, expected) << " px, refined " << WorstError(f, expected) << " px\n";
   EXPECT_LT(WorstError(r, expected), 1.5);
@@ -144,8 +144,7 @@ TEST(Detect, RefinementMovesCornersOntoTheDrawing) {
 TEST(Detect, NotFoundSaysWhy) {
   const BoardSpec b = Board(9, 6);
   for (Detector det : {Detector::kSectorBased, Detector::kClassic}) {
-    DetectOptions opt;
-    opt.detector = det;
+    const DetectOptions opt = With(det);
     Detection d = DetectChessboard(cv::Mat1b(480, 640, uchar(128)), b, opt);
     EXPECT_FALSE(d.found);
     EXPECT_EQ(d.problem, "no complete 9x6 board found") << DetectorName(det);
