@@ -1,5 +1,8 @@
 // The joint refinement's parts on their own: the blocks and the gauge in and out, the choice of depth
-// samples, holds that really hold, and the noise re-estimation.
+// samples, holds that really hold, the noise re-estimation, the per-pixel detail of D, and solves with
+// the noise estimation or D's priors switched off.
+#include <functional>
+
 #include <gtest/gtest.h>
 
 #include "io/calibration_input.h"
@@ -225,19 +228,25 @@ TEST(JointDetail, PerPixelDetailCarriesAFinePatternAndKeepsTheGeometry) {
   EXPECT_EQ(detail.d_parameters, grid.d_parameters + 19200) << "a detail per sampled pixel (640 x 480 / 16)";
 }
 
+// The joint from the truth with `o`, and again with `change` applied to `o` (same data, same start).
+std::pair<JointResult, JointResult> RunTwice(const SimulatedDataset& sim, JointOptions o,
+                                             const std::function<void(JointOptions*)>& change) {
+  const CalibrationInput in = InputFromSimulation(sim);
+  JointResult first = RunJoint(in, TruthAsStart(sim), o);
+  change(&o);
+  return {std::move(first), RunJoint(in, TruthAsStart(sim), o)};
+}
+
 // A smooth pattern under realistic noise (0.3 px, 0.8 mm at 1 m, 3 walls): the pixels' estimates are
 // mostly noise (shrinkage 0.84-0.999 measured), so the detail is not estimated, the log says so, and
 // the answer is the grid's. (On 12 boards and 3 walls with 9 px waves, shrinkage 0.84, the detail kept
 // at a sixth of its size moved ir fx by 13 px.)
 TEST(JointDetail, APatternBelowItsNoiseIsNotEstimated) {
   const SimulatedDataset sim = SmallDefault(10, 3, 0.3, 5);
-  const CalibrationInput in = InputFromSimulation(sim);
   JointOptions o;
   o.depth_step_px = 4;
   o.covariance = false;
-  const JointResult grid = RunJoint(in, TruthAsStart(sim), o);
-  o.d_cell_px = 1;
-  const JointResult detail = RunJoint(in, TruthAsStart(sim), o);
+  const auto [grid, detail] = RunTwice(sim, o, [](JointOptions* x) { x->d_cell_px = 1; });
   int said = 0;
   for (const auto& l : detail.log) said += l.find("below its own noise, not estimated") != std::string::npos;
   EXPECT_GE(said, 1);
@@ -296,13 +305,10 @@ TEST(JointSolve, WithoutNoiseEstimationTheGivenSigmasSetTheUncertainty) {
 // with the priors and 6.9 mm without, both from the truth; the same before this session's changes).
 TEST(JointSolve, DPriorsOff) {
   const SimulatedDataset sim = SmallDefault(10, 3, 0.3, 5);
-  const CalibrationInput in = InputFromSimulation(sim);
   JointOptions o;
   o.depth_step_px = 8;
   o.covariance = false;
-  const JointResult with = RunJoint(in, TruthAsStart(sim), o);
-  o.d_regularisation = 0;
-  const JointResult without = RunJoint(in, TruthAsStart(sim), o);
+  const auto [with, without] = RunTwice(sim, o, [](JointOptions* x) { x->d_regularisation = 0; });
   ASSERT_TRUE(with.converged && without.converged);
   const double e_with = DepthCorrectionRms(*sim.truth.depth, *with.calib.depth, 2000.0);
   const double e_without = DepthCorrectionRms(*sim.truth.depth, *without.calib.depth, 2000.0);
