@@ -14,6 +14,7 @@
 #include "residuals/rigid.h"
 #include "solver/apply.h"
 #include "solver/depth_only_start.h"
+#include "residuals/statistics.h"
 
 namespace rigcal {
 namespace {
@@ -86,12 +87,6 @@ bool FitPose(const Camera& cam, const BoardSpec& board, const std::vector<Eigen:
   fit->sigma_px = std::sqrt((obs - px).squaredNorm() / dof);
   fit->cov = fit->sigma_px * fit->sigma_px * (J.transpose() * J).inverse();
   return fit->cov.allFinite();
-}
-
-double Median(std::vector<double> v) {
-  if (v.empty()) return NAN;
-  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-  return v[v.size() / 2];
 }
 
 // Pose fits of every complete board view, by camera and stem.

@@ -10,6 +10,7 @@
 
 #include "io/error.h"
 #include "residuals/rigid.h"
+#include "residuals/statistics.h"
 
 namespace rigcal {
 
@@ -66,11 +67,6 @@ bool FitLine(const std::vector<double>& x, const std::vector<double>& y, const s
   *b = (n * sxy - sx * sy) / det;
   *a = (sy - *b * sx) / n;
   return true;
-}
-
-double Median(std::vector<double> v) {
-  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-  return v[v.size() / 2];
 }
 
 }  // namespace

@@ -19,6 +19,7 @@
 #include "residuals/rigid.h"
 #include "solver/depth_only_start.h"
 #include "solver/rig_geometry.h"
+#include "residuals/statistics.h"
 
 namespace rigcal {
 namespace {
@@ -53,12 +54,6 @@ std::vector<double> PnpViewRms(const CalibrationInput& in, const std::string& na
     if (poses) (*poses)[s] = PoseBlocks::FromMatrix(T);
   }
   return rms;
-}
-
-double Median(std::vector<double> v) {
-  if (v.empty()) return NAN;
-  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-  return v[v.size() / 2];
 }
 
 // The closed-form guess: the principal point at the image centre, no distortion, and the focal

@@ -13,6 +13,7 @@
 #include <glog/logging.h>
 
 #include "residuals/cost_functions.h"
+#include "residuals/statistics.h"
 
 namespace rigcal {
 namespace {
@@ -30,11 +31,8 @@ constexpr double kOutlierSigmas = 5.0;
 constexpr double kPoseSigmas = 6.0;       // board depth median against the corners-only pose's depth sigma
 constexpr int kMinCorners = 8, kMinDepth = 50;
 
-double Median(std::vector<double> v) {
-  if (v.empty()) return 0.0;
-  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-  return v[v.size() / 2];
-}
+// 0 for no values: a frame without figures is not an outlier.
+double MedianOrZero(const std::vector<double>& v) { return v.empty() ? 0.0 : Median(v); }
 
 struct Figures {
   std::vector<double> norm;  // corners: |r| / sigma per corner; depth: r / sigma per value (solution's pose)
@@ -210,10 +208,10 @@ std::vector<FrameRejection> JudgeFrames(JointProblem* problem, const std::set<st
     if (depth) {
       r.count = static_cast<int>(f.norm.size());
       // The median at the corners-only pose (board depth), else at the solution's (walls).
-      r.median = Median(f.norm_cp.empty() ? f.norm : f.norm_cp);
+      r.median = MedianOrZero(f.norm_cp.empty() ? f.norm : f.norm_cp);
       const auto cp = corner_poses.find(key.second);
       if (!f.physical_cp.empty() && cp != corner_poses.end() && cp->second.centre_depth_sigma_mm > 0)
-        r.pose_sigmas = Median(f.physical_cp) / cp->second.centre_depth_sigma_mm;
+        r.pose_sigmas = MedianOrZero(f.physical_cp) / cp->second.centre_depth_sigma_mm;
       int beyond = 0, front = 0;
       double sum = 0;
       for (size_t i = 0; i < f.norm.size(); ++i)
@@ -226,10 +224,10 @@ std::vector<FrameRejection> JudgeFrames(JointProblem* problem, const std::set<st
         for (double x : f.physical_cp) sum_cp += x;
         r.mean_physical = sum_cp / f.physical_cp.size();
       }
-      r.z_m = Median(f.z_mm) / 1000.0;
+      r.z_m = MedianOrZero(f.z_mm) / 1000.0;
     } else {
       r.count = 2 * static_cast<int>(f.norm.size());
-      r.median = Median(f.norm);
+      r.median = MedianOrZero(f.norm);
       double sq = 0;
       for (double p : f.physical) sq += p * p;
       r.mean_physical = std::sqrt(sq / f.physical.size());
@@ -242,10 +240,10 @@ std::vector<FrameRejection> JudgeFrames(JointProblem* problem, const std::set<st
     std::vector<double> medians, shares, fronts;
     for (const auto& [stem, r] : list)
       medians.push_back(std::abs(r.median)), shares.push_back(r.outlier_share), fronts.push_back(r.front_share);
-    const double m_limit = depth ? std::max(kDepthMedianFloor, kDepthMedianFactor * Median(medians))
-                                 : std::max(kCornerFloor, kCornerFactor * Median(medians));
-    const double s_limit = std::max(kDepthShareFloor, kDepthFactor * Median(shares));
-    const double f_limit = std::max(kFrontShareFloor, kDepthFactor * Median(fronts));
+    const double m_limit = depth ? std::max(kDepthMedianFloor, kDepthMedianFactor * MedianOrZero(medians))
+                                 : std::max(kCornerFloor, kCornerFactor * MedianOrZero(medians));
+    const double s_limit = std::max(kDepthShareFloor, kDepthFactor * MedianOrZero(shares));
+    const double f_limit = std::max(kFrontShareFloor, kDepthFactor * MedianOrZero(fronts));
     int already = 0;
     for (const auto& e : excluded) already += e.first == type;
     const int cap = static_cast<int>(std::floor(options.max_share * (list.size() + already)));

@@ -10,6 +10,7 @@
 #include "io/parallel.h"
 #include "residuals/cost_functions.h"
 #include "residuals/depth_residual.h"
+#include "residuals/statistics.h"
 
 namespace rigcal {
 
@@ -41,12 +42,6 @@ ceres::LossFunction* MakeLoss(const LossOptions& o, double sigma) {
     case LossType::kCauchy: return new ceres::CauchyLoss(s);
   }
   return nullptr;
-}
-
-double Median(std::vector<double> v) {
-  if (v.empty()) return NAN;
-  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-  return v[v.size() / 2];
 }
 
 // w (a - 2 b + c) * scale: D's second difference between three neighbouring nodes. Its null space is
