@@ -4,6 +4,7 @@
 #include "solver/depth_only_start.h"
 
 #include <cmath>
+#include <iostream>
 
 #include <gtest/gtest.h>
 
@@ -11,6 +12,7 @@
 #include "io/scenario.h"
 #include "io/simulate.h"
 #include "residuals/rigid.h"
+#include "solver/apply.h"
 #include "solver/compare.h"
 #include "solver/fast_start.h"
 #include "solver/joint.h"
@@ -67,11 +69,55 @@ void ExpectDepthCamera(const SimulatedDataset& sim, const RigCalibration& c, dou
   EXPECT_LT(te.translation_mm, t_mm);
 }
 
+// Board depth of frames the calibration never saw (simulated with another seed: the same rig, new
+// poses and noise), corrected with `est` (solver/apply's CorrectedDepthMm, what correct-depth writes)
+// against the true depth of each pixel. The floor is the same pixels' error with the true model
+// written out here from docs/conventions.md (Z [m] = 1 / (c1 (d + D exp(a0 - a1 d)) + c0)): the
+// simulated noise as the raw maps carry it (0.7 disparity units and the integer quantisation).
+struct HeldOutDepth {
+  long pixels = 0, near_pixels = 0;
+  double rms_mm = 0, floor_mm = 0;
+  double near_rms_mm = 0, near_floor_mm = 0;  // true depth below 1.5 m, where the noise is smallest
+};
+HeldOutDepth HeldOutBoardDepth(const SimulatedDataset& held, const DepthCalibration& est) {
+  const DepthCalibration& truth = *held.truth.depth;
+  const std::vector<double>& p = truth.params;  // c0, c1, a0, a1
+  double sq = 0, floor_sq = 0, near_sq = 0, near_floor_sq = 0;
+  HeldOutDepth out;
+  for (size_t f = 0; f < held.board_stems.size(); ++f) {
+    const auto it = held.images.at("depth").find(held.board_stems[f]);
+    if (it == held.images.at("depth").end()) continue;
+    const cv::Mat1w raw(it->second);
+    const Eigen::Matrix4d T_ir_board = held.truth.CameraFromLeft("ir") * held.board_poses[f];
+    cv::Mat1b id;
+    const cv::Mat1d z_true = TrueDepthMap(held.truth, held.scenario.depth, held.scenario.board, &T_ir_board, nullptr, &id);
+    const cv::Mat1f z_est = CorrectedDepthMm(est, raw);
+    for (int v = 3; v < raw.rows - 3; ++v)
+      for (int u = 3; u < raw.cols - 3; ++u) {
+        if (raw(v, u) == 2047 || id(v, u) != 1 || id(v - 3, u) != 1 || id(v + 3, u) != 1 || id(v, u - 3) != 1 || id(v, u + 3) != 1) continue;
+        const double d = raw(v, u);
+        const double z_floor = 1000.0 / (p[1] * (d + truth.D(u, v) * std::exp(p[2] - p[3] * d)) + p[0]);
+        const double e2 = (z_est(v, u) - z_true(v, u)) * (z_est(v, u) - z_true(v, u));
+        const double f2 = (z_floor - z_true(v, u)) * (z_floor - z_true(v, u));
+        sq += e2, floor_sq += f2, ++out.pixels;
+        if (z_true(v, u) < 1500.0) near_sq += e2, near_floor_sq += f2, ++out.near_pixels;
+      }
+  }
+  out.rms_mm = std::sqrt(sq / out.pixels);
+  out.floor_mm = std::sqrt(floor_sq / out.pixels);
+  out.near_rms_mm = std::sqrt(near_sq / out.near_pixels);
+  out.near_floor_mm = std::sqrt(near_floor_sq / out.near_pixels);
+  return out;
+}
+
 // kinect-v1, seed 1 (image level: rendered colour images, raw disparity maps, no ir images), the
 // fast start and the joint with the default model (herrera). The issue's targets: depth camera fx, fy
 // within 1 px, cx, cy within 1.5 px, colour-to-depth rotation within 0.1 deg; the translation within
-// 1.5 mm (the issue asks 1 mm: measured 1.05-1.07 mm, see the note); c0, c1 near the truth; the
-// sigmas cover the intrinsics' errors; the pattern-free linear model does worse on depth.
+// 1.5 mm (the issue asks 1 mm: measured 1.05-1.07 mm, 1.06 with every depth pixel, so the board
+// poses from the colour corners limit it, not the depth sampling); c0, c1 near the truth; the sigmas
+// cover the intrinsics' errors; the pattern-free linear model does worse on depth. Board depth of
+// held-out frames within 1.1x of the noise the raw maps carry (measured 1.010x over 385708 pixels,
+// 1.035x below 1.5 m; linear 3.3x and 6.1x).
 TEST(DepthOnly, KinectV1FromColourAndDisparityAlone) {
   const Scenario sc = ReadScenario(ScenarioPath("kinect-v1"));
   ASSERT_FALSE(sc.ir_images);
@@ -103,6 +149,25 @@ TEST(DepthOnly, KinectV1FromColourAndDisparityAlone) {
   const JointResult lin = RunJoint(in, linear_start, jo);
   ASSERT_EQ(lin.calib.depth->model, "linear");
   EXPECT_GT(DepthCorrectionRms(*sim.truth.depth, *lin.calib.depth, 1000.0), 3 * herrera_mm);
+  // Held-out board frames (seed 2, corners at observation level: only their depth maps are used).
+  Scenario held_sc = sc;
+  held_sc.level = SimulationLevel::kObservations;
+  const SimulatedDataset held = Simulate(held_sc, 2);
+  ASSERT_EQ(held.truth.depth->params, sim.truth.depth->params);
+  const HeldOutDepth h = HeldOutBoardDepth(held, *r.calib.depth);
+  const HeldOutDepth hl = HeldOutBoardDepth(held, *lin.calib.depth);
+  ASSERT_GT(h.pixels, 200000);
+  ASSERT_GT(h.near_pixels, 20000);
+  RecordProperty("held_out_herrera_mm", std::to_string(h.rms_mm));
+  std::cout << "held-out board depth: " << h.pixels << " pixels, herrera " << h.rms_mm << " mm, linear " << hl.rms_mm
+            << " mm, floor " << h.floor_mm << " mm; below 1.5 m: " << h.near_pixels << " pixels, herrera " << h.near_rms_mm
+            << " mm, linear " << hl.near_rms_mm << " mm, floor " << h.near_floor_mm << " mm\n";
+  EXPECT_LT(h.rms_mm, 1.1 * h.floor_mm);    // the issue's target
+  EXPECT_GT(h.rms_mm, 0.995 * h.floor_mm);  // frames not fitted: no better than the truth
+  EXPECT_GT(hl.rms_mm, 1.1 * h.floor_mm);   // herrera beats linear there
+  EXPECT_GT(hl.rms_mm, h.rms_mm);
+  EXPECT_LT(h.near_rms_mm, 1.1 * h.near_floor_mm);
+  EXPECT_GT(h.near_rms_mm, 0.995 * h.near_floor_mm);
 }
 
 // rgbd-mm, seed 1: one colour camera and a depth-only sensor in mm (polynomial model), corners at
