@@ -79,23 +79,15 @@ struct PolynomialDepthModel {
     return *z > T(0);
   }
   // The same with derivatives in closed form (the implicit function theorem on g = Z + f(Z) d - z = 0):
-  // the solve's hot path, 5x cheaper than Jets of its Newton iteration. Checked against central
+  // the solve's hot path, cheaper than Jets through the root below. Checked against central
   // differences in tests/residuals/depth_model_test.cc.
   static constexpr bool kAnalyticDerivatives = true;
   static bool MeasuredDerivatives(const DepthGauge& g, const double* s, double d, double z_true, double* m, double* dm_dz,
                                   double* dm_dd, double* dm_ds) {
-    if (!(z_true > 0)) return false;
-    double z = z_true;
-    for (int i = 0; i < 12; ++i) {
-      const double a = 1.0 + (s[0] + 2.0 * s[1] * z * 1e-3) * 1e-3 * d;
-      if (!(a > 0.1)) return false;
-      const double step = (z + Magnitude(g, s, z) * d - z_true) / a;
-      z -= step;
-      if (std::abs(step) < 1e-10 * z_true) break;
-    }
+    double z;
+    if (!RawDepth(g, s, d, z_true, &z)) return false;
     const double zm = z * 1e-3, zr = g.z_ref_mm * 1e-3;
     const double a = 1.0 + (s[0] + 2.0 * s[1] * zm) * 1e-3 * d;
-    if (!(std::abs(z + Magnitude(g, s, z) * d - z_true) < 1e-6 * z_true) || !(z > 0) || !(a > 0.1)) return false;
     // dZ/d(z_true, d, w0, w1)
     const double dZ_dz = 1.0 / a, dZ_dd = -Magnitude(g, s, z) / a;
     const double dZ_dw0 = -d * (zm - zr) / a, dZ_dw1 = -d * (zm * zm - zr * zr) / a;
@@ -115,20 +107,29 @@ struct PolynomialDepthModel {
     return true;
   }
 
-  // The raw depth Z whose correction is z_true: Newton on Z + f(Z) d = z_true from z_true. A fixed
-  // number of steps, so that Jet derivatives converge with the value (implicit function theorem).
+  // The raw depth Z (mm) whose correction is z_true: Z + f(Z) d = z_true is a quadratic in Z,
+  // A x^2 + B x + C = 0 with x = Z / 1 m, A = d w1, B = 1000 + d w0, C = d (1 - w0 x_ref - w1 x_ref^2) - z_true.
+  // Its root on the rising branch (dg/dZ = (B + 2 A x) / 1000 = sqrt(B^2 - 4 A C) / 1000 > 0) in the
+  // form without cancellation, x = -2 C / (B + sqrt(B^2 - 4 A C)); false where the correction folds
+  // over (dg/dZ <= 0.1: no unique raw depth) or Z is not positive. One square root instead of the
+  // Newton steps before (19% of a per-pixel-D calibration's time, `perf record`, 2026-12-17).
+  template <typename T>
+  static bool RawDepth(const DepthGauge& g, const T* s, const T& d, const T& z_true, T* z) {
+    using std::sqrt;
+    if (!(z_true > T(0))) return false;
+    const T xr = T(g.z_ref_mm * 1e-3);
+    const T A = d * s[1], B = T(1000.0) + d * s[0], C = d * (T(1.0) - s[0] * xr - s[1] * xr * xr) - z_true;
+    const T disc = B * B - T(4.0) * A * C;
+    if (!(disc > T(1e4))) return false;  // sqrt(disc) / 1000 = dg/dZ > 0.1
+    const T root = sqrt(disc);
+    *z = T(-2000.0) * C / (B + root);
+    return *z > T(0);
+  }
+
   template <typename T>
   static bool Measured(const DepthGauge& g, const T* s, const T& d, const T& z_true, T* m) {
-    using std::abs;
-    if (!(z_true > T(0))) return false;
-    T z = z_true;
-    for (int i = 0; i < 8; ++i) {
-      const T zm = z * T(1e-3);
-      const T dg = T(1.0) + (s[0] + T(2.0) * s[1] * zm) * T(1e-3) * d;
-      if (!(dg > T(0.1))) return false;  // the correction folds over: no unique raw depth
-      z -= (z + Magnitude(g, s, z) * d - z_true) / dg;
-    }
-    if (!(abs(z + Magnitude(g, s, z) * d - z_true) < T(1e-6) * z_true) || !(z > T(0))) return false;
+    T z;
+    if (!RawDepth(g, s, d, z_true, &z)) return false;
     *m = Disparity(g.encoding) ? MmToDisparity(z, s[2], s[3]) : z;
     return true;
   }

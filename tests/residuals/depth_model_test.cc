@@ -42,6 +42,21 @@ TEST(DepthModel, PolynomialCorrectsAsThePaperWrites) {
   EXPECT_NEAR(m, 1000.0, 1e-6);
   ASSERT_TRUE(c.Measured(-1.5, 2979.45, &m));
   EXPECT_NEAR(m, 3000.0, 1e-6);
+  // A quadratic with two positive roots: W = [0, 0, -1e-4], D = 1: Z' = Z - 1e-4 Z^2, so 900 comes
+  // from Z = 1000 (dZ'/dZ = 0.8) and from Z = 9000 (dZ'/dZ = -0.8); the sensor's is the rising one.
+  const DepthCorrector two(Polynomial(), DepthEncoding::kDepthMm, {0, 0, -1e-4});
+  ASSERT_TRUE(two.Measured(1.0, 900.0, &m));
+  EXPECT_NEAR(m, 1000.0, 1e-6);
+  // Z' = Z + 1e-4 Z^2 (W2 = 1e-5, D = 10): 1100 from Z = 1000 (the other root, -11000, is negative).
+  const DepthCorrector up(Polynomial(), DepthEncoding::kDepthMm, {0, 0, 1e-5});
+  ASSERT_TRUE(up.Measured(10.0, 1100.0, &m));
+  EXPECT_NEAR(m, 1000.0, 1e-6);
+  // A correction that nearly folds over: W1 = -0.5, dZ'/dZ = 1 - 0.5 D. At D = 1.6 it is 0.2, and
+  // Z' = 0.2 Z: 200 from 1000; at D = 1.9 it is 0.05 (below 0.1): no raw depth is given.
+  const DepthCorrector steep(Polynomial(), DepthEncoding::kDepthMm, {0, -0.5, 0});
+  ASSERT_TRUE(steep.Measured(1.6, 200.0, &m));
+  EXPECT_NEAR(m, 1000.0, 1e-6);
+  EXPECT_FALSE(steep.Measured(1.9, 50.0, &m));
   // No correction: W = 0.
   const DepthCorrector none(Polynomial(), DepthEncoding::kDepthMm, {0, 0, 0});
   ASSERT_TRUE(none.Corrected(2.0, 1234.5, &z));
