@@ -157,6 +157,11 @@ void JointProblem::BuildProblem() {
     popts.evaluation_callback = cache_.get();
   }
   problem_ = std::make_unique<ceres::Problem>(popts);
+  // One info per corner and per depth row: reserved, so that 3.25 M rows are not copied through a
+  // doubling vector (its transient second copy was 0.16 GB of a per-pixel-D run's peak).
+  size_t corners = 0;
+  for (const CornerObservation& c : in_.corners) corners += c.points.size();
+  infos_.reserve(corners + samples_.size());
   AddCornerResiduals();
   AddDepthResiduals();
   AddDRegularisation();
