@@ -491,8 +491,13 @@ JointResult RunJoint(const CalibrationInput& in, const StagedResult& init, const
   // Uncertainty.
   if (o.covariance) {
     const auto tc = std::chrono::steady_clock::now();
+    // The data and D's smoothness, without the priors that keep D's weak modes in place: those sit
+    // at the first solve's own estimate, which has the data's uncertainty, not theirs. Counted as
+    // information they put the IR focal lengths' sigma at 0.35-0.48 px where the realizations
+    // scattered by 1.3 px (noise-sweep at 1 px, the 12 of 30 runs that held D's mean; docs/joint.md,
+    // "Uncertainty").
     std::vector<ceres::ResidualBlockId> ids = p->DataResidualIds();
-    const auto reg = p->RegulariserIds();
+    const auto reg = p->SmoothnessIds();
     ids.insert(ids.end(), reg.begin(), reg.end());
     JointProblem::RawResiduals raw(p);
     const MarginalCovariance cov = ComputeMarginalCovariance(p->problem(), ids, CalibrationRequests(*p), CovarianceOptions(*p, o.threads));

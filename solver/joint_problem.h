@@ -66,7 +66,8 @@ class JointProblem {
   JointBlocks& mutable_blocks() { return *b_; }  // holds reset values in place
   const std::vector<ResidualInfo>& infos() const { return infos_; }
   std::vector<ceres::ResidualBlockId> DataResidualIds() const;     // corners and depth
-  std::vector<ceres::ResidualBlockId> RegulariserIds() const;      // D smoothness, detail and mode priors
+  std::vector<ceres::ResidualBlockId> RegulariserIds() const;      // D smoothness and mode priors
+  std::vector<ceres::ResidualBlockId> SmoothnessIds() const { return regularisers_; }  // D smoothness only
   DepthGeometryCache* cache() { return cache_.get(); }
   const DepthMeasurement& measurement() const { return in_.spec.depth; }
   const CalibrationInput& input() const { return in_; }
