@@ -56,17 +56,20 @@ void BoardPlane(const double* q_ir_left, const double* t_ir_left, const double* 
 void BoardPlaneWithJacobian(const double* q_ir_left, const double* t_ir_left, const double* q_left_board,
                             const double* t_left_board, double plane[4], double jac[56]);
 
-// One depth sample, a row of a DepthResidualBlock.
+// One depth sample, a row of a DepthResidualBlock. Stored in float where float's 7 digits are far
+// below the noise (a raw value: an integer count of the depth unit; a sigma; bilinear weights): a
+// per-pixel-D calibration holds 3.25 M rows, and 48 bytes instead of 80 are 0.1 GB less of its peak.
 struct DepthRow {
   int pixel = 0;                 // index into the rays
-  double measured = 0;           // measurement: mm (depth_mm) or disparity units
-  double inv_sigma = 1;          // 1 / sigma in the measurement's unit
-  double d_weight[5] = {0, 0, 0, 0, 0};  // on the block's D blocks: D = sum w_k d_k (+ *d_fixed)
+  float measured = 0;            // measurement: mm (depth_mm) or disparity units
+  float inv_sigma = 1;           // 1 / sigma in the measurement's unit
+  float d_weight[5] = {0, 0, 0, 0, 0};  // on the block's D blocks: D = sum w_k d_k (+ *d_fixed)
   // A term of D that the solve holds and updates between solves (the per-pixel detail, read at each
   // evaluation; no derivative), or nullptr.
   const double* d_fixed = nullptr;
   const ceres::LossFunction* loss = nullptr;  // the row's robust loss, applied inside the block
 };
+static_assert(sizeof(DepthRow) <= 48, "DepthRow is per depth pixel and frame: keep it small");
 
 // What the rows of a block share.
 struct DepthBlockSetup {

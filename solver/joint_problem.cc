@@ -164,6 +164,8 @@ void JointProblem::BuildProblem() {
   infos_.reserve(corners + samples_.size());
   AddCornerResiduals();
   AddDepthResiduals();
+  // The rows hold what the samples said; the caller keeps its own copy for a rebuild (frames left out).
+  std::vector<DepthSample>().swap(samples_);
   AddDRegularisation();
   using PoseManifold = ceres::ProductManifold<ceres::QuaternionManifold, ceres::EuclideanManifold<3>>;
   for (PoseBlocks* p : {&b_->right_left, &b_->ir_left})
@@ -245,10 +247,10 @@ void JointProblem::AddDepthResiduals() {
       if (pixel < 0 || !cache_->rays().valid[pixel]) continue;
       DepthRow row;
       row.pixel = pixel;
-      row.measured = s.measured;
-      row.inv_sigma = 1.0 / (meas.encoding == DepthEncoding::kKinectDisparity
-                                 ? o_.disparity_sigma
-                                 : o_.depth_sigma_mm + o_.depth_sigma_mm_at_1m * (s.measured / 1000.0) * (s.measured / 1000.0));
+      row.measured = static_cast<float>(s.measured);
+      row.inv_sigma = static_cast<float>(1.0 / (meas.encoding == DepthEncoding::kKinectDisparity
+                                                    ? o_.disparity_sigma
+                                                    : o_.depth_sigma_mm + o_.depth_sigma_mm_at_1m * (s.measured / 1000.0) * (s.measured / 1000.0)));
       row.loss = losses_[k]->Get(1.0 / row.inv_sigma);
       if (model.HasPattern()) {
         double* blocks[5];
@@ -262,7 +264,7 @@ void JointProblem::AddDepthResiduals() {
           if (it == d_blocks.end()) d_blocks.push_back(blocks[j]), it = d_blocks.end() - 1;
           const size_t slot = it - d_blocks.begin();
           if (slot >= 5) continue;  // cannot happen: a cell's four nodes
-          row.d_weight[slot] = weights[j];
+          row.d_weight[slot] = static_cast<float>(weights[j]);
         }
       }
       rows.push_back(row);
