@@ -194,6 +194,40 @@ Eigen::Matrix4d LeftFromIrByPlanes(const std::vector<Plane>& left, const std::ve
   return InverseTransform(MakeTransform(R, t));
 }
 
+std::vector<int> ConsistentPlanes(const std::vector<Plane>& left, const std::vector<Plane>& ir, double angle_deg, double dist_mm) {
+  const int n = static_cast<int>(left.size());
+  std::vector<int> all(n);
+  for (int i = 0; i < n; ++i) all[i] = i;
+  if (n < 4) return all;
+  const double cos_limit = std::cos(angle_deg * M_PI / 180.0);
+  std::vector<int> best;
+  double best_sum = INFINITY;
+  // All triples up to 40 pairs (9880); beyond, triples of a fixed stride through them (same answer
+  // for the same input).
+  const long triples = static_cast<long>(n) * (n - 1) * (n - 2) / 6;
+  const long stride = std::max(1L, triples / 10000);
+  long t = 0;
+  for (int a = 0; a < n; ++a)
+    for (int b = a + 1; b < n; ++b)
+      for (int c = b + 1; c < n; ++c, ++t) {
+        if (t % stride != 0) continue;
+        const Eigen::Matrix3d N = ir[a].n * ir[a].n.transpose() + ir[b].n * ir[b].n.transpose() + ir[c].n * ir[c].n.transpose();
+        // Normals near one plane or one direction: a weak proposal (LeftFromIrByPlanes refuses < 1e-3).
+        if (!(Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(N, Eigen::EigenvaluesOnly).eigenvalues()(0) > 0.01 * N.trace())) continue;
+        const Eigen::Matrix4d T = InverseTransform(LeftFromIrByPlanes({left[a], left[b], left[c]}, {ir[a], ir[b], ir[c]}));
+        const Eigen::Matrix3d R = T.block<3, 3>(0, 0);
+        const Eigen::Vector3d tr = T.block<3, 1>(0, 3);
+        std::vector<int> in;
+        double sum = 0;
+        for (int i = 0; i < n; ++i) {
+          const double dist = std::abs(ir[i].d - left[i].d - ir[i].n.dot(tr));
+          if ((R * left[i].n).dot(ir[i].n) >= cos_limit && dist <= dist_mm) in.push_back(i), sum += dist;
+        }
+        if (in.size() > best.size() || (in.size() == best.size() && sum < best_sum)) best = in, best_sum = sum;
+      }
+  return best.size() >= 3 ? best : all;
+}
+
 void DepthOnlyStart(const CalibrationInput& in, const std::map<std::string, Eigen::Matrix4d>& T_left_board,
                     RigCalibration* calib, std::vector<std::string>* log) {
   const Camera ir = StartingDepthCamera(in, log);
@@ -243,6 +277,20 @@ void DepthOnlyStart(const CalibrationInput& in, const std::map<std::string, Eige
       l.d = l.n.dot(it->second.block<3, 1>(0, 3));
       if (l.d < 0) l.n = -l.n, l.d = -l.d;
       pl.push_back(l), pi.push_back(f), stems.push_back(stem);
+    }
+    // Pairs no common transform explains first (planes through board and background): 3 deg and
+    // 30 mm are loose for a start (the fitted planes agree to 0.5 deg and a few mm) and tight for a
+    // plane that mixes two surfaces.
+    const std::vector<int> keep = ConsistentPlanes(pl, pi, 3.0, 30.0);
+    if (keep.size() < pl.size()) {
+      std::vector<Plane> kl, ki;
+      std::vector<std::string> ks;
+      std::vector<char> kept(pl.size(), 0);
+      for (int i : keep) kl.push_back(pl[i]), ki.push_back(pi[i]), ks.push_back(stems[i]), kept[i] = 1;
+      if (pass == 2)
+        for (size_t i = 0; i < pl.size(); ++i)
+          if (!kept[i]) log->push_back("depth only: the depth of board frame " + stems[i] + " fits no common transform with the others; left out of the start");
+      pl = kl, pi = ki, stems = ks;
     }
     T_left_ir = LeftFromIrByPlanes(pl, pi);
     // Boards whose depth disagrees with the rest (moved between colour and depth, a person in

@@ -47,6 +47,14 @@ int FitDisparityConstants(const CalibrationInput& in, const Camera& ir, const Ei
 // the normals do not span 3 directions (boards all facing the same way).
 Eigen::Matrix4d LeftFromIrByPlanes(const std::vector<Plane>& planes_left, const std::vector<Plane>& planes_ir);
 
+// The largest set of plane pairs that one transform explains (within angle_deg between R n_left and
+// n_ir, and dist_mm in distance): every triple of pairs whose normals span space proposes the
+// transform, the one that explains most pairs wins (ties: the smaller residual sum). Indices in
+// order; all of them when fewer than 4 pairs. A plane fitted to board and background together (a
+// first mask that misses an oblique board) is no such pair: 7 of 26 were on a kinect-v1 run.
+std::vector<int> ConsistentPlanes(const std::vector<Plane>& planes_left, const std::vector<Plane>& planes_ir, double angle_deg,
+                                  double dist_mm);
+
 // Both steps over the board frames with a left pose and a depth map, twice (the second with the
 // board masks from the first transform). Fills calib->cameras["ir"] and calib->T_left_ir.
 void DepthOnlyStart(const CalibrationInput& in, const std::map<std::string, Eigen::Matrix4d>& T_left_board,

@@ -16,6 +16,7 @@
 #include "solver/compare.h"
 #include "solver/fast_start.h"
 #include "solver/joint.h"
+#include "solver/staged.h"
 #include "solver/study.h"
 #include "tests/test_util.h"
 
@@ -54,6 +55,41 @@ TEST(DepthOnly, PlaneCorrespondencesGiveTheTransform) {
   } catch (const std::exception& e) {
     EXPECT_NE(std::string(e.what()).find("do not span three directions"), std::string::npos) << e.what();
   }
+}
+
+// Six true pairs (as above) and two planes fitted across board and background (normals 40 and 70 deg
+// off, distances 1.5 m short): the consensus keeps exactly the six, and their transform is exact.
+TEST(DepthOnly, PlanesNoTransformExplainsAreLeftOut) {
+  const Eigen::Matrix4d T_ir_left = MakeTransform(Rot(0.004, 0.006, -0.002), Eigen::Vector3d(-25.0, 0.4, 1.1));
+  const Eigen::Matrix3d R = T_ir_left.block<3, 3>(0, 0);
+  const Eigen::Vector3d t = T_ir_left.block<3, 1>(0, 3);
+  std::vector<Plane> left, ir;
+  const std::vector<Eigen::Vector3d> normals = {{0.3, 0.1, -1}, {-0.4, 0.2, -1}, {0.1, -0.5, -1}, {0.7, 0.0, -1},
+                                                {0.0, 0.35, -1}, {0.5, 0.0, -1}, {-0.2, -0.3, -1}, {0.2, 0.6, -1}};
+  for (size_t k = 0; k < normals.size(); ++k) {
+    Plane l;
+    l.n = -normals[k].normalized();
+    l.d = 900.0 + 250.0 * k;
+    Plane i;
+    i.n = R * l.n;
+    i.d = l.d + i.n.dot(t);
+    if (k == 3 || k == 7) {  // a mixed fit: tilted away by 40 / 70 deg about x, much nearer
+      i.n = Rot(k == 3 ? 0.70 : 1.22, 0, 0) * i.n;
+      i.d = l.d - 1500.0;
+    }
+    left.push_back(l), ir.push_back(i);
+  }
+  const std::vector<int> keep = ConsistentPlanes(left, ir, 6.0, 60.0);
+  EXPECT_EQ(keep, (std::vector<int>{0, 1, 2, 4, 5, 6}));
+  std::vector<Plane> kl, ki;
+  for (int k : keep) kl.push_back(left[k]), ki.push_back(ir[k]);
+  const Eigen::Matrix4d T = LeftFromIrByPlanes(kl, ki);
+  EXPECT_LT(RotationDifferenceDeg(T, InverseTransform(T_ir_left)), 1e-9);
+  EXPECT_LT((T.block<3, 1>(0, 3) - InverseTransform(T_ir_left).block<3, 1>(0, 3)).norm(), 1e-9);
+  // With all eight the least-squares transform is centimetres off: the consensus is what saves it.
+  EXPECT_GT((LeftFromIrByPlanes(left, ir).block<3, 1>(0, 3) - InverseTransform(T_ir_left).block<3, 1>(0, 3)).norm(), 20.0);
+  // Fewer than four pairs: nothing to vote with, all kept.
+  EXPECT_EQ(ConsistentPlanes({left[0], left[1], left[3]}, {ir[0], ir[1], ir[3]}, 6.0, 60.0), (std::vector<int>{0, 1, 2}));
 }
 
 // The depth camera's intrinsics and T_left_ir against the simulation's truth, within the bounds.
@@ -183,6 +219,29 @@ TEST(DepthOnly, RgbdMillimetreSensorFromColourAndDepthAlone) {
   ExpectDepthCamera(sim, r.calib, 1.0, 3.0, 0.3, 2.5);
   EXPECT_EQ(r.calib.depth->model, "polynomial");
   EXPECT_LT(DepthCorrectionRms(*sim.truth.depth, *r.calib.depth, 1000.0), 2.5);
+}
+
+// kinect-v1 at observation level, seed 1110870 (a study's realization): the staged left poses put the
+// first board masks (T_left_ir = I) across board and background on oblique boards, and 7 of 26
+// planes came out tilted by 40-80 deg; the least-squares transform was then 1.5 m off, the next
+// masks missed every board, and the start failed ("too few board pixels"). Now it starts, close
+// enough for the joint, and names the planes it left out.
+TEST(DepthOnly, StagedStartSurvivesPlanesFittedAcrossTwoSurfaces) {
+  Scenario sc = ReadScenario(ScenarioPath("kinect-v1"));
+  sc.level = SimulationLevel::kObservations;
+  const SimulatedDataset sim = Simulate(sc, 1110870);
+  StagedOptions so;
+  so.compare_models = false;
+  const StagedResult staged = RunStaged(InputFromSimulation(sim), so);
+  ASSERT_TRUE(staged.calib.T_left_ir.has_value());
+  const TransformError te = CompareTransform(*sim.truth.T_left_ir, *staged.calib.T_left_ir);
+  // Measured 28.6 mm and 2.25 deg (the planes come through the start's f = 0.9 w, 1.7% short); the
+  // joint from it ends at 1.5 mm and 0.44 deg (`rigcal calibrate --start staged`).
+  EXPECT_LT(te.translation_mm, 60.0);
+  EXPECT_LT(te.rotation_deg, 4.0);
+  std::string log;
+  for (const auto& l : staged.log) log += l + "\n";
+  EXPECT_NE(log.find("fits no common transform with the others"), std::string::npos) << log;
 }
 
 // What a user can get wrong with a depth-only rig, each named: too few board frames with depth, a
