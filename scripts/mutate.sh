@@ -42,6 +42,8 @@ MUTATIONS=(
   "solver/joint_detail.cc|s/constexpr double kMaxShrink = 0.5;/constexpr double kMaxShrink = 1.0;/|a per-pixel detail kept when it is noise"
   "io/rectification.cc|s/fs << \"R1\" << rect.R1 << \"R2\" << rect.R2/fs << \"R1\" << rect.R2 << \"R2\" << rect.R1/|rectification file with R1 and R2 swapped"
   "solver/staged.cc|s/if (min_views < 3)/if (min_views < 2)/|staged options accept 2 views"
+  "solver/depth_only_start.cc|s/if (keep.size() < pl.size()) {/if (false) {/|depth-only start keeps planes no transform explains"
+  "residuals/depth_model_polynomial.h|s/if (!(disc > T(1e4))) return false;/if (!(disc > T(0))) return false;/|polynomial inverse accepts a correction that folds over"
 )
 only=("$@")
 work=$(mktemp -d)
