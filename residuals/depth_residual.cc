@@ -1,5 +1,6 @@
 #include "residuals/depth_residual.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include <ceres/jet.h>
@@ -164,7 +165,16 @@ bool DepthResidualBlock::Evaluate(double const* const* p, double* residuals, dou
   const double* PJ = s_.planes ? s_.planes->jac[s_.frame].data() : nullptr;
   for (size_t i = 0; i < rows_.size(); ++i) {
     const DepthRow& row = rows_[i];
-    if (!s_.rays->valid[row.pixel]) return false;
+    if (!s_.rays->valid[row.pixel]) {
+      // The IR model cannot unproject this pixel here (a distortion that folds near the image's
+      // corner): the row sits out this evaluation instead of rejecting the step. Rejected, one such
+      // pixel of 190k stopped a 1 px realization's first solve at its start (docs/joint.md, "Depth rows").
+      residuals[i] = 0.0;
+      if (jacobians)
+        for (size_t b = 0; b < parameter_block_sizes().size(); ++b)
+          if (jacobians[b]) std::fill_n(jacobians[b] + i * parameter_block_sizes()[b], parameter_block_sizes()[b], 0.0);
+      continue;
+    }
     double x, y;
     LiveRay(*s_.rays, row.pixel, delta, &x, &y);
     double d = row.d_fixed ? *row.d_fixed : 0.0;

@@ -179,5 +179,43 @@ TEST(DepthResidual, ValueIsTheMeasurementAgainstThePlaneDepthAlongTheShiftedRay)
   EXPECT_NEAR(Evaluate(&sd, DepthEncoding::kKinectDisparity, true, 800.0)[0], (800.0 - d_wall) * 0.5, 1e-7);
 }
 
+// A row whose pixel has no ray at this evaluation point (the cache says invalid) contributes 0 with a
+// zero Jacobian, and the block still evaluates: the other row keeps its value and derivatives.
+TEST(DepthResidual, RowWithoutARaySitsOut) {
+  Scene s = MakeScene(CameraModelType::kPinhole, DepthEncoding::kDepthMm);
+  for (bool wall : {false, true}) {
+    Caches c;
+    Fill(s, &c);
+    const double inv_scale = 1.0;
+    const bool robust = false;
+    DepthGauge g;
+    const DepthResidualBlock full = MakeBlock(c, DepthEncoding::kDepthMm, wall, 1500.0, s, nullptr, &robust, &inv_scale, &g);
+    std::vector<double*> p = Blocks(&s, wall);
+    auto evaluate = [&](const DepthResidualBlock& b, std::vector<double>* res, std::vector<std::vector<double>>* J) {
+      res->assign(2, NAN);
+      J->assign(p.size(), {});
+      std::vector<double*> jp(p.size());
+      for (size_t k = 0; k < p.size(); ++k) (*J)[k].assign(2 * b.parameter_block_sizes()[k], NAN), jp[k] = (*J)[k].data();
+      return b.Evaluate(p.data(), res->data(), jp.data());
+    };
+    std::vector<double> r_full, r_out;
+    std::vector<std::vector<double>> J_full, J_out;
+    ASSERT_TRUE(evaluate(full, &r_full, &J_full));
+    c.rays.valid[0] = 0;
+    const DepthResidualBlock out = MakeBlock(c, DepthEncoding::kDepthMm, wall, 1500.0, s, nullptr, &robust, &inv_scale, &g);
+    ASSERT_TRUE(evaluate(out, &r_out, &J_out)) << "one pixel without a ray rejected the evaluation";
+    EXPECT_EQ(r_out[0], 0.0);
+    EXPECT_NE(r_full[0], 0.0);
+    EXPECT_DOUBLE_EQ(r_out[1], r_full[1]);
+    for (size_t k = 0; k < p.size(); ++k) {
+      const int n = out.parameter_block_sizes()[k];
+      for (int j = 0; j < n; ++j) {
+        EXPECT_EQ(J_out[k][j], 0.0) << "block " << k << " column " << j;
+        EXPECT_DOUBLE_EQ(J_out[k][n + j], J_full[k][n + j]) << "block " << k << " column " << j;
+      }
+    }
+  }
+}
+
 }  // namespace
 }  // namespace rigcal
