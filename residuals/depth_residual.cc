@@ -168,7 +168,8 @@ bool DepthResidualBlock::Evaluate(double const* const* p, double* residuals, dou
     if (!s_.rays->valid[row.pixel]) {
       // The IR model cannot unproject this pixel here (a distortion that folds near the image's
       // corner): the row sits out this evaluation instead of rejecting the step. Rejected, one such
-      // pixel of 190k stopped a 1 px realization's first solve at its start (docs/joint.md, "Depth rows").
+      // pixel of 190k stopped a 1 px realization's first solve at its start (docs/joint.md,
+      // "Analytic Jacobians and two caches").
       residuals[i] = 0.0;
       if (jacobians)
         for (size_t b = 0; b < parameter_block_sizes().size(); ++b)

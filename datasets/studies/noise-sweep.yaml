@@ -6,7 +6,7 @@
 # Run: build/rigcal study --spec datasets/studies/noise-sweep.yaml --out out/studies/noise-sweep
 name: noise-sweep
 scenario: ../scenarios/default.yaml
-realizations: 10
+realizations: 30
 seed: 1
 set:
    depth_step_px: 4
