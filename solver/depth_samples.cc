@@ -1,6 +1,9 @@
 #include "solver/depth_samples.h"
 
+#include <algorithm>
 #include <cmath>
+#include <iterator>
+#include <tuple>
 
 #include "io/depth_rays.h"
 #include "residuals/geometry.h"
@@ -88,6 +91,30 @@ std::vector<DepthSample> ChooseDepthSamples(const CalibrationInput& in, const St
   BoardSamples(in, start, o, *b, rays, &out);
   WallSamples(in, start, o, b, rays, &out, log);
   return out;
+}
+
+bool ChooseBoardSamplesAgain(const CalibrationInput& in, const StagedResult& current, const JointOptions& o,
+                             const JointBlocks& b, double max_changed, std::vector<DepthSample>* previous, int* changed) {
+  if (!b.has_depth) return false;
+  const cv::Mat3d rays = DepthRayMap(current.calib.cameras.at("ir"), cv::Size(b.dmap.width, b.dmap.height), b.shift[0], b.shift[1], o.threads);
+  std::vector<DepthSample> board;
+  BoardSamples(in, current, o, b, rays, &board);
+  // Samples are made in frame, row, column order: the two sets compare by that key.
+  auto key = [](const DepthSample& s) { return std::make_tuple(s.frame, s.v, s.u); };
+  std::vector<std::tuple<int, int, int>> before, after;
+  for (const DepthSample& s : *previous)
+    if (!s.wall) before.push_back(key(s));
+  for (const DepthSample& s : board) after.push_back(key(s));
+  std::sort(before.begin(), before.end());
+  std::sort(after.begin(), after.end());
+  std::vector<std::tuple<int, int, int>> both;
+  std::set_intersection(before.begin(), before.end(), after.begin(), after.end(), std::back_inserter(both));
+  *changed = static_cast<int>(before.size() + after.size() - 2 * both.size());
+  if (*changed <= max_changed * std::max<size_t>(before.size(), 1)) return false;
+  for (const DepthSample& s : *previous)
+    if (s.wall) board.push_back(s);
+  *previous = std::move(board);
+  return true;
 }
 
 }  // namespace rigcal

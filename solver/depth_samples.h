@@ -25,4 +25,11 @@ struct DepthSample {
 std::vector<DepthSample> ChooseDepthSamples(const CalibrationInput& in, const StagedResult& start, const JointOptions& o,
                                             JointBlocks* blocks, std::vector<std::string>* log);
 
+// The board frames' samples again, with the IR camera and poses of `current` and the blocks (after
+// the joint's first solve); the walls' samples of `previous` kept as they are. Returns false, and
+// leaves `previous` alone, when at most `max_changed` of its board samples would change (docs/joint.md,
+// "Residuals": a depth-only start tens of mm off puts background pixels among the board's).
+bool ChooseBoardSamplesAgain(const CalibrationInput& in, const StagedResult& current, const JointOptions& o,
+                             const JointBlocks& blocks, double max_changed, std::vector<DepthSample>* previous, int* changed);
+
 }  // namespace rigcal

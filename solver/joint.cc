@@ -243,6 +243,13 @@ void RefineCamerasFromCorners(const CalibrationInput& in, const JointOptions& o,
 
 // The staged depth steps again (shift, W, D, board margin) on the refined cameras: the staged start's
 // depth model absorbed the staged cameras' errors. Returns the refreshed start for the depth samples.
+// The blocks' current calibration as a start (its IR camera and depth model for choosing samples).
+StagedResult StartFromBlocks(const JointBlocks& b, const StagedResult& start) {
+  StagedResult current = start;
+  current.calib = CalibrationFromBlocks(b, start.calib, cv::Mat1b());
+  return current;
+}
+
 StagedResult RefreshDepthStart(const CalibrationInput& in, const StagedResult& init, const JointOptions& o, JointBlocks* b,
                                JointResult* res) {
   StagedResult start = init;
@@ -427,6 +434,22 @@ JointResult RunJoint(const CalibrationInput& in, const StagedResult& init, const
   if (detail) update_detail("at the start");
   ceres::Solver::Summary summary = SolveStep(p, "first solve", 0, o.estimate_noise ? 1e-6 : 1e-10);
   if (detail) update_detail("after the first solve");
+  // The board pixels were chosen with the start's geometry. A depth-only start can be 50 mm and 2 deg
+  // off (planes through a guessed IR camera), and its masks then take background for board: a
+  // kinect-v1 realization ended 60 mm off from there and 3 mm from the truth's masks. Chosen again
+  // with the first solution when more than 1% of them change, and solved again.
+  if (int changed = 0; ChooseBoardSamplesAgain(in, StartFromBlocks(b, refined), o, b, 0.01, &samples, &changed)) {
+    LOG(INFO) << "joint: " << changed << " board depth samples changed with the first solution; chosen again and solved again";
+    res.log.push_back(std::to_string(changed) + " board depth samples changed with the first solution's geometry; chosen again");
+    auto next = std::make_unique<JointProblem>(in, o, &b, samples);
+    next->BuildProblem();
+    next->SetHolds(p->holds());
+    owner = std::move(next);
+    p = owner.get();
+    res.depth_residuals = p->Count(ResidualKind::kBoardDepth) + p->Count(ResidualKind::kWallDepth);
+    summary = SolveStep(p, "first solve (board pixels chosen again)", 0, o.estimate_noise ? 1e-6 : 1e-10);
+    if (detail) update_detail("after the first solve (board pixels chosen again)");
+  }
   // The noise first: what the data determine is judged with sigmas in the data's own scale (with the
   // noise model's 0.1 px against 0.3 px corners, a shift known to 1.5 px looked known to 0.5 px).
   if (o.estimate_noise) {

@@ -152,8 +152,8 @@ HeldOutDepth HeldOutBoardDepth(const SimulatedDataset& held, const DepthCalibrat
 // 1.5 mm (the issue asks 1 mm: measured 1.05-1.07 mm, 1.06 with every depth pixel, so the board
 // poses from the colour corners limit it, not the depth sampling); c0, c1 near the truth; the sigmas
 // cover the intrinsics' errors; the pattern-free linear model does worse on depth. Board depth of
-// held-out frames within 1.1x of the noise the raw maps carry (measured 1.010x over 385708 pixels,
-// 1.035x below 1.5 m; linear 3.3x and 6.1x).
+// held-out frames within 1.1x of the noise the raw maps carry (measured 1.008x over 385708 pixels,
+// 1.029x below 1.5 m; linear 3.2x and 5.9x).
 TEST(DepthOnly, KinectV1FromColourAndDisparityAlone) {
   const Scenario sc = ReadScenario(ScenarioPath("kinect-v1"));
   ASSERT_FALSE(sc.ir_images);
@@ -242,6 +242,30 @@ TEST(DepthOnly, StagedStartSurvivesPlanesFittedAcrossTwoSurfaces) {
   std::string log;
   for (const auto& l : staged.log) log += l + "\n";
   EXPECT_NE(log.find("fits no common transform with the others"), std::string::npos) << log;
+}
+
+// kinect-v1 at observation level, seed 1134627 (a study's realization, 5.3 sigma off before): the
+// staged start's T_left_ir is 50 mm off, its board masks take background pixels for board, and the
+// joint stayed there (60.5 mm). The board pixels chosen again after the first solve: 2.68 mm and
+// 0.10 deg (from the truth's masks: 3.04 mm).
+TEST(DepthOnly, BoardPixelsAreChosenAgainAfterTheFirstSolve) {
+  Scenario sc = ReadScenario(ScenarioPath("kinect-v1"));
+  sc.level = SimulationLevel::kObservations;
+  const SimulatedDataset sim = Simulate(sc, 1134627);
+  const CalibrationInput in = InputFromSimulation(sim);
+  StagedOptions so;
+  so.compare_models = false;
+  const StagedResult staged = RunStaged(in, so);
+  ASSERT_GT(CompareTransform(*sim.truth.T_left_ir, *staged.calib.T_left_ir).translation_mm, 20.0) << "the start is no longer far off";
+  JointOptions jo;
+  jo.covariance = false;
+  const JointResult r = RunJoint(in, staged, jo);
+  std::string log;
+  for (const auto& l : r.log) log += l + "\n";
+  EXPECT_NE(log.find("chosen again"), std::string::npos) << log;
+  const TransformError te = CompareTransform(*sim.truth.T_left_ir, *r.calib.T_left_ir);
+  EXPECT_LT(te.translation_mm, 8.0);
+  EXPECT_LT(te.rotation_deg, 0.3);
 }
 
 // What a user can get wrong with a depth-only rig, each named: too few board frames with depth, a
