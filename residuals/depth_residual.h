@@ -33,6 +33,9 @@ struct DepthRays {
   std::vector<double> ray;  // 2 per pixel
   std::vector<double> jac;  // 2 x n_theta per pixel, row major (x row, then y row)
   std::vector<char> valid;
+  // More pixels without a ray than a few marginal ones (DepthGeometryCache sets it): rows then reject
+  // the evaluation instead of sitting it out, so that no step can drop rows by folding the IR model.
+  bool too_many_invalid = false;
 
   int Size() const { return static_cast<int>(pixels.size()); }
   const double* Ray(int i) const { return &ray[2 * i]; }

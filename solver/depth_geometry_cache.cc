@@ -51,6 +51,10 @@ void DepthGeometryCache::Update() {
       rays_.valid[i] = DepthRayWithJacobian(rays_.ir_model, ir_, shift_, p.x(), p.y(), &rays_.ray[2 * i], &rays_.jac[stride * i]);
     }
   }, threads_);
+  // A few marginal pixels may lack a ray (their rows sit the evaluation out); more than 1 in 1000
+  // means the step folded the IR model, and the evaluation is refused (residuals/depth_residual.h).
+  const long invalid = std::count(rays_.valid.begin(), rays_.valid.end(), 0);
+  rays_.too_many_invalid = invalid > std::max(1, n / 1000);
   for (size_t f = 0; f < boards_.size(); ++f) {
     const BoardPlaneBlocks& b = boards_[f];
     BoardPlaneWithJacobian(b.q_ir_left, b.t_ir_left, b.q_left_board, b.t_left_board, planes_.plane[f].data(), planes_.jac[f].data());

@@ -434,22 +434,6 @@ JointResult RunJoint(const CalibrationInput& in, const StagedResult& init, const
   if (detail) update_detail("at the start");
   ceres::Solver::Summary summary = SolveStep(p, "first solve", 0, o.estimate_noise ? 1e-6 : 1e-10);
   if (detail) update_detail("after the first solve");
-  // The board pixels were chosen with the start's geometry. A depth-only start can be 50 mm and 2 deg
-  // off (planes through a guessed IR camera), and its masks then take background for board: a
-  // kinect-v1 realization ended 60 mm off from there and 3 mm from the truth's masks. Chosen again
-  // with the first solution when more than 1% of them change, and solved again.
-  if (int changed = 0; ChooseBoardSamplesAgain(in, StartFromBlocks(b, refined), o, b, 0.01, &samples, &changed)) {
-    LOG(INFO) << "joint: " << changed << " board depth samples changed with the first solution; chosen again and solved again";
-    res.log.push_back(std::to_string(changed) + " board depth samples changed with the first solution's geometry; chosen again");
-    auto next = std::make_unique<JointProblem>(in, o, &b, samples);
-    next->BuildProblem();
-    next->SetHolds(p->holds());
-    owner = std::move(next);
-    p = owner.get();
-    res.depth_residuals = p->Count(ResidualKind::kBoardDepth) + p->Count(ResidualKind::kWallDepth);
-    summary = SolveStep(p, "first solve (board pixels chosen again)", 0, o.estimate_noise ? 1e-6 : 1e-10);
-    if (detail) update_detail("after the first solve (board pixels chosen again)");
-  }
   // The noise first: what the data determine is judged with sigmas in the data's own scale (with the
   // noise model's 0.1 px against 0.3 px corners, a shift known to 1.5 px looked known to 0.5 px).
   if (o.estimate_noise) {
@@ -461,6 +445,26 @@ JointResult RunJoint(const CalibrationInput& in, const StagedResult& init, const
     owner = LeaveOutContradictingFrames(in, o, samples, std::move(owner), &b, &res);
     p = owner.get();
     res.depth_residuals = p->Count(ResidualKind::kBoardDepth) + p->Count(ResidualKind::kWallDepth);
+  }
+  // The board pixels were chosen with the start's geometry. A depth-only start can be 50 mm and 2 deg
+  // off (planes through a guessed IR camera), and its masks then take background for board: a
+  // kinect-v1 realization ended 60 mm off from there and 3 mm from the truth's masks. Chosen again
+  // with the solution so far (after the frames that contradict the rest are out: with them in, the
+  // first solution's masks were worse than the start's) when more than 1% of them change.
+  if (int changed = 0; ChooseBoardSamplesAgain(in, StartFromBlocks(b, refined), p->options(), b, 0.01, &samples, &changed)) {
+    LOG(INFO) << "joint: " << changed << " board depth samples changed with the first solution; chosen again and solved again";
+    res.log.push_back(std::to_string(changed) + " board depth samples changed with the first solution's geometry; chosen again");
+    auto next = std::make_unique<JointProblem>(in, p->options(), &b, samples);
+    next->BuildProblem();
+    next->SetHolds(p->holds());
+    for (int k = 0; k < kNumResidualKinds; ++k)
+      next->SetNoiseScale(static_cast<ResidualKind>(k), p->NoiseScale(static_cast<ResidualKind>(k)));
+    owner = std::move(next);
+    p = owner.get();
+    res.depth_residuals = p->Count(ResidualKind::kBoardDepth) + p->Count(ResidualKind::kWallDepth);
+    summary = SolveStep(p, "board pixels chosen again", 0, o.estimate_noise ? 1e-6 : 1e-10);
+    if (detail) update_detail("after the board pixels were chosen again");
+    if (o.estimate_noise) res.noise = EstimateNoise(p, o.corner_sigma_px);
   }
   const Holds decided = DecideHolds(p, start, o, &res);
   const bool holds_changed = decided.shift_u != holds.shift_u || decided.shift_v != holds.shift_v ||

@@ -71,6 +71,7 @@ class JointProblem {
   DepthGeometryCache* cache() { return cache_.get(); }
   const DepthMeasurement& measurement() const { return in_.spec.depth; }
   const CalibrationInput& input() const { return in_; }
+  const JointOptions& options() const { return o_; }  // with the frames left out (exclude) of this problem
 
   // Weighted residuals of every info, in order, without the loss (caches refreshed first).
   std::vector<double> Residuals();

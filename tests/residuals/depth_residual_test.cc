@@ -203,6 +203,9 @@ TEST(DepthResidual, RowWithoutARaySitsOut) {
     ASSERT_TRUE(evaluate(full, &r_full, &J_full));
     c.rays.valid[0] = 0;
     const DepthResidualBlock out = MakeBlock(c, DepthEncoding::kDepthMm, wall, 1500.0, s, nullptr, &robust, &inv_scale, &g);
+    c.rays.too_many_invalid = true;  // a step that folded the model over many pixels: refused
+    EXPECT_FALSE(evaluate(out, &r_out, &J_out));
+    c.rays.too_many_invalid = false;
     ASSERT_TRUE(evaluate(out, &r_out, &J_out)) << "one pixel without a ray rejected the evaluation";
     EXPECT_EQ(r_out[0], 0.0);
     EXPECT_NE(r_full[0], 0.0);

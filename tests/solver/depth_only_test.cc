@@ -153,7 +153,7 @@ HeldOutDepth HeldOutBoardDepth(const SimulatedDataset& held, const DepthCalibrat
 // poses from the colour corners limit it, not the depth sampling); c0, c1 near the truth; the sigmas
 // cover the intrinsics' errors; the pattern-free linear model does worse on depth. Board depth of
 // held-out frames within 1.1x of the noise the raw maps carry (measured 1.008x over 385708 pixels,
-// 1.029x below 1.5 m; linear 3.2x and 5.9x).
+// 1.030x below 1.5 m; linear 2.8x and 4.9x).
 TEST(DepthOnly, KinectV1FromColourAndDisparityAlone) {
   const Scenario sc = ReadScenario(ScenarioPath("kinect-v1"));
   ASSERT_FALSE(sc.ir_images);
