@@ -241,8 +241,6 @@ void RefineCamerasFromCorners(const CalibrationInput& in, const JointOptions& o,
   SolveStep(&corners, "cameras from corners");
 }
 
-// The staged depth steps again (shift, W, D, board margin) on the refined cameras: the staged start's
-// depth model absorbed the staged cameras' errors. Returns the refreshed start for the depth samples.
 // The blocks' current calibration as a start (its IR camera and depth model for choosing samples).
 StagedResult StartFromBlocks(const JointBlocks& b, const StagedResult& start) {
   StagedResult current = start;
@@ -250,6 +248,8 @@ StagedResult StartFromBlocks(const JointBlocks& b, const StagedResult& start) {
   return current;
 }
 
+// The staged depth steps again (shift, W, D, board margin) on the refined cameras: the staged start's
+// depth model absorbed the staged cameras' errors. Returns the refreshed start for the depth samples.
 StagedResult RefreshDepthStart(const CalibrationInput& in, const StagedResult& init, const JointOptions& o, JointBlocks* b,
                                JointResult* res) {
   StagedResult start = init;
@@ -370,6 +370,31 @@ std::unique_ptr<JointProblem> LeaveOutContradictingFrames(const CalibrationInput
   return p;
 }
 
+// The board pixels were chosen with the start's geometry. A depth-only start can be 50 mm and 2 deg
+// off (planes through a guessed IR camera), and its masks then take background for board: a kinect-v1
+// realization ended 60 mm off from there and 3 mm from the truth's masks. Chosen again with the
+// solution so far (after the frames that contradict the rest are out: with them in, the first
+// solution's masks were worse than the start's) when more than 1% of them change; then solved and
+// the noise estimated again. Returns the problem to go on with.
+std::unique_ptr<JointProblem> ChooseBoardPixelsAgain(const CalibrationInput& in, const JointOptions& o, const StagedResult& start,
+                                                     std::vector<DepthSample>* samples, std::unique_ptr<JointProblem> p,
+                                                     JointBlocks* b, JointResult* res, ceres::Solver::Summary* summary) {
+  int changed = 0;
+  if (!ChooseBoardSamplesAgain(in, StartFromBlocks(*b, start), p->options(), *b, 0.01, samples, &changed)) return p;
+  LOG(INFO) << "joint: " << changed << " board depth samples changed with the first solution; chosen again and solved again";
+  res->log.push_back(std::to_string(changed) + " board depth samples changed with the first solution's geometry; chosen again");
+  auto next = std::make_unique<JointProblem>(in, p->options(), b, *samples);
+  next->BuildProblem();
+  next->SetHolds(p->holds());
+  for (int k = 0; k < kNumResidualKinds; ++k)
+    next->SetNoiseScale(static_cast<ResidualKind>(k), p->NoiseScale(static_cast<ResidualKind>(k)));
+  res->depth_residuals = next->Count(ResidualKind::kBoardDepth) + next->Count(ResidualKind::kWallDepth);
+  *summary = SolveStep(next.get(), "board pixels chosen again", 0, o.estimate_noise ? 1e-6 : 1e-10);
+  if (b->dmap.detail && b->has_depth && b->depth_model->HasPattern()) LogDetail("after the board pixels were chosen again", UpdateDetail(next.get()), res);
+  if (o.estimate_noise) res->noise = EstimateNoise(next.get(), o.corner_sigma_px);
+  return next;
+}
+
 }  // namespace
 
 JointResult RunJoint(const CalibrationInput& in, const StagedResult& init, const JointOptions& o) {
@@ -446,26 +471,8 @@ JointResult RunJoint(const CalibrationInput& in, const StagedResult& init, const
     p = owner.get();
     res.depth_residuals = p->Count(ResidualKind::kBoardDepth) + p->Count(ResidualKind::kWallDepth);
   }
-  // The board pixels were chosen with the start's geometry. A depth-only start can be 50 mm and 2 deg
-  // off (planes through a guessed IR camera), and its masks then take background for board: a
-  // kinect-v1 realization ended 60 mm off from there and 3 mm from the truth's masks. Chosen again
-  // with the solution so far (after the frames that contradict the rest are out: with them in, the
-  // first solution's masks were worse than the start's) when more than 1% of them change.
-  if (int changed = 0; ChooseBoardSamplesAgain(in, StartFromBlocks(b, refined), p->options(), b, 0.01, &samples, &changed)) {
-    LOG(INFO) << "joint: " << changed << " board depth samples changed with the first solution; chosen again and solved again";
-    res.log.push_back(std::to_string(changed) + " board depth samples changed with the first solution's geometry; chosen again");
-    auto next = std::make_unique<JointProblem>(in, p->options(), &b, samples);
-    next->BuildProblem();
-    next->SetHolds(p->holds());
-    for (int k = 0; k < kNumResidualKinds; ++k)
-      next->SetNoiseScale(static_cast<ResidualKind>(k), p->NoiseScale(static_cast<ResidualKind>(k)));
-    owner = std::move(next);
-    p = owner.get();
-    res.depth_residuals = p->Count(ResidualKind::kBoardDepth) + p->Count(ResidualKind::kWallDepth);
-    summary = SolveStep(p, "board pixels chosen again", 0, o.estimate_noise ? 1e-6 : 1e-10);
-    if (detail) update_detail("after the board pixels were chosen again");
-    if (o.estimate_noise) res.noise = EstimateNoise(p, o.corner_sigma_px);
-  }
+  owner = ChooseBoardPixelsAgain(in, o, refined, &samples, std::move(owner), &b, &res, &summary);
+  p = owner.get();
   const Holds decided = DecideHolds(p, start, o, &res);
   const bool holds_changed = decided.shift_u != holds.shift_u || decided.shift_v != holds.shift_v ||
                              decided.depth_params != holds.depth_params || decided.d_modes != holds.d_modes;
