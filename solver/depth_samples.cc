@@ -99,7 +99,7 @@ bool ChooseBoardSamplesAgain(const CalibrationInput& in, const StagedResult& cur
   const cv::Mat3d rays = DepthRayMap(current.calib.cameras.at("ir"), cv::Size(b.dmap.width, b.dmap.height), b.shift[0], b.shift[1], o.threads);
   std::vector<DepthSample> board;
   BoardSamples(in, current, o, b, rays, &board);
-  // Samples are made in frame, row, column order: the two sets compare by that key.
+  // The two selections compared as sets of (frame, row, column).
   auto key = [](const DepthSample& s) { return std::make_tuple(s.frame, s.v, s.u); };
   std::vector<std::tuple<int, int, int>> before, after;
   for (const DepthSample& s : *previous)

@@ -236,7 +236,8 @@ TEST(DepthOnly, StagedStartSurvivesPlanesFittedAcrossTwoSurfaces) {
   ASSERT_TRUE(staged.calib.T_left_ir.has_value());
   const TransformError te = CompareTransform(*sim.truth.T_left_ir, *staged.calib.T_left_ir);
   // Measured 28.6 mm and 2.25 deg (the planes come through the start's f = 0.9 w, 1.7% short); the
-  // joint from it ends at 1.5 mm and 0.44 deg (`rigcal calibrate --start staged`).
+  // joint from it ends at 7.4 mm and 0.48 deg (`rigcal calibrate --start staged`; 1.5 mm before the
+  // board pixels were chosen again; T_left_ir's sigmas on this data are 3-13 mm per axis).
   EXPECT_LT(te.translation_mm, 60.0);
   EXPECT_LT(te.rotation_deg, 4.0);
   std::string log;
