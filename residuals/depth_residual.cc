@@ -168,7 +168,7 @@ bool DepthResidualBlock::Evaluate(double const* const* p, double* residuals, dou
     if (!s_.rays->valid[row.pixel]) {
       // The IR model cannot unproject this pixel here (a distortion that folds near the image's
       // corner): the row sits out this evaluation instead of rejecting the step. Rejected, one such
-      // pixel of 190k stopped a 1 px realization's first solve at its start (docs/joint.md,
+      // pixel of 19064 stopped a 1 px realization's first solve at its start (docs/joint.md,
       // "Analytic Jacobians and two caches"). Unless many have no ray: rows sitting out lower the
       // cost, and a step that folds the model over most walls was taken (cost 44791 -> 609).
       if (s_.rays->too_many_invalid) return false;
