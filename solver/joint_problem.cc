@@ -218,13 +218,17 @@ void JointProblem::AddDepthResiduals() {
     const long cell = std::min(s.v / dmap.cell, dmap.ny - 2) * static_cast<long>(dmap.nx) + std::min(s.u / dmap.cell, dmap.nx - 2);
     return ((static_cast<long>(s.wall) * 100000 + s.frame) << 32) + cell;
   };
-  std::vector<int> order(samples_.size());
-  for (size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
-  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return key(samples_[a]) < key(samples_[b]); });
+  // Sorted by (key, index): the samples' order within a block, as a stable sort would keep it. The
+  // keys are computed once (a comparison computing both keys was 1.4% of the per-pixel D run).
+  std::vector<std::pair<long, int>> keyed(samples_.size());
+  for (size_t i = 0; i < keyed.size(); ++i) keyed[i] = {key(samples_[i]), static_cast<int>(i)};
+  std::sort(keyed.begin(), keyed.end());
+  std::vector<int> order(keyed.size());
+  for (size_t i = 0; i < order.size(); ++i) order[i] = keyed[i].second;
   int skipped = 0;
   for (size_t first = 0; first < order.size();) {
     size_t last = first;
-    while (last < order.size() && key(samples_[order[last]]) == key(samples_[order[first]])) ++last;
+    while (last < order.size() && keyed[last].first == keyed[first].first) ++last;
     const DepthSample& s0 = samples_[order[first]];
     const ResidualKind kind = s0.wall ? ResidualKind::kWallDepth : ResidualKind::kBoardDepth;
     const int k = static_cast<int>(kind);

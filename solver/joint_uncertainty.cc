@@ -194,50 +194,100 @@ Reduced ReducedInformation(const ceres::CRSMatrix& J, const std::vector<LossWeig
 // H += sum over blocks of J^T diag(a) J and G += J^T diag(b) J, block by block with dense products:
 // blocks that touch no diagonal block (every block without a per-pixel detail). Evaluated one block
 // at a time on the caller's thread (ceres' block evaluation sets the parameter blocks' state).
+// One residual block's place in the dense information: its parameter blocks, each block's first
+// column there (-1 for a held block) and its tangent size.
+struct BlockLayout {
+  const ceres::CostFunction* cost = nullptr;
+  std::vector<double*> params;
+  std::vector<int> offset, size;
+  int rows = 0, total = 0;
+};
+
+// d ambient / d tangent of every block in c (row-major, ambient x tangent), from the manifolds.
+std::unordered_map<const double*, Eigen::MatrixXd> PlusJacobians(ceres::Problem& problem, const Columns& c) {
+  std::unordered_map<const double*, Eigen::MatrixXd> out;
+  for (double* p : c.order) {
+    const ceres::Manifold* m = problem.GetManifold(p);
+    if (!m) continue;
+    Eigen::Matrix<double, -1, -1, Eigen::RowMajor> J(m->AmbientSize(), m->TangentSize());
+    m->PlusJacobian(p, J.data());
+    out[p] = J;
+  }
+  return out;
+}
+
+// H += J^T diag(a) J (and G += J^T diag(b) J) over the blocks, each block's rows at once, the blocks
+// shared among the worker threads (each sums into its own matrices). The cost functions are
+// evaluated directly (they are thread-safe: Ceres' own evaluator calls them from its threads; the
+// Problem's EvaluateResidualBlock writes the parameter blocks' state and is not), in ambient
+// coordinates, and taken to the tangent spaces with the manifolds' PlusJacobian.
+// On the default scenario with every depth pixel (19830 blocks, 3.25 M rows) this was 2.1 s on one
+// thread, block pair by block pair; docs/benchmarks.md has the figure after.
 void AccumulateBlocks(ceres::Problem& problem, const std::vector<ceres::ResidualBlockId>& blocks,
                       const std::vector<std::vector<LossWeights>>& weights, const Columns& c, bool sandwich, Eigen::MatrixXd* H,
-                      Eigen::MatrixXd* G) {
-  std::vector<double*> params;
-  std::vector<double> res, jac;
-  std::vector<double*> jac_ptr;
-  std::vector<int> offset, size;
+                      Eigen::MatrixXd* G, int threads) {
+  std::vector<BlockLayout> layout(blocks.size());
   for (size_t i = 0; i < blocks.size(); ++i) {
-    problem.GetParameterBlocksForResidualBlock(blocks[i], &params);
-    const int k = problem.GetCostFunctionForResidualBlock(blocks[i])->num_residuals();
-    offset.clear(), size.clear();
-    int total = 0;
-    for (double* p : params) {
+    BlockLayout& l = layout[i];
+    l.cost = problem.GetCostFunctionForResidualBlock(blocks[i]);
+    problem.GetParameterBlocksForResidualBlock(blocks[i], &l.params);
+    l.rows = l.cost->num_residuals();
+    for (double* p : l.params) {
       const bool free = !problem.IsParameterBlockConstant(p);
-      offset.push_back(free ? c.offset.at(p) : -1);
-      size.push_back(free ? problem.ParameterBlockTangentSize(p) : 0);
-      total += size.back();
+      l.offset.push_back(free ? c.offset.at(p) : -1);
+      l.size.push_back(free ? problem.ParameterBlockTangentSize(p) : 0);
+      l.total += l.size.back();
     }
-    res.resize(k);
-    jac.assign(static_cast<size_t>(k) * total, 0.0);
-    jac_ptr.assign(params.size(), nullptr);
-    int pos = 0;
-    for (size_t b = 0; b < params.size(); ++b) {
-      if (size[b] > 0) jac_ptr[b] = &jac[static_cast<size_t>(k) * pos];
-      pos += size[b];
-    }
-    if (!problem.EvaluateResidualBlockAssumingParametersUnchanged(blocks[i], false, nullptr, res.data(), jac_ptr.data())) continue;
-    // Each parameter block's Jacobian is k x size, row major, at jac_ptr[b].
-    for (size_t a = 0; a < params.size(); ++a) {
-      if (size[a] == 0) continue;
-      const Eigen::Map<const Eigen::Matrix<double, -1, -1, Eigen::RowMajor>> Ja(jac_ptr[a], k, size[a]);
-      Eigen::MatrixXd WaJa = Ja, WbJa;
-      for (int r = 0; r < k; ++r) WaJa.row(r) *= weights[i][r].a;
+  }
+  const auto plus = PlusJacobians(problem, c);
+  using RowMajor = Eigen::Matrix<double, -1, -1, Eigen::RowMajor>;
+  const int n_threads = std::max(1, std::min<int>(WorkerThreads(threads), static_cast<int>(blocks.size())));
+  std::vector<Eigen::MatrixXd> Hs(n_threads, Eigen::MatrixXd::Zero(H->rows(), H->cols()));
+  std::vector<Eigen::MatrixXd> Gs(sandwich ? n_threads : 0, Eigen::MatrixXd::Zero(H->rows(), H->cols()));
+  ParallelFor(n_threads, [&](int t) {
+    std::vector<double> res;
+    std::vector<RowMajor> amb;
+    std::vector<double*> amb_ptr;
+    Eigen::MatrixXd J, WaJ, WbJ, JtWJ;
+    for (size_t i = t; i < blocks.size(); i += n_threads) {
+      const BlockLayout& l = layout[i];
+      const int k = l.rows;
+      const std::vector<int32_t>& ambient = l.cost->parameter_block_sizes();
+      res.resize(k);
+      amb.resize(l.params.size());
+      amb_ptr.assign(l.params.size(), nullptr);
+      for (size_t b = 0; b < l.params.size(); ++b)
+        if (l.size[b] > 0) amb[b].resize(k, ambient[b]), amb_ptr[b] = amb[b].data();
+      if (!l.cost->Evaluate(l.params.data(), res.data(), amb_ptr.data())) continue;
+      // The block's rows over its free columns, in tangent coordinates.
+      J.resize(k, l.total);
+      for (size_t b = 0, col = 0; b < l.params.size(); col += l.size[b], ++b) {
+        if (l.size[b] == 0) continue;
+        const auto it = plus.find(l.params[b]);
+        if (it == plus.end()) J.middleCols(col, l.size[b]) = amb[b];
+        else J.middleCols(col, l.size[b]).noalias() = amb[b] * it->second;
+      }
+      WaJ = J;
+      for (int r = 0; r < k; ++r) WaJ.row(r) *= weights[i][r].a;
+      JtWJ.noalias() = WaJ.transpose() * J;
+      auto scatter = [&](const Eigen::MatrixXd& M, Eigen::MatrixXd* out) {
+        for (size_t a = 0, ca = 0; a < l.params.size(); ca += l.size[a], ++a)
+          for (size_t b = 0, cb = 0; b < l.params.size(); cb += l.size[b], ++b)
+            if (l.size[a] > 0 && l.size[b] > 0)
+              out->block(l.offset[a], l.offset[b], l.size[a], l.size[b]) += M.block(ca, cb, l.size[a], l.size[b]);
+      };
+      scatter(JtWJ, &Hs[t]);
       if (sandwich) {
-        WbJa = Ja;
-        for (int r = 0; r < k; ++r) WbJa.row(r) *= weights[i][r].b;
-      }
-      for (size_t bb = 0; bb < params.size(); ++bb) {
-        if (size[bb] == 0) continue;
-        const Eigen::Map<const Eigen::Matrix<double, -1, -1, Eigen::RowMajor>> Jb(jac_ptr[bb], k, size[bb]);
-        H->block(offset[a], offset[bb], size[a], size[bb]).noalias() += WaJa.transpose() * Jb;
-        if (sandwich) G->block(offset[a], offset[bb], size[a], size[bb]).noalias() += WbJa.transpose() * Jb;
+        WbJ = J;
+        for (int r = 0; r < k; ++r) WbJ.row(r) *= weights[i][r].b;
+        JtWJ.noalias() = WbJ.transpose() * J;
+        scatter(JtWJ, &Gs[t]);
       }
     }
+  }, n_threads);
+  for (int t = 0; t < n_threads; ++t) {
+    *H += Hs[t];
+    if (sandwich) *G += Gs[t];
   }
 }
 
@@ -313,7 +363,7 @@ MarginalCovariance ComputeMarginalCovariance(ceres::Problem& problem, const std:
       out.method = "the Jacobian could not be evaluated";
       return out;
     }
-    AccumulateBlocks(problem, plain, plain_weights, c, sandwich, &H, sandwich ? &G : nullptr);
+    AccumulateBlocks(problem, plain, plain_weights, c, sandwich, &H, sandwich ? &G : nullptr, o.threads);
   }
   if (!with_diag.empty()) {
     // Blocks with a diagonal block: a CRS Jacobian, the diagonal blocks marginalised row by row.

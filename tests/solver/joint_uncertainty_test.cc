@@ -8,6 +8,7 @@
 #include <random>
 
 #include <ceres/ceres.h>
+#include <ceres/rotation.h>
 #include <gtest/gtest.h>
 
 #include "solver/model_check.h"
@@ -126,6 +127,57 @@ TEST(MarginalCovariance, DiagonalBlocksAreEliminatedExactly) {
   EXPECT_NEAR(c.covariance(0, 0), truth(0, 0), 1e-10);
   EXPECT_NEAR(c.covariance(1, 1), truth(1, 1), 1e-10);
   EXPECT_NEAR(c.covariance(0, 1), truth(0, 1), 1e-10);
+}
+
+// Y = R X + t observed with noise sigma, the pose one block [quaternion w x y z, t] on Ceres' product
+// manifold: the marginal covariance works in its tangent space (PlusJacobian of the cost functions'
+// ambient Jacobians) and must equal ceres::Covariance's there, on one thread and on two (the blocks
+// are split between the threads; a wrong Plus Jacobian, or a thread's sums lost, would differ).
+struct PointInPose {
+  PointInPose(const Eigen::Vector3d& x, const Eigen::Vector3d& y, double sigma) : x(x), y(y), sigma(sigma) {}
+  template <typename T>
+  bool operator()(const T* pose, T* r) const {
+    const T p[3] = {T(x[0]), T(x[1]), T(x[2])};
+    T q[3];
+    ceres::QuaternionRotatePoint(pose, p, q);
+    for (int i = 0; i < 3; ++i) r[i] = (q[i] + pose[4 + i] - T(y[i])) / T(sigma);
+    return true;
+  }
+  Eigen::Vector3d x, y;
+  double sigma;
+};
+
+TEST(MarginalCovariance, PoseOnAManifoldMatchesCeresCovarianceOnAnyThreads) {
+  double pose[7] = {0.9, 0.1, -0.3, 0.2, 40.0, -15.0, 700.0};
+  const double n = std::sqrt(0.81 + 0.01 + 0.09 + 0.04);
+  for (int i = 0; i < 4; ++i) pose[i] /= n;
+  ceres::Problem problem;
+  std::vector<ceres::ResidualBlockId> ids;
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-200.0, 200.0);
+  for (int i = 0; i < 40; ++i) {
+    const Eigen::Vector3d x(u(rng), u(rng), 0.3 * u(rng));
+    ids.push_back(problem.AddResidualBlock(new ceres::AutoDiffCostFunction<PointInPose, 3, 7>(new PointInPose(x, x, 0.5)), nullptr, pose));
+  }
+  problem.SetManifold(pose, new ceres::ProductManifold<ceres::QuaternionManifold, ceres::EuclideanManifold<3>>());
+  std::vector<MarginalRequest> req;
+  for (int t = 0; t < 6; ++t) req.push_back(MarginalRequest::Coordinate("pose " + std::to_string(t), pose, t));
+  ceres::Covariance cov({});
+  ASSERT_TRUE(cov.Compute({pose}, &problem));
+  double truth[36];
+  ASSERT_TRUE(cov.GetCovarianceMatrixInTangentSpace({pose}, truth));
+  for (int threads : {1, 2}) {
+    MarginalOptions o;
+    o.threads = threads;
+    const MarginalCovariance c = ComputeMarginalCovariance(problem, ids, req, o);
+    for (int i = 0; i < 6; ++i) {
+      ASSERT_TRUE(c.determined[i]) << threads << " threads, " << i;
+      for (int j = 0; j < 6; ++j) {
+        const double scale = std::sqrt(truth[i * 6 + i] * truth[j * 6 + j]);
+        EXPECT_NEAR(c.covariance(i, j), truth[i * 6 + j], 1e-9 * scale) << threads << " threads, " << i << "," << j;
+      }
+    }
+  }
 }
 
 // A robust loss changes the estimator's scatter: a Cauchy loss at 1.5 sigma on Gaussian data. Over
