@@ -95,6 +95,10 @@ target_include_directories(rigcal_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_include_directories(rigcal_core SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(rigcal_core PUBLIC Ceres::ceres Eigen3::Eigen ${OpenCV_LIBS} glog::glog yaml-cpp Threads::Threads)
 target_compile_options(rigcal_core PRIVATE ${RIGCAL_WARNINGS})
+# Registration's per-pixel loops (solver/apply.cc) vectorise only when the compiler may assume that
+# floating-point operations do not trap (GCC 12, -fopt-info-vec: "control flow in loop" otherwise);
+# rigcal never reads the floating-point exception flags.
+set_source_files_properties(solver/apply.cc PROPERTIES COMPILE_OPTIONS -fno-trapping-math)
 
 add_executable(rigcal
   tools/main.cc

@@ -45,12 +45,7 @@ DepthCorrectionTable::DepthCorrectionTable(const DepthCalibration& model) : meas
   }
 }
 
-float DepthCorrectionTable::Corrected(float raw, float d) const {
-  const int r = static_cast<int>(raw);
-  if (affine_ && static_cast<float>(r) == raw && r >= 0 && r < 65536) {
-    const float z = a_[r] + b_[r] * d;
-    return z > 0 ? z : (std::isnan(z) ? 0.0f : -1.0f);
-  }
+float DepthCorrectionTable::CorrectedByModel(float raw, float d) const {
   double z;
   if (!corrector_.Corrected(d, measurement_.Value(raw), &z)) return 0.0f;
   return z > 0 ? static_cast<float>(z) : -1.0f;
@@ -171,6 +166,34 @@ inline void Rasterise(const Vertex& a, const Vertex& b, const Vertex& c, cv::Mat
   }
 }
 
+// floor(b) for |b| < 2^22 in float operations only (rounded to the nearest by the 1.5 * 2^23 trick,
+// then down), so that a loop over it vectorises.
+inline float FloorSmall(float b) {
+  const float r = (b + 12582912.0f) - 12582912.0f;
+  return r > b ? r - 1.0f : r;
+}
+
+// Which 2x2 blocks of a row pair the scalar pass must visit: those with a corner missing or a step
+// (triangles, occlusion guards) and those on one surface with a pixel centre inside their bounding
+// box. The rest (no corner, or one surface between pixel centres: 55% of the default rig's blocks,
+// whose view is coarser than the depth map) cost one vectorised pass. x0, y0, z0: a row of vertices,
+// the next row's x1, y1, z1.
+void BlocksToDraw(int W, const float* __restrict x0, const float* __restrict x1, const float* __restrict y0,
+                  const float* __restrict y1, const float* __restrict z0, const float* __restrict z1, float step,
+                  int* __restrict need) {
+  for (int u = 0; u + 1 < W; ++u) {
+    const float a = z0[u], b = z0[u + 1], c = z1[u], d = z1[u + 1];
+    const int any = (a > 0) | (b > 0) | (c > 0) | (d > 0), all = (a > 0) & (b > 0) & (c > 0) & (d > 0);
+    const float lo = std::min(std::min(a, b), std::min(c, d)), hi = std::max(std::max(a, b), std::max(c, d));
+    const float xmn = std::max(std::min(std::min(x0[u], x0[u + 1]), std::min(x1[u], x1[u + 1])), -1e6f);
+    const float xmx = std::min(std::max(std::max(x0[u], x0[u + 1]), std::max(x1[u], x1[u + 1])), 1e6f);
+    const float ymn = std::max(std::min(std::min(y0[u], y0[u + 1]), std::min(y1[u], y1[u + 1])), -1e6f);
+    const float ymx = std::min(std::max(std::max(y0[u], y0[u + 1]), std::max(y1[u], y1[u + 1])), 1e6f);
+    const int centre = (FloorSmall(xmx) >= xmn) & (FloorSmall(ymx) >= ymn);
+    need[u] = any & ((1 - all) | (hi > lo * step) | centre);
+  }
+}
+
 // A 2x2 block on one surface: both triangles (split along 00-11) in one pass over the block's pixels.
 inline void RasteriseQuad(const Vertex& p00, const Vertex& p10, const Vertex& p01, const Vertex& p11, cv::Mat1f* inv_z) {
   const float xmin = std::min(std::min(p00.x, p10.x), std::min(p01.x, p11.x));
@@ -208,122 +231,172 @@ inline void RasteriseQuad(const Vertex& p00, const Vertex& p10, const Vertex& p0
 
 }  // namespace
 
+// A row's depths to rectified pixels and 1/Z: local constants and unaliased pointers, so that the
+// compiler vectorises it (with the members read through `this` it did not: -fopt-info-vec).
+void DepthRegistration::ProjectRow(int v, int W, const float* __restrict z, float* __restrict px, float* __restrict py,
+                                   float* __restrict pw) const {
+  const float* __restrict ax = rays_x_[v];
+  const float* __restrict ay = rays_y_[v];
+  const float* __restrict az = rays_z_[v];
+  const float tx = t_rect_ir_[0], ty = t_rect_ir_[1], tz = t_rect_ir_[2];
+  const float fx = fx_, fy = fy_, cx = cx_, cy = cy_;
+  for (int u = 0; u < W; ++u) {
+    const float d = z[u];
+    const float X = d * ax[u] + tx, Y = d * ay[u] + ty, Zr = d * az[u] + tz;
+    const float iz = 1.0f / Zr;
+    px[u] = fx * X * iz + cx;
+    py[u] = fy * Y * iz + cy;
+    pw[u] = iz;
+  }
+}
+
 cv::Mat1f DepthRegistration::Register(const cv::Mat1w& raw) const {
   cv::Mat1f out;
   Register(raw, &out);
   return out;
 }
 
-void DepthRegistration::Register(const cv::Mat1w& raw, cv::Mat1f* registered) const {
-  CheckDepthSize(model_, depth_size_, raw);
+// Row v's corrected depths: hole filling from the raw values, then Z' = Z + f(Z) D; 0 = none.
+void DepthRegistration::CorrectRow(const cv::Mat1w& raw, int v, float step, float* __restrict z) const {
   const int W = raw.cols, H = raw.rows;
   const DepthMeasurement& meas = model_.measurement;
-  const bool has_d = !model_.distortion_map.empty();
-  const float step = 1.0f + static_cast<float>(options_.max_step);
-  // Per row: hole filling (from the raw values) and the correction Z' = Z + f(Z) D, then 3D and the
-  // projection in a branch-free loop the compiler vectorises.
-  thread_local std::vector<Vertex> verts;  // per thread, reused: no 5 MB allocation per frame
-  thread_local std::vector<float> zrow, px, py, pw;
-  verts.resize(static_cast<size_t>(W) * H);
-  zrow.resize(W), px.resize(W), py.resize(W), pw.resize(W);
-  float xmin = 1e30f, xmax = -1e30f, ymin = 1e30f, ymax = -1e30f;
-  for (int v = 0; v < H; ++v) {
-    const uint16_t* r = raw[v];
-    const float* dr = has_d ? model_.distortion_map[v] : nullptr;
-    for (int u = 0; u < W; ++u) {
-      const bool valid = meas.IsMeasurement(r[u]);
-      float m = valid ? r[u] : 0.0f;
-      if (!valid && options_.fill_holes && u > 0 && v > 0 && u + 1 < W && v + 1 < H) {
-        const uint16_t* up = raw[v - 1];
-        const uint16_t* down = raw[v + 1];
-        const uint16_t n[8] = {up[u - 1], up[u], up[u + 1], r[u - 1], r[u + 1], down[u - 1], down[u], down[u + 1]};
-        int count = 0;
-        uint16_t lo = 65535, hi = 0;
-        float sum = 0.0f;
-        for (uint16_t x : n) {
-          if (!meas.IsMeasurement(x)) continue;
-          ++count;
-          lo = std::min(lo, x), hi = std::max(hi, x), sum += x;
-        }
-        if (count >= 6 && hi <= lo * step) m = sum / count;
+  const uint16_t* r = raw[v];
+  const float* dr = model_.distortion_map.empty() ? nullptr : model_.distortion_map[v];
+  const DepthCorrectionTable& table = *table_;
+  for (int u = 0; u < W; ++u) {
+    const bool valid = meas.IsMeasurement(r[u]);
+    float m = valid ? r[u] : 0.0f;
+    if (!valid && options_.fill_holes && u > 0 && v > 0 && u + 1 < W && v + 1 < H) {
+      const uint16_t* up = raw[v - 1];
+      const uint16_t* down = raw[v + 1];
+      const uint16_t n[8] = {up[u - 1], up[u], up[u + 1], r[u - 1], r[u + 1], down[u - 1], down[u], down[u + 1]};
+      int count = 0;
+      uint16_t lo = 65535, hi = 0;
+      float sum = 0.0f;
+      for (uint16_t x : n) {
+        if (!meas.IsMeasurement(x)) continue;
+        ++count;
+        lo = std::min(lo, x), hi = std::max(hi, x), sum += x;
       }
-      // No measurement stays none (a model's correction of 0 is not 0 in general).
-      zrow[u] = m == 0.0f ? 0.0f : std::max(0.0f, table_->Corrected(m, has_d ? dr[u] : 0.0f));
+      if (count >= 6 && hi <= lo * step) m = sum / count;
     }
-    const float* ax = rays_x_[v];
-    const float* ay = rays_y_[v];
-    const float* az = rays_z_[v];
-    for (int u = 0; u < W; ++u) {
-      const float d = zrow[u];
-      const float X = d * ax[u] + t_rect_ir_[0], Y = d * ay[u] + t_rect_ir_[1], Zr = d * az[u] + t_rect_ir_[2];
-      const float iz = 1.0f / Zr;
-      px[u] = fx_ * X * iz + cx_;
-      py[u] = fy_ * Y * iz + cy_;
-      pw[u] = iz;
-    }
-    Vertex* out = &verts[static_cast<size_t>(v) * W];
-    for (int u = 0; u < W; ++u) {
-      // A vertex needs a positive corrected depth in front of the rectified camera (NaN rays fail too).
-      const bool ok = zrow[u] > 0 && pw[u] > 0 && pw[u] < 1e30f;
-      out[u] = {px[u], py[u], pw[u], ok ? zrow[u] : 0.0f};
-      if (ok) xmin = std::min(xmin, px[u]), xmax = std::max(xmax, px[u]), ymin = std::min(ymin, py[u]), ymax = std::max(ymax, py[u]);
-    }
+    // No measurement stays none (a model's correction of 0 is not 0 in general).
+    z[u] = m == 0.0f ? 0.0f : std::max(0.0f, table.Corrected(m, dr ? dr[u] : 0.0f));
   }
+}
+
+namespace {
+
+// One row of vertices, by plane: rectified x, y, 1/Z and the corrected Z (0 = no vertex).
+struct VertexRow {
+  std::vector<float> x, y, w, z;  // by plane, for the vectorised BlocksToDraw
+  std::vector<Vertex> v;          // the same as vertices, for the scalar drawing (one load each)
+  void Resize(int n) { x.resize(n), y.resize(n), w.resize(n), z.resize(n), v.resize(n); }
+};
+
+// The guarding corner of a block with a missing corner or a step: where it lands and its 1/Z.
+struct Guard {
+  float x, y, w;
+};
+
+// The blocks between two vertex rows that BlocksToDraw marks: triangles into inv_z, and the guarding
+// corner of each block with a missing corner or a step.
+void DrawBlockRow(const VertexRow& r0, const VertexRow& r1, const int* need, float step, bool guard, cv::Mat1f* inv_z,
+                  std::vector<Guard>* guards) {
   auto joined = [step](const Vertex& a, const Vertex& b, const Vertex& c) {
     const float lo = std::min(a.z, std::min(b.z, c.z)), hi = std::max(a.z, std::max(b.z, c.z));
     return lo > 0 && hi <= lo * step;
   };
+  const int W = static_cast<int>(r0.x.size());
+  const Vertex* __restrict v0 = r0.v.data();
+  const Vertex* __restrict v1 = r1.v.data();
+  for (int u = 0; u + 1 < W; ++u) {
+    if (!need[u]) continue;
+    const Vertex &p00 = v0[u], &p10 = v0[u + 1], &p01 = v1[u], &p11 = v1[u + 1];
+    const int valid = (p00.z > 0) + (p10.z > 0) + (p01.z > 0) + (p11.z > 0);
+    if (valid == 0) continue;
+    if (valid == 4) {
+      const float lo = std::min(std::min(p00.z, p10.z), std::min(p01.z, p11.z));
+      const float hi = std::max(std::max(p00.z, p10.z), std::max(p01.z, p11.z));
+      if (hi <= lo * step) {  // the common case: one surface
+        RasteriseQuad(p00, p10, p01, p11, inv_z);
+        continue;
+      }
+      const bool a = joined(p00, p10, p11), b = joined(p00, p11, p01);
+      if (a) Rasterise(p00, p10, p11, inv_z);
+      if (b) Rasterise(p00, p11, p01, inv_z);
+      if (a && b) continue;
+    } else if (valid == 3) {
+      // The one triangle of the three valid corners.
+      if (!(p00.z > 0)) {
+        if (joined(p10, p11, p01)) Rasterise(p10, p11, p01, inv_z);
+      } else if (!(p10.z > 0)) {
+        if (joined(p00, p11, p01)) Rasterise(p00, p11, p01, inv_z);
+      } else if (!(p01.z > 0)) {
+        if (joined(p00, p10, p11)) Rasterise(p00, p10, p11, inv_z);
+      } else if (joined(p00, p10, p01)) {
+        Rasterise(p00, p10, p01, inv_z);
+      }
+    }
+    if (guard) {
+      const Vertex* c[4] = {&p00, &p10, &p01, &p11};
+      int best = -1;
+      for (int k = 0; k < 4; ++k)
+        if (c[k]->z > 0 && (best < 0 || c[k]->w > c[best]->w)) best = k;
+      guards->push_back({c[best]->x, c[best]->y, c[best]->w});
+    }
+  }
+}
+
+}  // namespace
+
+// One pass over the rows: each row's vertices are made (correction, 3D, projection) and the blocks
+// between it and the row before are drawn at once, so that only two rows of vertices exist (they
+// stay in cache; with the whole frame's vertices in memory, 8.6 MB per frame were written and read
+// again: docs/apply.md, "Speed").
+void DepthRegistration::Register(const cv::Mat1w& raw, cv::Mat1f* registered) const {
+  CheckDepthSize(model_, depth_size_, raw);
+  const int W = raw.cols, H = raw.rows;
+  const float step = 1.0f + static_cast<float>(options_.max_step);
   // The output holds 1/Z while rasterising (the larger, nearer, wins); reused when it has the size.
   registered->create(rect_.size);
   cv::Mat1f& inv_z = *registered;
   inv_z.setTo(0.0f);
-  thread_local std::vector<int> guards;  // the nearest corner of blocks with a missing corner or a step
+  thread_local VertexRow rows[2];  // per thread, reused across frames
+  thread_local std::vector<float> zrow;
+  thread_local std::vector<int> need;
+  thread_local std::vector<Guard> guards;
+  rows[0].Resize(W), rows[1].Resize(W), zrow.resize(W), need.resize(W);
   guards.clear();
-  for (int v = 0; v + 1 < H; ++v) {
-    const Vertex* r0 = &verts[static_cast<size_t>(v) * W];
-    const Vertex* r1 = r0 + W;
-    for (int u = 0; u + 1 < W; ++u) {
-      const Vertex &p00 = r0[u], &p10 = r0[u + 1], &p01 = r1[u], &p11 = r1[u + 1];
-      const int valid = (p00.z > 0) + (p10.z > 0) + (p01.z > 0) + (p11.z > 0);
-      if (valid == 0) continue;
-      if (valid == 4) {
-        const float lo = std::min(std::min(p00.z, p10.z), std::min(p01.z, p11.z));
-        const float hi = std::max(std::max(p00.z, p10.z), std::max(p01.z, p11.z));
-        if (hi <= lo * step) {  // the common case: one surface
-          RasteriseQuad(p00, p10, p01, p11, &inv_z);
-          continue;
-        }
-        const bool a = joined(p00, p10, p11), b = joined(p00, p11, p01);
-        if (a) Rasterise(p00, p10, p11, &inv_z);
-        if (b) Rasterise(p00, p11, p01, &inv_z);
-        if (a && b) continue;
-      } else if (valid == 3) {
-        // The one triangle of the three valid corners.
-        if (!(p00.z > 0)) {
-          if (joined(p10, p11, p01)) Rasterise(p10, p11, p01, &inv_z);
-        } else if (!(p10.z > 0)) {
-          if (joined(p00, p11, p01)) Rasterise(p00, p11, p01, &inv_z);
-        } else if (!(p01.z > 0)) {
-          if (joined(p00, p10, p11)) Rasterise(p00, p10, p11, &inv_z);
-        } else if (joined(p00, p10, p01)) {
-          Rasterise(p00, p10, p01, &inv_z);
-        }
-      }
-      if (guard_px_ > 0) {
-        const Vertex* c[4] = {&p00, &p10, &p01, &p11};
-        int best = -1;
-        for (int k = 0; k < 4; ++k)
-          if (c[k]->z > 0 && (best < 0 || c[k]->w > c[best]->w)) best = k;
-        guards.push_back((v + best / 2) * W + u + best % 2);
-      }
+  float xmin = 1e30f, xmax = -1e30f, ymin = 1e30f, ymax = -1e30f;
+  for (int v = 0; v < H; ++v) {
+    VertexRow& cur = rows[v & 1];
+    const VertexRow& prev = rows[(v + 1) & 1];
+    float* __restrict z = zrow.data();
+    CorrectRow(raw, v, step, z);
+    float* __restrict rx = cur.x.data();
+    float* __restrict ry = cur.y.data();
+    float* __restrict rw = cur.w.data();
+    float* __restrict rz = cur.z.data();
+    Vertex* __restrict out = cur.v.data();
+    ProjectRow(v, W, z, rx, ry, rw);
+    for (int u = 0; u < W; ++u) {
+      // A vertex needs a positive corrected depth in front of the rectified camera (NaN rays fail too).
+      const bool ok = (z[u] > 0) & (rw[u] > 0) & (rw[u] < 1e30f);
+      rz[u] = ok ? z[u] : 0.0f;
+      out[u] = {rx[u], ry[u], rw[u], rz[u]};
+      xmin = std::min(xmin, ok ? rx[u] : xmin), xmax = std::max(xmax, ok ? rx[u] : xmax);
+      ymin = std::min(ymin, ok ? ry[u] : ymin), ymax = std::max(ymax, ok ? ry[u] : ymax);
     }
+    if (v == 0) continue;
+    BlocksToDraw(W, prev.x.data(), cur.x.data(), prev.y.data(), cur.y.data(), prev.z.data(), cur.z.data(), step, need.data());
+    DrawBlockRow(prev, cur, need.data(), step, guard_px_ > 0, &inv_z, &guards);
   }
   // Occlusion guard: around each guarding corner, depths farther than it by more than max_step are
   // dropped (the near surface may have lost pixels there, and what shows through is hidden from the
   // left camera).
   const int G = guard_px_;
-  for (int k : guards) {
-    const Vertex& p = verts[k];
+  for (const Guard& p : guards) {
     const float limit = p.w / step;
     const int gx = static_cast<int>(std::lround(p.x)), gy = static_cast<int>(std::lround(p.y));
     const int xa = std::max(0, gx - G), xb = std::min(inv_z.cols - 1, gx + G);
@@ -338,7 +411,11 @@ void DepthRegistration::Register(const cv::Mat1w& raw, cv::Mat1f* registered) co
   const int fx0 = std::max(0, FloorInt(xmin)), fx1 = std::min(inv_z.cols - 1, CeilInt(xmax));
   for (int y = std::max(0, FloorInt(ymin)); y <= std::min(inv_z.rows - 1, CeilInt(ymax)); ++y) {
     float* w = inv_z[y];
-    for (int x = fx0; x <= fx1; ++x) w[x] = w[x] > 0 ? 1.0f / w[x] : 0.0f;
+    for (int x = fx0; x <= fx1; ++x) {
+      // Branch-free (a lane without depth divides by 1e-30 and is multiplied by 0), so that it vectorises.
+      const float iw = w[x];
+      w[x] = static_cast<float>(iw > 0) * (1.0f / std::max(iw, 1e-30f));
+    }
   }
 }
 

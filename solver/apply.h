@@ -2,6 +2,8 @@
 // view (with the matching disparity) so that it can be fused with the stereo camera's.
 #pragma once
 
+#include <cmath>
+
 #include <memory>
 #include <vector>
 
@@ -28,10 +30,19 @@ cv::Mat1f CorrectedDepthMm(const DepthCalibration& model, const cv::Mat1w& raw);
 class DepthCorrectionTable {
  public:
   explicit DepthCorrectionTable(const DepthCalibration& model);
-  // Z' in mm; 0 when the model has no correction for the value, -1 when it is not positive.
-  float Corrected(float raw, float d) const;
+  // Z' in mm; 0 when the model has no correction for the value, -1 when it is not positive. Inline:
+  // registration calls it once per depth pixel and frame.
+  float Corrected(float raw, float d) const {
+    const int r = static_cast<int>(raw);
+    if (affine_ && static_cast<float>(r) == raw && r >= 0 && r < 65536) {
+      const float z = a_[r] + b_[r] * d;
+      return z > 0 ? z : (std::isnan(z) ? 0.0f : -1.0f);
+    }
+    return CorrectedByModel(raw, d);
+  }
 
  private:
+  float CorrectedByModel(float raw, float d) const;
   DepthMeasurement measurement_;
   DepthCorrector corrector_;
   bool affine_ = true;
@@ -77,6 +88,8 @@ class DepthRegistration {
   cv::Mat1f Disparity(const cv::Mat1f& registered_mm) const;
 
  private:
+  void CorrectRow(const cv::Mat1w& raw, int v, float step, float* z) const;
+  void ProjectRow(int v, int W, const float* z, float* px, float* py, float* pw) const;
   DepthCalibration model_;
   std::shared_ptr<const DepthCorrectionTable> table_;
   Rectification rect_;
