@@ -4,11 +4,13 @@
 # vertical-shift rig at observation level with 0.1 and 0.3 px corner noise, joint only. The summary's
 # efficiency check gives, per parameter, the mean signed error, the spread of the signed errors and
 # the RMS of the predicted sigma (docs/studies.md, "Coverage").
+# docs/studies.md gives the figures of --realizations 160 (the ratio is uncertain by about 1/sqrt(2 n):
+# 16% at 20 realizations, 6% at 160).
 # Run: build/rigcal study --spec datasets/studies/coverage-vertical-shift.yaml --out out/studies/coverage-vertical-shift
 name: coverage-vertical-shift
 scenario: ../scenarios/vertical-shift.yaml
 realizations: 20
-seed: 7
+seed: 11
 set:
    method: joint
    depth_step_px: 4
