@@ -44,6 +44,8 @@ MUTATIONS=(
   "solver/staged.cc|s/if (min_views < 3)/if (min_views < 2)/|staged options accept 2 views"
   "solver/depth_only_start.cc|s/if (keep.size() < pl.size()) {/if (false) {/|depth-only start keeps planes no transform explains"
   "residuals/depth_model_polynomial.h|s/if (!(disc > T(1e4))) return false;/if (!(disc > T(0))) return false;/|polynomial inverse accepts a correction that folds over"
+  "solver/apply.cc|s/  return r > b ? r - 1.0f : r;/  return r - 1.0f;/|registration marks blocks with a floor one too low (skips most blocks with a pixel centre)"
+  "solver/joint_uncertainty.cc|s/else J.middleCols(col, l.size\[b\]).noalias() = amb\[b\] \* it->second;/else J.middleCols(col, l.size[b]) = amb[b].leftCols(l.size[b]);/|covariance without the manifolds' Plus Jacobian"
 )
 only=("$@")
 work=$(mktemp -d)
