@@ -219,6 +219,21 @@ Holds DecideHolds(JointProblem* p, const JointBlocks& start, const JointOptions&
   return h;
 }
 
+// DecideHolds puts what it holds back at its neutral start. Far from the start the problem may have
+// no value there: kinect-v1-models, linear model, realization 6 (seed 1047518) ended its first solves
+// at 51 iterations, with the shift and c0, c1 undetermined; back at their start values, the second
+// solve could not evaluate its first point and the run failed. Then they are held where the solution
+// so far has them (`shift`, `params`: the values before DecideHolds).
+void HoldAtTheSolutionWhereTheStartHasNoValue(JointProblem* p, const double shift[2], const std::vector<double>& params,
+                                              JointResult* res) {
+  if (p->Evaluable()) return;
+  JointBlocks& b = p->mutable_blocks();
+  b.shift[0] = shift[0], b.shift[1] = shift[1];
+  std::copy(params.begin(), params.end(), b.depth_params.begin());  // in place: Ceres holds the pointer
+  res->held.push_back("the parameters held above stay at the solution's values: at their neutral start the problem has no value");
+  LOG(WARNING) << "joint: " << res->held.back();
+}
+
 void LogDetail(const std::string& when, const DetailUpdate& u, JointResult* res) {
   if (u.pixels == 0) return;
   std::ostringstream msg;
@@ -473,10 +488,15 @@ JointResult RunJoint(const CalibrationInput& in, const StagedResult& init, const
   }
   owner = ChooseBoardPixelsAgain(in, o, refined, &samples, std::move(owner), &b, &res, &summary);
   p = owner.get();
+  const double shift_solved[2] = {b.shift[0], b.shift[1]};
+  const std::vector<double> depth_params_solved = b.depth_params;
   const Holds decided = DecideHolds(p, start, o, &res);
   const bool holds_changed = decided.shift_u != holds.shift_u || decided.shift_v != holds.shift_v ||
                              decided.depth_params != holds.depth_params || decided.d_modes != holds.d_modes;
-  if (holds_changed) p->SetHolds(decided);
+  if (holds_changed) {
+    p->SetHolds(decided);
+    HoldAtTheSolutionWhereTheStartHasNoValue(p, shift_solved, depth_params_solved, &res);
+  }
   if (o.estimate_noise || holds_changed || detail) {
     // From the first solution with the first's trust region: no steps spent growing it again.
     const double radius = summary.iterations.empty() ? 0.0 : summary.iterations.back().trust_region_radius;

@@ -485,6 +485,13 @@ std::vector<double> JointProblem::Residuals() {
   return r;
 }
 
+bool JointProblem::Evaluable() {
+  ceres::Problem::EvaluateOptions eo;
+  eo.num_threads = WorkerThreads(o_.threads);
+  double cost = 0;
+  return problem_->Evaluate(eo, &cost, nullptr, nullptr, nullptr) && std::isfinite(cost);
+}
+
 void JointProblem::SetNoiseScale(ResidualKind kind, double scale) {
   const int k = static_cast<int>(kind);
   noise_scale_[k] = scale;

@@ -75,6 +75,8 @@ class JointProblem {
 
   // Weighted residuals of every info, in order, without the loss (caches refreshed first).
   std::vector<double> Residuals();
+  // Whether every residual block has a value at the current parameters (a solve needs it at its start).
+  bool Evaluable();
   // While one lives, the depth blocks return their rows without the robust loss (as Ceres'
   // apply_loss_function = false does for the others): for statistics and the covariance.
   class RawResiduals {
