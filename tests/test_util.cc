@@ -10,6 +10,8 @@
 
 #include <sys/wait.h>
 
+#include "solver/depth_samples.h"
+
 namespace rigcal::test {
 
 TempDir::TempDir() {
@@ -62,6 +64,16 @@ StagedResult TruthAsStart(const SimulatedDataset& sim) {
   d.board_margin_mm = sim.scenario.board.margin_mm;
   s.depth = d;
   return s;
+}
+
+ProblemAtTruth::ProblemAtTruth(SimulatedDataset simulated, int depth_step_px)
+    : sim(std::move(simulated)), in(InputFromSimulation(sim)), start(TruthAsStart(sim)) {
+  o.depth_step_px = depth_step_px;
+  std::vector<std::string> log;
+  b = BlocksFromStart(in, start, o, &log);
+  p = std::make_unique<JointProblem>(in, o, &b, ChooseDepthSamples(in, start, o, &b, &log));
+  p->BuildProblem();
+  p->SetHolds({});
 }
 
 }  // namespace rigcal::test

@@ -1,9 +1,13 @@
 // Shared test helpers: temporary folders, small files, running the rigcal binary.
 #pragma once
 
+#include <memory>
 #include <string>
 
+#include "io/calibration_input.h"
 #include "io/simulate.h"
+#include "solver/joint_blocks.h"
+#include "solver/joint_problem.h"
 #include "solver/staged.h"
 
 namespace rigcal::test {
@@ -37,5 +41,19 @@ std::string RigcalBinary();
 std::string ScenarioPath(const std::string& name);
 // A start at the truth: the simulation's calibration, board poses and board margin.
 StagedResult TruthAsStart(const SimulatedDataset& sim);
+
+// The joint problem of a simulated set built at its truth, nothing held, default options but for
+// the depth step. JointProblem keeps references to its input and blocks: they live here beside it.
+struct ProblemAtTruth {
+  ProblemAtTruth(SimulatedDataset simulated, int depth_step_px);
+  ProblemAtTruth(const ProblemAtTruth&) = delete;
+  ProblemAtTruth& operator=(const ProblemAtTruth&) = delete;
+  SimulatedDataset sim;
+  CalibrationInput in;
+  StagedResult start;
+  JointOptions o;
+  JointBlocks b;
+  std::unique_ptr<JointProblem> p;
+};
 
 }  // namespace rigcal::test

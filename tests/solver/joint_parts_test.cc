@@ -129,37 +129,21 @@ TEST(JointProblem, HoldsHold) {
 // back at their start, docs/joint.md): yes at the truth; no with the depth shift 2000 px out (the
 // depth blocks refuse the evaluation there); yes again once the shift is back.
 TEST(JointProblem, EvaluableSaysWhereTheProblemHasNoValue) {
-  const SimulatedDataset sim = SmallDefault(6, 2, 0.3, 4);
-  const CalibrationInput in = InputFromSimulation(sim);
-  JointOptions o;
-  o.depth_step_px = 8;
-  std::vector<std::string> log;
-  const StagedResult start = TruthAsStart(sim);
-  JointBlocks b = BlocksFromStart(in, start, o, &log);
-  JointProblem p(in, o, &b, ChooseDepthSamples(in, start, o, &b, &log));
-  p.BuildProblem();
-  p.SetHolds({});
-  EXPECT_TRUE(p.Evaluable());
-  const double u = b.shift[0];
-  b.shift[0] = 2000.0;
-  EXPECT_FALSE(p.Evaluable());
-  b.shift[0] = u;
-  EXPECT_TRUE(p.Evaluable());
+  test::ProblemAtTruth t(SmallDefault(6, 2, 0.3, 4), 8);
+  EXPECT_TRUE(t.p->Evaluable());
+  const double u = t.b.shift[0];
+  t.b.shift[0] = 2000.0;
+  EXPECT_FALSE(t.p->Evaluable());
+  t.b.shift[0] = u;
+  EXPECT_TRUE(t.p->Evaluable());
 }
 
 // The estimated noise of each residual type against the simulated one: corners 0.3 px per
 // coordinate, depth the scenario's sigma(Z) against the noise model's (0.3 + 1.0 (Z/1 m)^2 mm).
 TEST(JointNoise, EstimatesTheSimulatedNoise) {
-  const SimulatedDataset sim = SmallDefault(10, 3, 0.3, 5);
-  const CalibrationInput in = InputFromSimulation(sim);
-  JointOptions o;
-  o.depth_step_px = 8;
-  std::vector<std::string> log;
-  const StagedResult start = TruthAsStart(sim);
-  JointBlocks b = BlocksFromStart(in, start, o, &log);
-  JointProblem p(in, o, &b, ChooseDepthSamples(in, start, o, &b, &log));
-  p.BuildProblem();
-  p.SetHolds({});
+  test::ProblemAtTruth t(SmallDefault(10, 3, 0.3, 5), 8);
+  JointProblem& p = *t.p;
+  const JointOptions& o = t.o;
   const std::vector<std::string> lines = EstimateNoise(&p, o.corner_sigma_px);
   ASSERT_EQ(lines.size(), 5u);
   for (ResidualKind k : {ResidualKind::kLeft, ResidualKind::kRight, ResidualKind::kIr}) {

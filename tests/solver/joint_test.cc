@@ -38,16 +38,8 @@ TEST(Joint, ResidualsAtTheTruthAreNoise) {
   sc.level = SimulationLevel::kObservations;
   sc.board_frames.count = 10;
   sc.wall_frames.count = 3;
-  const SimulatedDataset sim = Simulate(sc, 3);
-  const CalibrationInput in = InputFromSimulation(sim);
-  JointOptions o;
-  o.depth_step_px = 2;
-  std::vector<std::string> log;
-  const StagedResult start = TruthAsStart(sim);
-  JointBlocks b = BlocksFromStart(in, start, o, &log);
-  JointProblem p(in, o, &b, ChooseDepthSamples(in, start, o, &b, &log));
-  p.BuildProblem();
-  p.SetHolds({});
+  test::ProblemAtTruth t(Simulate(sc, 3), 2);
+  JointProblem& p = *t.p;
   const ResidualValues v = EvaluateResiduals(&p);
   double corner_sq = 0, depth_q = 0;
   int corners = 0, depths = 0;
