@@ -352,7 +352,7 @@ void DrawBlockRow(const VertexRow& r0, const VertexRow& r1, const int* need, flo
 
 // One pass over the rows: each row's vertices are made (correction, 3D, projection) and the blocks
 // between it and the row before are drawn at once, so that only two rows of vertices exist (they
-// stay in cache; with the whole frame's vertices in memory, 8.6 MB per frame were written and read
+// stay in cache; with the whole frame's vertices in memory, 4.9 MB per frame were written and read
 // again: docs/apply.md, "Speed").
 void DepthRegistration::Register(const cv::Mat1w& raw, cv::Mat1f* registered) const {
   CheckDepthSize(model_, depth_size_, raw);

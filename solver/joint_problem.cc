@@ -481,7 +481,11 @@ std::vector<double> JointProblem::Residuals() {
   eo.residual_blocks = DataResidualIds();
   std::vector<double> r;
   RawResiduals raw(this);
-  problem_->Evaluate(eo, nullptr, &r, nullptr, nullptr);  // runs the evaluation callback: caches fresh
+  // Runs the evaluation callback: caches fresh. Refused (a start where too many depth pixels have no
+  // ray, say), the vector would not match the infos: an error, not a read past its end.
+  if (!problem_->Evaluate(eo, nullptr, &r, nullptr, nullptr))
+    throw Error("the joint problem cannot be evaluated at its current parameters (depth rows without a ray or "
+                "without a depth model root for too many pixels)");
   return r;
 }
 
