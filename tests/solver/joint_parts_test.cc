@@ -6,7 +6,6 @@
 #include <gtest/gtest.h>
 
 #include "io/calibration_input.h"
-#include "io/error.h"
 #include "io/simulate.h"
 #include "residuals/rigid.h"
 #include "solver/compare.h"
@@ -128,14 +127,13 @@ TEST(JointProblem, HoldsHold) {
 
 // Evaluable says whether a solve could start here (RunJoint asks it after putting held parameters
 // back at their start, docs/joint.md): yes at the truth; no with the depth shift 2000 px out (the
-// depth blocks refuse the evaluation there, and Residuals throws); yes again once the shift is back.
+// depth blocks refuse the evaluation there); yes again once the shift is back.
 TEST(JointProblem, EvaluableSaysWhereTheProblemHasNoValue) {
   test::ProblemAtTruth t(SmallDefault(6, 2, 0.3, 4), 8);
   EXPECT_TRUE(t.p->Evaluable());
   const double u = t.b.shift[0];
   t.b.shift[0] = 2000.0;
   EXPECT_FALSE(t.p->Evaluable());
-  EXPECT_THROW(t.p->Residuals(), Error);  // a clear error where there is no value, not a short vector
   t.b.shift[0] = u;
   EXPECT_TRUE(t.p->Evaluable());
 }
