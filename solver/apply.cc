@@ -189,7 +189,7 @@ void BlocksToDraw(int W, const float* __restrict x0, const float* __restrict x1,
     const float xmx = std::min(std::max(std::max(x0[u], x0[u + 1]), std::max(x1[u], x1[u + 1])), 1e6f);
     const float ymn = std::max(std::min(std::min(y0[u], y0[u + 1]), std::min(y1[u], y1[u + 1])), -1e6f);
     const float ymx = std::min(std::max(std::max(y0[u], y0[u + 1]), std::max(y1[u], y1[u + 1])), 1e6f);
-    const int centre = (FloorSmall(xmx) >= xmn) & (FloorSmall(ymx) >= ymn);
+    const int centre = static_cast<int>(FloorSmall(xmx) >= xmn) & static_cast<int>(FloorSmall(ymx) >= ymn);
     need[u] = any & ((1 - all) | (hi > lo * step) | centre);
   }
 }
