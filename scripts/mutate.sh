@@ -37,7 +37,7 @@ MUTATIONS=(
   "residuals/camera_models.h|s/p2 \* (r2 + T(2) \* x \* x)/p2 * (r2 + T(2) * y * y)/|pinhole tangential term with y for x"
   "io/detect.cc|s/if (found \&\& options.refine \&\& /if (false \&\& options.refine \&\& /|cornerSubPix skipped"
   "residuals/geometry.cc|s/if (d < 0) normal = -normal, d = -d;/(void)0;/|plane normal not oriented away from the origin"
-  "solver/apply.cc|s/if (!valid \&\& options_.fill_holes \&\& /if (!valid \&\& false \&\& /|registration never fills holes"
+  "solver/apply.cc|s/if (!options_.fill_holes /if (true /|registration never fills holes"
   "solver/joint_blocks.cc|s/  D \*= 1.0 \/ k;//;s/  d.distortion_map = D;/  d.distortion_map = D * (1.0 \/ k);/|the result written into the start's D (aliasing)"
   "solver/joint_detail.cc|s/constexpr double kMaxShrink = 0.5;/constexpr double kMaxShrink = 1.0;/|a per-pixel detail kept when it is noise"
   "io/rectification.cc|s/fs << \"R1\" << rect.R1 << \"R2\" << rect.R2/fs << \"R1\" << rect.R2 << \"R2\" << rect.R1/|rectification file with R1 and R2 swapped"
@@ -45,6 +45,8 @@ MUTATIONS=(
   "solver/depth_only_start.cc|s/if (keep.size() < pl.size()) {/if (false) {/|depth-only start keeps planes no transform explains"
   "residuals/depth_model_polynomial.h|s/if (!(disc > T(1e4))) return false;/if (!(disc > T(0))) return false;/|polynomial inverse accepts a correction that folds over"
   "solver/apply.cc|s/  return r > b ? r - 1.0f : r;/  return r - 1.0f;/|registration marks blocks with a floor one too low (skips most blocks with a pixel centre)"
+  "solver/apply.cc|s/wa_px = w00 + la1 \* wa + la2 \* wd/wa_px = w00 + la2 * wa + la1 * wd/|registration's single-pixel path with two barycentric weights swapped"
+  "solver/apply.cc|s/const float wa_px = p00.w + la1 \* wa + la2 \* wd/const float wa_px = p00.w + la2 * wa + la1 * wd/|registration's quad drawing with two barycentric weights swapped"
   "solver/joint_uncertainty.cc|s/else J.middleCols(col, l.size\[b\]).noalias() = amb\[b\] \* it->second;/else J.middleCols(col, l.size[b]) = amb[b].leftCols(l.size[b]);/|covariance without the manifolds' Plus Jacobian"
 )
 only=("$@")

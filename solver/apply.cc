@@ -173,24 +173,61 @@ inline float FloorSmall(float b) {
   return r > b ? r - 1.0f : r;
 }
 
-// Which 2x2 blocks of a row pair the scalar pass must visit: those with a corner missing or a step
-// (triangles, occlusion guards) and those on one surface with a pixel centre inside their bounding
-// box. The rest (no corner, or one surface between pixel centres: 55% of the default rig's blocks,
-// whose view is coarser than the depth map) cost one vectorised pass. x0, y0, z0: a row of vertices,
-// the next row's x1, y1, z1.
-void BlocksToDraw(int W, const float* __restrict x0, const float* __restrict x1, const float* __restrict y0,
-                  const float* __restrict y1, const float* __restrict z0, const float* __restrict z1, float step,
-                  int* __restrict need) {
+// ceil(b) for |b| < 2^22, as FloorSmall.
+inline float CeilSmall(float b) { return -FloorSmall(-b); }
+
+// One row pair's blocks, marked for drawing (docs/apply.md, "Speed"). 0: nothing to draw (no corner,
+// or one surface between pixel centres: 55% of the default rig's blocks, whose view is coarser than
+// the depth map). 2: one surface with exactly one pixel centre in its bounding box (99% of the default
+// rig's other blocks, counted over its 38 maps), drawn here in the vectorised pass: `cell` is that pixel's offset in
+// the buffer (-1: outside the image) and `w` its 1/Z (0: the centre is in neither triangle), by the
+// same arithmetic as RasteriseQuad. 1: the scalar pass draws it (a corner missing, a step, or more
+// than one pixel centre). Planes of a row of vertices (x0, y0, w0, z0) and of the next (x1, ...).
+struct RowPlanes {
+  const float *__restrict x, *__restrict y, *__restrict w, *__restrict z;
+};
+// AVX2 where the processor has it (chosen at load time; the same arithmetic, so the same result): 1.4x
+// the whole registration's speed on the default rig (docs/apply.md, "Speed").
+__attribute__((target_clones("avx2", "default"))) void MarkBlocks(int W, RowPlanes r0, RowPlanes r1, float step, cv::Size image,
+                                                                 int* __restrict need, int* __restrict cell,
+                                                                 float* __restrict wcell) {
+  const float xlast = static_cast<float>(image.width - 1), ylast = static_cast<float>(image.height - 1);
+  const float width = static_cast<float>(image.width);
+  // The pixel's offset is computed in float, exact below 2^24 pixels; larger views draw every block in
+  // the scalar pass.
+  const int exact = image.area() < (1 << 24);
   for (int u = 0; u + 1 < W; ++u) {
-    const float a = z0[u], b = z0[u + 1], c = z1[u], d = z1[u + 1];
+    const float a = r0.z[u], b = r0.z[u + 1], c = r1.z[u], d = r1.z[u + 1];
     const int any = (a > 0) | (b > 0) | (c > 0) | (d > 0), all = (a > 0) & (b > 0) & (c > 0) & (d > 0);
     const float lo = std::min(std::min(a, b), std::min(c, d)), hi = std::max(std::max(a, b), std::max(c, d));
-    const float xmn = std::max(std::min(std::min(x0[u], x0[u + 1]), std::min(x1[u], x1[u + 1])), -1e6f);
-    const float xmx = std::min(std::max(std::max(x0[u], x0[u + 1]), std::max(x1[u], x1[u + 1])), 1e6f);
-    const float ymn = std::max(std::min(std::min(y0[u], y0[u + 1]), std::min(y1[u], y1[u + 1])), -1e6f);
-    const float ymx = std::min(std::max(std::max(y0[u], y0[u + 1]), std::max(y1[u], y1[u + 1])), 1e6f);
+    const float x00 = r0.x[u], x10 = r0.x[u + 1], x01 = r1.x[u], x11 = r1.x[u + 1];
+    const float y00 = r0.y[u], y10 = r0.y[u + 1], y01 = r1.y[u], y11 = r1.y[u + 1];
+    const float xmn = std::max(std::min(std::min(x00, x10), std::min(x01, x11)), -1e6f);
+    const float xmx = std::min(std::max(std::max(x00, x10), std::max(x01, x11)), 1e6f);
+    const float ymn = std::max(std::min(std::min(y00, y10), std::min(y01, y11)), -1e6f);
+    const float ymx = std::min(std::max(std::max(y00, y10), std::max(y01, y11)), 1e6f);
+    const float px = CeilSmall(xmn), py = CeilSmall(ymn);
     const int centre = static_cast<int>(FloorSmall(xmx) >= xmn) & static_cast<int>(FloorSmall(ymx) >= ymn);
-    need[u] = any & ((1 - all) | (hi > lo * step) | centre);
+    const int one_surface = all & static_cast<int>(hi <= lo * step);
+    const int single = exact & one_surface & static_cast<int>(FloorSmall(xmx) == px) & static_cast<int>(FloorSmall(ymx) == py);
+    const int marked = any & ((1 - one_surface) | centre);
+    need[u] = marked + (marked & single);  // no integer multiply: SSE2 has none for 32-bit lanes
+    // The single pixel centre (px, py) against both triangles, split along 00-11 (RasteriseQuad).
+    const float ax = x10 - x00, ay = y10 - y00, dx = x11 - x00, dy = y11 - y00, cx = x01 - x00, cy = y01 - y00;
+    const float area_a = ax * dy - ay * dx, area_b = dx * cy - dy * cx;
+    const int use_a = std::abs(area_a) > 1e-12f, use_b = std::abs(area_b) > 1e-12f;
+    const float inv_a = use_a ? 1.0f / area_a : 0.0f, inv_b = use_b ? 1.0f / area_b : 0.0f;
+    const float w00 = r0.w[u], wa = r0.w[u + 1] - w00, wd = r1.w[u + 1] - w00, wc = r1.w[u] - w00;
+    const float qx = px - x00, qy = py - y00, eps = -1e-4f;
+    const float la1 = (qx * dy - qy * dx) * inv_a, la2 = (ax * qy - ay * qx) * inv_a;
+    const float lb1 = (qx * cy - qy * cx) * inv_b, lb2 = (dx * qy - dy * qx) * inv_b;
+    const int in_a = use_a & (la1 >= eps) & (la2 >= eps) & (1.0f - la1 - la2 >= eps);
+    const int in_b = use_b & (lb1 >= eps) & (lb2 >= eps) & (1.0f - lb1 - lb2 >= eps);
+    const float wa_px = w00 + la1 * wa + la2 * wd, wb_px = w00 + lb1 * wd + lb2 * wc;
+    wcell[u] = in_a ? wa_px : (in_b ? wb_px : 0.0f);
+    const int inside = (px >= 0.0f) & (px <= xlast) & (py >= 0.0f) & (py <= ylast) & single;
+    // In float (exact, see above): SSE2 has no 32-bit integer multiply.
+    cell[u] = inside ? static_cast<int>(py * width + px) : -1;
   }
 }
 
@@ -229,32 +266,80 @@ inline void RasteriseQuad(const Vertex& p00, const Vertex& p10, const Vertex& p0
   }
 }
 
-}  // namespace
+// What takes a depth pixel's corrected Z to the rectified view: its ray in the rectified frame (row
+// pointers), T_rect_ir's translation and P1's intrinsics.
+struct RowProjection {
+  const float *__restrict ax, *__restrict ay, *__restrict az;
+  float tx, ty, tz, fx, fy, cx, cy;
+};
 
-// A row's depths to rectified pixels and 1/Z: local constants and unaliased pointers, so that the
-// compiler vectorises it (with the members read through `this` it did not: -fopt-info-vec).
-void DepthRegistration::ProjectRow(int v, int W, const float* __restrict z, float* __restrict px, float* __restrict py,
-                                   float* __restrict pw) const {
-  const float* __restrict ax = rays_x_[v];
-  const float* __restrict ay = rays_y_[v];
-  const float* __restrict az = rays_z_[v];
-  const float tx = t_rect_ir_[0], ty = t_rect_ir_[1], tz = t_rect_ir_[2];
-  const float fx = fx_, fy = fy_, cx = cx_, cy = cy_;
+// A row's depths to vertices: rectified pixel (x, y), 1/Z (w) and the depth kept for the continuity
+// test (zv: 0 = no vertex, which needs a positive depth in front of the rectified camera; NaN rays
+// fail too); the bounds of the row's vertices widen `box` (xmin, xmax, ymin, ymax). Vectorised:
+// unaliased pointers and local constants (read through `this` it was not: -fopt-info-vec).
+__attribute__((target_clones("avx2", "default"))) void ProjectRow(int W, const RowProjection& p, const float* __restrict z,
+                                                                 float* __restrict x, float* __restrict y, float* __restrict w,
+                                                                 float* __restrict zv, float* __restrict box) {
+  const float* __restrict ax = p.ax;
+  const float* __restrict ay = p.ay;
+  const float* __restrict az = p.az;
+  const float tx = p.tx, ty = p.ty, tz = p.tz, fx = p.fx, fy = p.fy, cx = p.cx, cy = p.cy;
   for (int u = 0; u < W; ++u) {
     const float d = z[u];
     const float X = d * ax[u] + tx, Y = d * ay[u] + ty, Zr = d * az[u] + tz;
     const float iz = 1.0f / Zr;
-    px[u] = fx * X * iz + cx;
-    py[u] = fy * Y * iz + cy;
-    pw[u] = iz;
+    const bool ok = (d > 0) & (iz > 0) & (iz < 1e30f);
+    x[u] = fx * X * iz + cx, y[u] = fy * Y * iz + cy, w[u] = iz, zv[u] = ok ? d : 0.0f;
   }
+  // The bounds in 8 lanes (as a min/max reduction of selected values the loop does not vectorise).
+  float lo_x[8], hi_x[8], lo_y[8], hi_y[8];
+  for (int k = 0; k < 8; ++k) lo_x[k] = box[0], hi_x[k] = box[1], lo_y[k] = box[2], hi_y[k] = box[3];
+  int u = 0;
+  for (; u + 8 <= W; u += 8) {
+    for (int k = 0; k < 8; ++k) {
+      const bool ok = zv[u + k] > 0;
+      const float xl = ok ? x[u + k] : 1e30f, xh = ok ? x[u + k] : -1e30f;
+      const float yl = ok ? y[u + k] : 1e30f, yh = ok ? y[u + k] : -1e30f;
+      lo_x[k] = xl < lo_x[k] ? xl : lo_x[k], hi_x[k] = xh > hi_x[k] ? xh : hi_x[k];
+      lo_y[k] = yl < lo_y[k] ? yl : lo_y[k], hi_y[k] = yh > hi_y[k] ? yh : hi_y[k];
+    }
+  }
+  for (; u < W; ++u) {
+    if (!(zv[u] > 0)) continue;
+    lo_x[0] = std::min(lo_x[0], x[u]), hi_x[0] = std::max(hi_x[0], x[u]);
+    lo_y[0] = std::min(lo_y[0], y[u]), hi_y[0] = std::max(hi_y[0], y[u]);
+  }
+  for (int k = 0; k < 8; ++k)
+    box[0] = std::min(box[0], lo_x[k]), box[1] = std::max(box[1], hi_x[k]), box[2] = std::min(box[2], lo_y[k]),
+    box[3] = std::max(box[3], hi_y[k]);
 }
+
+}  // namespace
 
 cv::Mat1f DepthRegistration::Register(const cv::Mat1w& raw) const {
   cv::Mat1f out;
   Register(raw, &out);
   return out;
 }
+
+namespace {
+
+// Z' = a[raw] + b[raw] d for a row of valid raw values (0 elsewhere, and where Z' is not positive or
+// the model has none): the correction's common case, vectorised (a gather per table with AVX2).
+__attribute__((target_clones("avx2", "default"))) void CorrectRowAffine(int W, const uint16_t* __restrict r,
+                                                                       const float* __restrict dr, int invalid, int zero_invalid,
+                                                                       const float* __restrict a, const float* __restrict b,
+                                                                       float* __restrict z) {
+  for (int u = 0; u < W; ++u) {
+    const int raw = r[u];
+    const int valid = (raw != invalid) & ((raw != 0) | (1 - zero_invalid));
+    const float c = a[raw] + b[raw] * (dr ? dr[u] : 0.0f);
+    // raw 0 (a valid disparity) has no depth; NaN (no correction) fails the comparison.
+    z[u] = (valid & (raw != 0) & (c > 0.0f)) ? c : 0.0f;
+  }
+}
+
+}  // namespace
 
 // Row v's corrected depths: hole filling from the raw values, then Z' = Z + f(Z) D; 0 = none.
 void DepthRegistration::CorrectRow(const cv::Mat1w& raw, int v, float step, float* __restrict z) const {
@@ -263,25 +348,28 @@ void DepthRegistration::CorrectRow(const cv::Mat1w& raw, int v, float step, floa
   const uint16_t* r = raw[v];
   const float* dr = model_.distortion_map.empty() ? nullptr : model_.distortion_map[v];
   const DepthCorrectionTable& table = *table_;
-  for (int u = 0; u < W; ++u) {
-    const bool valid = meas.IsMeasurement(r[u]);
-    float m = valid ? r[u] : 0.0f;
-    if (!valid && options_.fill_holes && u > 0 && v > 0 && u + 1 < W && v + 1 < H) {
-      const uint16_t* up = raw[v - 1];
-      const uint16_t* down = raw[v + 1];
-      const uint16_t n[8] = {up[u - 1], up[u], up[u + 1], r[u - 1], r[u + 1], down[u - 1], down[u], down[u + 1]};
-      int count = 0;
-      uint16_t lo = 65535, hi = 0;
-      float sum = 0.0f;
-      for (uint16_t x : n) {
-        if (!meas.IsMeasurement(x)) continue;
-        ++count;
-        lo = std::min(lo, x), hi = std::max(hi, x), sum += x;
-      }
-      if (count >= 6 && hi <= lo * step) m = sum / count;
+  auto corrected = [&](float m, int u) { return m == 0.0f ? 0.0f : std::max(0.0f, table.Corrected(m, dr ? dr[u] : 0.0f)); };
+  if (table.A()) {
+    CorrectRowAffine(W, r, dr, meas.invalid, meas.encoding == DepthEncoding::kDepthMm, table.A(), table.B(), z);
+  } else {
+    for (int u = 0; u < W; ++u) z[u] = meas.IsMeasurement(r[u]) ? corrected(r[u], u) : 0.0f;
+  }
+  if (!options_.fill_holes || v == 0 || v + 1 >= H) return;
+  const uint16_t* up = raw[v - 1];
+  const uint16_t* down = raw[v + 1];
+  for (int u = 1; u + 1 < W; ++u) {
+    if (meas.IsMeasurement(r[u])) continue;
+    const uint16_t n[8] = {up[u - 1], up[u], up[u + 1], r[u - 1], r[u + 1], down[u - 1], down[u], down[u + 1]};
+    int count = 0;
+    uint16_t lo = 65535, hi = 0;
+    float sum = 0.0f;
+    for (uint16_t x : n) {
+      if (!meas.IsMeasurement(x)) continue;
+      ++count;
+      lo = std::min(lo, x), hi = std::max(hi, x), sum += x;
     }
     // No measurement stays none (a model's correction of 0 is not 0 in general).
-    z[u] = m == 0.0f ? 0.0f : std::max(0.0f, table.Corrected(m, dr ? dr[u] : 0.0f));
+    if (count >= 6 && hi <= lo * step) z[u] = corrected(sum / count, u);
   }
 }
 
@@ -289,7 +377,7 @@ namespace {
 
 // One row of vertices, by plane: rectified x, y, 1/Z and the corrected Z (0 = no vertex).
 struct VertexRow {
-  std::vector<float> x, y, w, z;  // by plane, for the vectorised BlocksToDraw
+  std::vector<float> x, y, w, z;  // by plane, for the vectorised MarkBlocks
   std::vector<Vertex> v;          // the same as vertices, for the scalar drawing (one load each)
   void Resize(int n) { x.resize(n), y.resize(n), w.resize(n), z.resize(n), v.resize(n); }
 };
@@ -299,10 +387,10 @@ struct Guard {
   float x, y, w;
 };
 
-// The blocks between two vertex rows that BlocksToDraw marks: triangles into inv_z, and the guarding
-// corner of each block with a missing corner or a step.
-void DrawBlockRow(const VertexRow& r0, const VertexRow& r1, const int* need, float step, bool guard, cv::Mat1f* inv_z,
-                  std::vector<Guard>* guards) {
+// The blocks between two vertex rows that MarkBlocks marks: its single pixels, the others' triangles
+// into inv_z, and the guarding corner of each block with a missing corner or a step.
+void DrawBlockRow(const VertexRow& r0, const VertexRow& r1, const int* need, const int* cell, const float* wcell, float step,
+                  bool guard, cv::Mat1f* inv_z, std::vector<Guard>* guards) {
   auto joined = [step](const Vertex& a, const Vertex& b, const Vertex& c) {
     const float lo = std::min(a.z, std::min(b.z, c.z)), hi = std::max(a.z, std::max(b.z, c.z));
     return lo > 0 && hi <= lo * step;
@@ -310,8 +398,14 @@ void DrawBlockRow(const VertexRow& r0, const VertexRow& r1, const int* need, flo
   const int W = static_cast<int>(r0.x.size());
   const Vertex* __restrict v0 = r0.v.data();
   const Vertex* __restrict v1 = r1.v.data();
+  float* const buffer = inv_z->ptr<float>(0);  // continuous (created by Register)
+  float scratch[16] = {};  // where the blocks without a pixel write (branch-free; a rotating slot avoids a store chain)
   for (int u = 0; u + 1 < W; ++u) {
-    if (!need[u]) continue;
+    if (need[u] != 1) {
+      float* p = cell[u] >= 0 && need[u] == 2 ? buffer + cell[u] : scratch + (u & 15);
+      *p = std::max(*p, need[u] == 2 ? wcell[u] : 0.0f);
+      continue;
+    }
     const Vertex &p00 = v0[u], &p10 = v0[u + 1], &p01 = v1[u], &p11 = v1[u + 1];
     const int valid = (p00.z > 0) + (p10.z > 0) + (p01.z > 0) + (p11.z > 0);
     if (valid == 0) continue;
@@ -364,11 +458,12 @@ void DepthRegistration::Register(const cv::Mat1w& raw, cv::Mat1f* registered) co
   inv_z.setTo(0.0f);
   thread_local VertexRow rows[2];  // per thread, reused across frames
   thread_local std::vector<float> zrow;
-  thread_local std::vector<int> need;
+  thread_local std::vector<int> need, cell;
+  thread_local std::vector<float> wcell;
   thread_local std::vector<Guard> guards;
-  rows[0].Resize(W), rows[1].Resize(W), zrow.resize(W), need.resize(W);
+  rows[0].Resize(W), rows[1].Resize(W), zrow.resize(W), need.resize(W), cell.resize(W), wcell.resize(W);
   guards.clear();
-  float xmin = 1e30f, xmax = -1e30f, ymin = 1e30f, ymax = -1e30f;
+  float box[4] = {1e30f, -1e30f, 1e30f, -1e30f};  // the vertices' bounds: xmin, xmax, ymin, ymax
   for (int v = 0; v < H; ++v) {
     VertexRow& cur = rows[v & 1];
     const VertexRow& prev = rows[(v + 1) & 1];
@@ -378,19 +473,14 @@ void DepthRegistration::Register(const cv::Mat1w& raw, cv::Mat1f* registered) co
     float* __restrict ry = cur.y.data();
     float* __restrict rw = cur.w.data();
     float* __restrict rz = cur.z.data();
+    ProjectRow(W, {rays_x_[v], rays_y_[v], rays_z_[v], t_rect_ir_[0], t_rect_ir_[1], t_rect_ir_[2], fx_, fy_, cx_, cy_}, z, rx, ry,
+               rw, rz, box);
     Vertex* __restrict out = cur.v.data();
-    ProjectRow(v, W, z, rx, ry, rw);
-    for (int u = 0; u < W; ++u) {
-      // A vertex needs a positive corrected depth in front of the rectified camera (NaN rays fail too).
-      const bool ok = (z[u] > 0) & (rw[u] > 0) & (rw[u] < 1e30f);
-      rz[u] = ok ? z[u] : 0.0f;
-      out[u] = {rx[u], ry[u], rw[u], rz[u]};
-      xmin = std::min(xmin, ok ? rx[u] : xmin), xmax = std::max(xmax, ok ? rx[u] : xmax);
-      ymin = std::min(ymin, ok ? ry[u] : ymin), ymax = std::max(ymax, ok ? ry[u] : ymax);
-    }
+    for (int u = 0; u < W; ++u) out[u] = {rx[u], ry[u], rw[u], rz[u]};
     if (v == 0) continue;
-    BlocksToDraw(W, prev.x.data(), cur.x.data(), prev.y.data(), cur.y.data(), prev.z.data(), cur.z.data(), step, need.data());
-    DrawBlockRow(prev, cur, need.data(), step, guard_px_ > 0, &inv_z, &guards);
+    MarkBlocks(W, {prev.x.data(), prev.y.data(), prev.w.data(), prev.z.data()}, {rx, ry, rw, rz}, step, inv_z.size(), need.data(),
+               cell.data(), wcell.data());
+    DrawBlockRow(prev, cur, need.data(), cell.data(), wcell.data(), step, guard_px_ > 0, &inv_z, &guards);
   }
   // Occlusion guard: around each guarding corner, depths farther than it by more than max_step are
   // dropped (the near surface may have lost pixels there, and what shows through is hidden from the
@@ -408,8 +498,8 @@ void DepthRegistration::Register(const cv::Mat1w& raw, cv::Mat1f* registered) co
     }
   }
   // 1/Z -> Z in place, within the footprint of the vertices (the rest is 0).
-  const int fx0 = std::max(0, FloorInt(xmin)), fx1 = std::min(inv_z.cols - 1, CeilInt(xmax));
-  for (int y = std::max(0, FloorInt(ymin)); y <= std::min(inv_z.rows - 1, CeilInt(ymax)); ++y) {
+  const int fx0 = std::max(0, FloorInt(box[0])), fx1 = std::min(inv_z.cols - 1, CeilInt(box[1]));
+  for (int y = std::max(0, FloorInt(box[2])); y <= std::min(inv_z.rows - 1, CeilInt(box[3])); ++y) {
     float* w = inv_z[y];
     for (int x = fx0; x <= fx1; ++x) {
       // Branch-free (a lane without depth divides by 1e-30 and is multiplied by 0), so that it vectorises.

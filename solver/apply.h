@@ -32,6 +32,10 @@ class DepthCorrectionTable {
   explicit DepthCorrectionTable(const DepthCalibration& model);
   // Z' in mm; 0 when the model has no correction for the value, -1 when it is not positive. Inline:
   // registration calls it once per depth pixel and frame.
+  // The affine form Z' = a[raw] + b[raw] d (NaN in a: no correction for that value), when the model has
+  // it; nullptr otherwise.
+  const float* A() const { return affine_ ? a_.data() : nullptr; }
+  const float* B() const { return affine_ ? b_.data() : nullptr; }
   float Corrected(float raw, float d) const {
     const int r = static_cast<int>(raw);
     if (affine_ && static_cast<float>(r) == raw && r >= 0 && r < 65536) {
@@ -89,7 +93,6 @@ class DepthRegistration {
 
  private:
   void CorrectRow(const cv::Mat1w& raw, int v, float step, float* z) const;
-  void ProjectRow(int v, int W, const float* z, float* px, float* py, float* pw) const;
   DepthCalibration model_;
   std::shared_ptr<const DepthCorrectionTable> table_;
   Rectification rect_;

@@ -7,6 +7,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "io/calibration_file.h"
+#include "io/depth_rays.h"
 #include "io/error.h"
 #include "io/rectification.h"
 #include "io/simulate.h"
@@ -335,6 +336,57 @@ TEST(Register, MissingDepthStaysMissing) {
   EXPECT_GT(lo, 1400.0);  // everything near 1.5 m (f D a few mm plus W0 D), nothing near the camera
   EXPECT_LT(hi, 1700.0);
 }
+
+// A tilted plane, seen without noise: 1/Z is affine in the image on a plane, so the registered 1/Z
+// (interpolated linearly over each triangle) must equal the plane's own at every pixel drawn, whatever
+// the triangles. The expected depth is the plane's, from P1 and T_rect_ir by hand:
+// Z(x, y) = d_rect / (n_rect . ((x - cx) / fx, (y - cy) / fy, 1)). Raw values in 0.05 mm units (their
+// rounding moves Z by at most 0.025 mm); the plane's depth changes by about 2-4 mm per rectified pixel,
+// so a wrong barycentric weight or a pixel drawn one column off shows by millimetres.
+void CheckPlaneIsExact(const std::string& scenario, int min_filled) {
+  Scenario sc = ReadScenario(test::ScenarioPath(scenario));
+  DepthCalibration& depth = *sc.rig.depth;
+  depth.distortion_map.setTo(0);  // Z' = Z
+  depth.measurement.unit_mm = 0.05;
+  const Camera& ir = sc.rig.cameras.at("ir");
+  const cv::Size size(ir.width, ir.height);
+  const Eigen::Vector3d n_ir = Eigen::Vector3d(0.3, -0.15, 1.0).normalized();
+  const double d_ir = n_ir.z() * 1800.0;  // through (0, 0, 1800 mm)
+  const cv::Mat3d rays = DepthRayMap(ir, size, depth.shift_u_px, depth.shift_v_px);
+  cv::Mat1w raw(size, uint16_t(0));
+  for (int v = 0; v < size.height; ++v)
+    for (int u = 0; u < size.width; ++u) {
+      const cv::Vec3d& r = rays(v, u);
+      const double z = d_ir / (n_ir.x() * r[0] + n_ir.y() * r[1] + n_ir.z());
+      ASSERT_TRUE(z > 1000.0 && z < 3200.0) << z;  // inside the 16-bit range at 0.05 mm
+      raw(v, u) = static_cast<uint16_t>(std::lround(z / 0.05));
+    }
+  const Rectification rect = ComputeRectification(sc.rig);
+  RegistrationOptions o;
+  o.fill_holes = false;
+  const cv::Mat1f out = DepthRegistration(sc.rig, rect, o).Register(raw);
+  const Eigen::Matrix4d T = rect.RectFromLeft() * *sc.rig.T_left_ir;
+  const Eigen::Vector3d n = T.topLeftCorner<3, 3>() * n_ir;
+  const double d = n.dot(T.topLeftCorner<3, 3>() * Eigen::Vector3d(0, 0, d_ir / n_ir.z()) + T.topRightCorner<3, 1>());
+  const double fx = rect.P1.at<double>(0, 0), fy = rect.P1.at<double>(1, 1), cx = rect.P1.at<double>(0, 2), cy = rect.P1.at<double>(1, 2);
+  int filled = 0;
+  double worst = 0;
+  for (int y = 0; y < out.rows; ++y)
+    for (int x = 0; x < out.cols; ++x) {
+      if (out(y, x) == 0) continue;
+      ++filled;
+      const double expected = d / (n.x() * (x - cx) / fx + n.y() * (y - cy) / fy + n.z());
+      worst = std::max(worst, std::abs(out(y, x) - expected));
+    }
+  std::cout << scenario << ": plane registered at " << filled << " pixels, worst error " << worst << " mm\n";
+  EXPECT_GT(filled, min_filled);
+  EXPECT_LT(worst, 0.1);
+}
+
+// The fisheye rig's view is coarser than the depth map (most blocks hold one pixel centre: the
+// vectorised single-pixel path); the pinhole rig's is finer (every block drawn by the scalar pass).
+TEST(Register, APlaneIsExactWhereverDrawnFisheye) { CheckPlaneIsExact("default", 100000); }
+TEST(Register, APlaneIsExactWhereverDrawnPinhole) { CheckPlaneIsExact("pinhole-rgbd", 500000); }
 
 }  // namespace
 }  // namespace rigcal
