@@ -185,15 +185,18 @@ std::vector<FrameRejection> JudgeFrames(JointProblem* problem, const std::set<st
     const std::string& stem = info.kind == ResidualKind::kWallDepth ? b.wall_stems.at(info.frame) : b.stems.at(info.frame);
     Figures& f = frames[{ResidualKindName(info.kind), stem}];
     const int k = values.first[i];
+    // A row without a value (NaN, JointProblem::Residuals) is no evidence either way.
     if (depth) {
-      f.norm.push_back(values.normalised[k]);
-      f.physical.push_back(values.physical[k]);
-      if (info.kind == ResidualKind::kBoardDepth && !at_corner_poses.first.empty()) {
+      if (info.kind == ResidualKind::kBoardDepth && !at_corner_poses.first.empty() && std::isfinite(at_corner_poses.normalised[k])) {
         f.norm_cp.push_back(at_corner_poses.normalised[k]);
         f.physical_cp.push_back(at_corner_poses.physical[k]);
       }
+      if (!std::isfinite(values.normalised[k])) continue;
+      f.norm.push_back(values.normalised[k]);
+      f.physical.push_back(values.physical[k]);
       f.z_mm.push_back(info.z_mm);
     } else {
+      if (!std::isfinite(values.normalised[k]) || !std::isfinite(values.normalised[k + 1])) continue;
       f.norm.push_back(std::hypot(values.normalised[k], values.normalised[k + 1]));
       f.physical.push_back(std::hypot(values.physical[k], values.physical[k + 1]));
     }

@@ -33,8 +33,7 @@ DetailUpdate UpdateDetail(JointProblem* p) {
   std::copy(saved.begin(), saved.end(), m.fine.begin());  // in place: the depth rows point into m.fine
   size_t expected = 0;
   for (const ResidualInfo& info : p->infos()) expected += IsDepthKind(info.kind) ? 1 : 2;
-  // An evaluation that failed (a row without a prediction) returns no residuals: no update then.
-  if (r0.size() != expected || r1.size() != expected) return out;
+  if (r0.size() != expected || r1.size() != expected) return out;  // not expected: one row per residual
   std::vector<double> gr(m.fine.size(), 0.0), gg(m.fine.size(), 0.0), rr(m.fine.size(), 0.0);
   std::vector<int> rows(m.fine.size(), 0);
   size_t k = 0;
@@ -45,6 +44,7 @@ DetailUpdate UpdateDetail(JointProblem* p) {
     }
     const double r = r0[k], g = (r1[k] - r0[k]) / kStep;
     ++k;
+    if (!std::isfinite(r) || !std::isfinite(g)) continue;  // a row without a value (JointProblem::Residuals)
     // Wall rows only, as the paper estimates D: a wall fills the view, so the residual a geometric
     // error leaves on it is smooth and goes with the grid part; a board's patch is not.
     if (info.kind != ResidualKind::kWallDepth) continue;

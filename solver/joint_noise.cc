@@ -13,7 +13,8 @@ std::vector<std::string> EstimateNoise(JointProblem* p, double corner_sigma_px) 
   size_t k = 0;
   for (const auto& info : p->infos()) {
     const int dim = IsDepthKind(info.kind) ? 1 : 2;
-    for (int j = 0; j < dim; ++j) by_kind[static_cast<int>(info.kind)].push_back(std::abs(r[k + j]));
+    for (int j = 0; j < dim; ++j)
+      if (std::isfinite(r[k + j])) by_kind[static_cast<int>(info.kind)].push_back(std::abs(r[k + j]));  // NaN: no value
     k += dim;
   }
   std::vector<std::string> lines;

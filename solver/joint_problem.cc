@@ -481,11 +481,24 @@ std::vector<double> JointProblem::Residuals() {
   eo.residual_blocks = DataResidualIds();
   std::vector<double> r;
   RawResiduals raw(this);
-  // Runs the evaluation callback: caches fresh. A refused evaluation still fills the vector (Ceres
-  // sizes it first); Joint.RobustLossesResistOutliers' run without robust losses reaches one in its
-  // frame judging, not understood yet (note of 2026-12-17): said in the log, not hidden.
-  if (!problem_->Evaluate(eo, nullptr, &r, nullptr, nullptr))
-    LOG(WARNING) << "joint: some residual blocks refused the evaluation at the current parameters; their rows are as Ceres left them";
+  // Runs the evaluation callback: caches fresh.
+  if (problem_->Evaluate(eo, nullptr, &r, nullptr, nullptr)) return r;
+  // Some block has no value here (frame judging evaluates the board depth at the corners-only poses,
+  // where a plane can fall behind the camera or outside the depth model's range): block by block, at
+  // the same parameters, with NaN rows for the blocks that refuse, so that no row holds what a failed
+  // evaluation left (Joint.RobustLossesResistOutliers' run without robust losses: two frames were
+  // judged from zeros before).
+  r.clear();
+  int refused = 0, rows = 0;
+  std::vector<double> block;
+  for (ceres::ResidualBlockId id : eo.residual_blocks) {
+    block.resize(problem_->GetCostFunctionForResidualBlock(id)->num_residuals());
+    double cost = 0;
+    if (!problem_->EvaluateResidualBlockAssumingParametersUnchanged(id, false, &cost, block.data(), nullptr))
+      std::fill(block.begin(), block.end(), std::nan("")), ++refused, rows += static_cast<int>(block.size());
+    r.insert(r.end(), block.begin(), block.end());
+  }
+  LOG(WARNING) << "joint: " << refused << " residual blocks (" << rows << " rows) have no value at the current parameters; left out of what is computed from them";
   return r;
 }
 

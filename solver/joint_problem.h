@@ -73,7 +73,8 @@ class JointProblem {
   const CalibrationInput& input() const { return in_; }
   const JointOptions& options() const { return o_; }  // with the frames left out (exclude) of this problem
 
-  // Weighted residuals of every info, in order, without the loss (caches refreshed first).
+  // Weighted residuals of every info, in order, without the loss (caches refreshed first); NaN rows
+  // for the blocks that have no value at the current parameters (said in the log).
   std::vector<double> Residuals();
   // Whether every residual block has a value at the current parameters (a solve needs it at its start).
   bool Evaluable();

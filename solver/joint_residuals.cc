@@ -31,6 +31,7 @@ ResidualSummary Summarize(const JointProblem& p, const ResidualValues& values) {
     const bool depth = IsDepthKind(info.kind);
     double sq = 0;
     for (int j = 0; j < (depth ? 1 : 2); ++j) sq += values.physical[k + j] * values.physical[k + j];
+    if (!std::isfinite(sq)) continue;  // no value here (JointProblem::Residuals), said in the log
     by_kind[info.kind].push_back(std::sqrt(sq));
     auto& f = by_frame[info.kind][info.frame];
     f.first += sq, f.second += 1;

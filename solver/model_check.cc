@@ -59,6 +59,7 @@ class PoolTable {
   }
   // Into the pool of (type, where) and of (type, region), each unless -1.
   void Add(int type, int where, int region, double normalised, double physical) {
+    if (!std::isfinite(normalised) || !std::isfinite(physical)) return;  // no value (JointProblem::Residuals)
     const double clipped = std::clamp(normalised, -o_.clip, o_.clip);
     if (pools_.size() <= static_cast<size_t>(type)) pools_.resize(type + 1);
     std::vector<Pool>& row = pools_[type];

@@ -138,6 +138,46 @@ TEST(JointProblem, EvaluableSaysWhereTheProblemHasNoValue) {
   EXPECT_TRUE(t.p->Evaluable());
 }
 
+// Where some blocks have no value (one board moved behind the cameras, as the frame judging's
+// corners-only poses can put a board), Residuals gives NaN for those blocks' rows and every other
+// row as before, bit for bit; before, Ceres' refused evaluation left zeros in rows it had not reached
+// and two frames of Joint.RobustLossesResistOutliers were judged from them.
+TEST(JointProblem, ResidualsWithoutAValueAreNaNAndTheRestUnchanged) {
+  test::ProblemAtTruth t(SmallDefault(6, 2, 0.3, 4), 8);
+  const std::vector<double> before = t.p->Residuals();
+  std::string stem;  // the first board frame with depth rows
+  for (const ResidualInfo& info : t.p->infos())
+    if (info.kind == ResidualKind::kBoardDepth && stem.empty()) stem = t.b.stems.at(info.frame);
+  ASSERT_FALSE(stem.empty());
+  double* tz = t.b.left_board.at(stem).t() + 2;
+  *tz = -*tz;  // behind the left camera (and the ir camera beside it)
+  const std::vector<double> after = t.p->Residuals();
+  *tz = -*tz;
+  ASSERT_EQ(after.size(), before.size());
+  int moved_depth = 0, nan_depth = 0, moved_corners = 0, nan_corners = 0, other = 0;
+  size_t k = 0;
+  for (const ResidualInfo& info : t.p->infos()) {
+    const int dim = IsDepthKind(info.kind) ? 1 : 2;
+    const bool moved = info.kind != ResidualKind::kWallDepth && t.b.stems.at(info.frame) == stem;
+    for (int j = 0; j < dim; ++j, ++k) {
+      if (!moved) {
+        ++other;
+        EXPECT_EQ(after[k], before[k]) << "row " << k << " of " << ResidualKindName(info.kind);
+      } else if (info.kind == ResidualKind::kBoardDepth) {
+        ++moved_depth, nan_depth += std::isnan(after[k]);
+      } else {
+        ++moved_corners, nan_corners += std::isnan(after[k]);
+      }
+    }
+  }
+  EXPECT_GT(moved_depth, 50);
+  EXPECT_EQ(nan_depth, moved_depth) << "a board behind the camera has no depth prediction";
+  EXPECT_EQ(nan_corners, moved_corners) << "nor a projection";
+  EXPECT_GT(other, 1000);
+  const std::vector<double> restored = t.p->Residuals();
+  for (size_t i = 0; i < before.size(); ++i) ASSERT_EQ(restored[i], before[i]) << i;
+}
+
 // The estimated noise of each residual type against the simulated one: corners 0.3 px per
 // coordinate, depth the scenario's sigma(Z) against the noise model's (0.3 + 1.0 (Z/1 m)^2 mm).
 TEST(JointNoise, EstimatesTheSimulatedNoise) {
