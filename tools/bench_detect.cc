@@ -15,7 +15,7 @@
 
 using namespace rigcal;
 
-int main(int argc, char** argv) {
+int Run(int argc, char** argv) {
   if (argc != 2) {
     std::cerr << "usage: bench_detect SIMULATED_DATASET\n";
     return 2;
@@ -72,4 +72,13 @@ int main(int argc, char** argv) {
     }
   }
   return 0;
+}
+
+int main(int argc, char** argv) {
+  try {
+    return Run(argc, argv);
+  } catch (const std::exception& e) {
+    std::cerr << "bench_detect: " << e.what() << "\n";
+    return 1;
+  }
 }

@@ -112,6 +112,11 @@ int main(int argc, char** argv) {
   std::cout << "machine: " << WorkerThreads(0) << " cores; each configuration times at least " << min_frames << " frames\n";
   std::vector<std::string> scenarios(argv + std::min(argc, 2), argv + argc);
   if (scenarios.empty()) scenarios = {"default", "pinhole-rgbd"};
-  for (const auto& s : scenarios) Bench(s, min_frames);
+  try {
+    for (const auto& s : scenarios) Bench(s, min_frames);
+  } catch (const std::exception& e) {
+    std::cerr << "bench_register: " << e.what() << " (run from the repository's root)\n";
+    return 1;
+  }
   return 0;
 }

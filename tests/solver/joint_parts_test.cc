@@ -208,14 +208,13 @@ namespace {
 // estimated against true: RMS in mm.
 double SampledCorrectionRms(const DepthCalibration& truth, const DepthCalibration& est) {
   const DepthCorrector t = truth.Corrector(), e = est.Corrector();
-  double sq = 0, sum = 0;
+  double sq = 0;
   int n = 0;
   for (int v = 0; v < truth.distortion_map.rows; v += 4)
     for (int u = 0; u < truth.distortion_map.cols; u += 4) {
       double zt, ze;
       if (!t.Corrected(truth.D(u, v), 2000.0, &zt) || !e.Corrected(est.D(u, v), 2000.0, &ze)) continue;
       sq += (ze - zt) * (ze - zt);
-      sum += ze - zt;
       ++n;
     }
   return std::sqrt(sq / std::max(1, n));
