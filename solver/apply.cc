@@ -324,18 +324,17 @@ cv::Mat1f DepthRegistration::Register(const cv::Mat1w& raw) const {
 
 namespace {
 
-// Z' = a[raw] + b[raw] d for a row of valid raw values (0 elsewhere, and where Z' is not positive or
-// the model has none): the correction's common case, vectorised (a gather per table with AVX2).
+// Z' = a[raw] + b[raw] d for a row of measurements (0 elsewhere, and where Z' is not positive or the
+// model has none): the correction's common case, vectorised (a gather per table with AVX2).
 __attribute__((target_clones("avx2", "default"))) void CorrectRowAffine(int W, const uint16_t* __restrict r,
-                                                                       const float* __restrict dr, int invalid, int zero_invalid,
+                                                                       const float* __restrict dr, DepthMeasurement meas,
                                                                        const float* __restrict a, const float* __restrict b,
                                                                        float* __restrict z) {
   for (int u = 0; u < W; ++u) {
     const int raw = r[u];
-    const int valid = (raw != invalid) & ((raw != 0) | (1 - zero_invalid));
     const float c = a[raw] + b[raw] * (dr ? dr[u] : 0.0f);
-    // raw 0 (a valid disparity) has no depth; NaN (no correction) fails the comparison.
-    z[u] = (valid & (raw != 0) & (c > 0.0f)) ? c : 0.0f;
+    // Raw 0 (a valid disparity) has no depth; NaN (no correction) fails the comparison.
+    z[u] = (meas.IsMeasurement(raw) & (raw != 0) & (c > 0.0f)) ? c : 0.0f;
   }
 }
 
@@ -350,7 +349,7 @@ void DepthRegistration::CorrectRow(const cv::Mat1w& raw, int v, float step, floa
   const DepthCorrectionTable& table = *table_;
   auto corrected = [&](float m, int u) { return m == 0.0f ? 0.0f : std::max(0.0f, table.Corrected(m, dr ? dr[u] : 0.0f)); };
   if (table.A()) {
-    CorrectRowAffine(W, r, dr, meas.invalid, meas.encoding == DepthEncoding::kDepthMm, table.A(), table.B(), z);
+    CorrectRowAffine(W, r, dr, meas, table.A(), table.B(), z);
   } else {
     for (int u = 0; u < W; ++u) z[u] = meas.IsMeasurement(r[u]) ? corrected(r[u], u) : 0.0f;
   }
