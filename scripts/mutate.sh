@@ -45,8 +45,8 @@ MUTATIONS=(
   "solver/depth_only_start.cc|s/if (keep.size() < pl.size()) {/if (false) {/|depth-only start keeps planes no transform explains"
   "residuals/depth_model_polynomial.h|s/if (!(disc > T(1e4))) return false;/if (!(disc > T(0))) return false;/|polynomial inverse accepts a correction that folds over"
   "solver/apply.cc|s/  return r > b ? r - 1.0f : r;/  return r - 1.0f;/|registration marks blocks with a floor one too low (skips most blocks with a pixel centre)"
-  "solver/apply.cc|s/wa_px = w00 + la1 \* wa + la2 \* wd/wa_px = w00 + la2 * wa + la1 * wd/|registration's single-pixel path with two barycentric weights swapped"
-  "solver/apply.cc|s/const float wa_px = p00.w + la1 \* wa + la2 \* wd/const float wa_px = p00.w + la2 * wa + la1 * wd/|registration's quad drawing with two barycentric weights swapped"
+  "solver/apply.cc|s/const float wa_px = q.w00 + la1 \* q.wa + la2 \* q.wd/const float wa_px = q.w00 + la2 * q.wa + la1 * q.wd/|registration's 1/Z in a triangle with two barycentric weights swapped"
+  "solver/apply.cc|s/static_cast<int>(py \* width + px)/static_cast<int>(py * width + px + 1)/|registration's single-pixel path one column off"
   "solver/joint_uncertainty.cc|s/else J.middleCols(col, l.size\[b\]).noalias() = amb\[b\] \* it->second;/else J.middleCols(col, l.size[b]) = amb[b].leftCols(l.size[b]);/|covariance without the manifolds' Plus Jacobian"
 )
 only=("$@")

@@ -173,6 +173,35 @@ inline float FloorSmall(float b) {
   return r > b ? r - 1.0f : r;
 }
 
+// A 2x2 block on one surface split along 00-11 into triangles A (00, 10, 11) and B (00, 11, 01):
+// the edges relative to p00 and the reciprocal areas, and the 1/Z at a pixel centre (qx, qy) relative
+// to p00 (0 outside both, with a tolerance so that shared edges leave no cracks). One definition for
+// the scalar drawing and the vectorised single-pixel path, so that both give the same bits.
+struct Quad {
+  float ax, ay, dx, dy, cx, cy, inv_a, inv_b, w00, wa, wd, wc;
+  int use_a, use_b;
+};
+inline Quad MakeQuad(float x00, float y00, float w00, float x10, float y10, float w10, float x01, float y01, float w01,
+                     float x11, float y11, float w11) {
+  Quad q;
+  q.ax = x10 - x00, q.ay = y10 - y00, q.dx = x11 - x00, q.dy = y11 - y00, q.cx = x01 - x00, q.cy = y01 - y00;
+  const float area_a = q.ax * q.dy - q.ay * q.dx, area_b = q.dx * q.cy - q.dy * q.cx;
+  q.use_a = std::abs(area_a) > 1e-12f, q.use_b = std::abs(area_b) > 1e-12f;
+  q.inv_a = q.use_a ? 1.0f / area_a : 0.0f, q.inv_b = q.use_b ? 1.0f / area_b : 0.0f;
+  q.w00 = w00, q.wa = w10 - w00, q.wd = w11 - w00, q.wc = w01 - w00;
+  return q;
+}
+inline float QuadInverseDepth(const Quad& q, float qx, float qy) {
+  const float eps = -1e-4f;
+  // Both triangles' barycentric weights; branch-free selection (the pixel is in A, in B or in neither).
+  const float la1 = (qx * q.dy - qy * q.dx) * q.inv_a, la2 = (q.ax * qy - q.ay * qx) * q.inv_a;  // weights of p10, p11
+  const float lb1 = (qx * q.cy - qy * q.cx) * q.inv_b, lb2 = (q.dx * qy - q.dy * qx) * q.inv_b;  // weights of p11, p01
+  const int in_a = q.use_a & (la1 >= eps) & (la2 >= eps) & (1.0f - la1 - la2 >= eps);
+  const int in_b = q.use_b & (lb1 >= eps) & (lb2 >= eps) & (1.0f - lb1 - lb2 >= eps);
+  const float wa_px = q.w00 + la1 * q.wa + la2 * q.wd, wb_px = q.w00 + lb1 * q.wd + lb2 * q.wc;
+  return in_a ? wa_px : (in_b ? wb_px : 0.0f);
+}
+
 // ceil(b) for |b| < 2^22, as FloorSmall.
 inline float CeilSmall(float b) { return -FloorSmall(-b); }
 
@@ -212,19 +241,9 @@ __attribute__((target_clones("avx2", "default"))) void MarkBlocks(int W, RowPlan
     const int single = exact & one_surface & static_cast<int>(FloorSmall(xmx) == px) & static_cast<int>(FloorSmall(ymx) == py);
     const int marked = any & ((1 - one_surface) | centre);
     need[u] = marked + (marked & single);  // no integer multiply: SSE2 has none for 32-bit lanes
-    // The single pixel centre (px, py) against both triangles, split along 00-11 (RasteriseQuad).
-    const float ax = x10 - x00, ay = y10 - y00, dx = x11 - x00, dy = y11 - y00, cx = x01 - x00, cy = y01 - y00;
-    const float area_a = ax * dy - ay * dx, area_b = dx * cy - dy * cx;
-    const int use_a = std::abs(area_a) > 1e-12f, use_b = std::abs(area_b) > 1e-12f;
-    const float inv_a = use_a ? 1.0f / area_a : 0.0f, inv_b = use_b ? 1.0f / area_b : 0.0f;
-    const float w00 = r0.w[u], wa = r0.w[u + 1] - w00, wd = r1.w[u + 1] - w00, wc = r1.w[u] - w00;
-    const float qx = px - x00, qy = py - y00, eps = -1e-4f;
-    const float la1 = (qx * dy - qy * dx) * inv_a, la2 = (ax * qy - ay * qx) * inv_a;
-    const float lb1 = (qx * cy - qy * cx) * inv_b, lb2 = (dx * qy - dy * qx) * inv_b;
-    const int in_a = use_a & (la1 >= eps) & (la2 >= eps) & (1.0f - la1 - la2 >= eps);
-    const int in_b = use_b & (lb1 >= eps) & (lb2 >= eps) & (1.0f - lb1 - lb2 >= eps);
-    const float wa_px = w00 + la1 * wa + la2 * wd, wb_px = w00 + lb1 * wd + lb2 * wc;
-    wcell[u] = in_a ? wa_px : (in_b ? wb_px : 0.0f);
+    // The single pixel centre (px, py) against both triangles.
+    const Quad q = MakeQuad(x00, y00, r0.w[u], x10, y10, r0.w[u + 1], x01, y01, r1.w[u], x11, y11, r1.w[u + 1]);
+    wcell[u] = QuadInverseDepth(q, px - x00, py - y00);
     const int inside = (px >= 0.0f) & (px <= xlast) & (py >= 0.0f) & (py <= ylast) & single;
     // In float (exact, see above): SSE2 has no 32-bit integer multiply.
     cell[u] = inside ? static_cast<int>(py * width + px) : -1;
@@ -241,28 +260,11 @@ inline void RasteriseQuad(const Vertex& p00, const Vertex& p10, const Vertex& p0
   const float ymax = std::max(std::max(p00.y, p10.y), std::max(p01.y, p11.y));
   const int y0 = std::max(0, CeilInt(ymin)), y1 = std::min(inv_z->rows - 1, FloorInt(ymax));
   if (y0 > y1) return;
-  // Relative to p00: a = p10, d = p11 (the diagonal), c = p01.
-  const float ax = p10.x - p00.x, ay = p10.y - p00.y, dx = p11.x - p00.x, dy = p11.y - p00.y;
-  const float cx = p01.x - p00.x, cy = p01.y - p00.y;
-  const float area_a = ax * dy - ay * dx, area_b = dx * cy - dy * cx;
-  const bool use_a = std::abs(area_a) > 1e-12f, use_b = std::abs(area_b) > 1e-12f;
-  const float inv_a = use_a ? 1.0f / area_a : 0.0f, inv_b = use_b ? 1.0f / area_b : 0.0f;
-  const float wa = p10.w - p00.w, wd = p11.w - p00.w, wc = p01.w - p00.w;
-  const float eps = -1e-4f;
+  const Quad q = MakeQuad(p00.x, p00.y, p00.w, p10.x, p10.y, p10.w, p01.x, p01.y, p01.w, p11.x, p11.y, p11.w);
   for (int y = y0; y <= y1; ++y) {
     float* row = (*inv_z)[y];
     const float qy = static_cast<float>(y) - p00.y;
-    for (int x = x0; x <= x1; ++x) {
-      const float qx = static_cast<float>(x) - p00.x;
-      // Both triangles' barycentric weights; branch-free selection (the pixel is in A, in B or in neither).
-      const float la1 = (qx * dy - qy * dx) * inv_a, la2 = (ax * qy - ay * qx) * inv_a;  // weights of p10, p11
-      const float lb1 = (qx * cy - qy * cx) * inv_b, lb2 = (dx * qy - dy * qx) * inv_b;  // weights of p11, p01
-      const bool in_a = use_a & (la1 >= eps) & (la2 >= eps) & (1.0f - la1 - la2 >= eps);
-      const bool in_b = use_b & (lb1 >= eps) & (lb2 >= eps) & (1.0f - lb1 - lb2 >= eps);
-      const float wa_px = p00.w + la1 * wa + la2 * wd, wb_px = p00.w + lb1 * wd + lb2 * wc;
-      const float w = in_a ? wa_px : (in_b ? wb_px : 0.0f);
-      row[x] = std::max(row[x], w);
-    }
+    for (int x = x0; x <= x1; ++x) row[x] = std::max(row[x], QuadInverseDepth(q, static_cast<float>(x) - p00.x, qy));
   }
 }
 
