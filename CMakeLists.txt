@@ -61,44 +61,44 @@ add_library(rigcal_core
   io/parallel.cc
   io/yaml_util.cc
   io/report_images.cc
-  solver/compare.cc
-  solver/check.cc
-  solver/apply.cc
-  solver/rig_geometry.cc
-  solver/staged.cc
-  solver/fast_start.cc
-  solver/initial_start.cc
-  solver/staged_depth.cc
-  solver/joint_options.cc
-  solver/joint_blocks.cc
-  solver/depth_only_start.cc
-  solver/depth_samples.cc
-  solver/depth_geometry_cache.cc
-  solver/joint_problem.cc
-  solver/frame_rejection.cc
-  solver/joint_residuals.cc
-  solver/joint_noise.cc
-  solver/joint_detail.cc
-  solver/joint_uncertainty.cc
-  solver/model_check.cc
-  solver/projection_uncertainty.cc
-  solver/joint.cc
-  solver/joint_report.cc
+  solver/evaluate/compare.cc
+  solver/evaluate/check.cc
+  solver/apply/apply.cc
+  solver/staged/rig_geometry.cc
+  solver/staged/staged.cc
+  solver/start/fast_start.cc
+  solver/start/initial_start.cc
+  solver/staged/staged_depth.cc
+  solver/joint/joint_options.cc
+  solver/joint/joint_blocks.cc
+  solver/staged/depth_only_start.cc
+  solver/joint/depth_samples.cc
+  solver/joint/depth_geometry_cache.cc
+  solver/joint/joint_problem.cc
+  solver/joint/frame_rejection.cc
+  solver/joint/joint_residuals.cc
+  solver/joint/joint_noise.cc
+  solver/joint/joint_detail.cc
+  solver/uncertainty/marginal_covariance.cc
+  solver/joint/model_check.cc
+  solver/uncertainty/projection_uncertainty.cc
+  solver/calibrate.cc
+  solver/calibrate_report.cc
   io/scenario.cc
   io/simulate.cc
   io/study_spec.cc
   io/csv.cc
   io/plot.cc
-  solver/study.cc
+  solver/evaluate/study.cc
 )
 target_include_directories(rigcal_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_include_directories(rigcal_core SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(rigcal_core PUBLIC Ceres::ceres Eigen3::Eigen ${OpenCV_LIBS} glog::glog yaml-cpp Threads::Threads)
 target_compile_options(rigcal_core PRIVATE ${RIGCAL_WARNINGS})
-# Registration's per-pixel loops (solver/apply.cc) vectorise only when the compiler may assume that
+# Registration's per-pixel loops (solver/apply/apply.cc) vectorise only when the compiler may assume that
 # floating-point operations do not trap (GCC 12, -fopt-info-vec: "control flow in loop" otherwise);
 # rigcal never reads the floating-point exception flags.
-set_source_files_properties(solver/apply.cc PROPERTIES COMPILE_OPTIONS -fno-trapping-math)
+set_source_files_properties(solver/apply/apply.cc PROPERTIES COMPILE_OPTIONS -fno-trapping-math)
 
 add_executable(rigcal
   tools/main.cc

@@ -1,6 +1,6 @@
 // A study spec (OpenCV FileStorage YAML, documented in datasets/studies/README.md): a base scenario,
 // fixed settings, swept settings (the Cartesian product of their values), a number of Monte-Carlo
-// realizations and a seed. Settings are named; solver/study.h applies them to a run.
+// realizations and a seed. Settings are named; solver/evaluate/study.h applies them to a run.
 #pragma once
 
 #include <cstdint>
@@ -26,7 +26,7 @@ struct StudySpec {
 };
 
 // Throws rigcal::Error naming the file and the key: unknown keys, an empty sweep list, a bad count.
-// (Setting names and values are checked by solver/study.h ValidateStudy.)
+// (Setting names and values are checked by solver/evaluate/study.h ValidateStudy.)
 StudySpec ReadStudySpec(const std::string& path);
 
 }  // namespace rigcal

@@ -6,7 +6,7 @@
 //   r = (m_measured - M(Z_plane(ray), D(u, v), model)) / sigma
 //
 // with M the depth model's prediction (residuals/depth_model.h). Two caches, refreshed once per
-// evaluation point (solver/depth_geometry_cache.h), carry what many residuals share: every used
+// evaluation point (solver/joint/depth_geometry_cache.h), carry what many residuals share: every used
 // pixel's ray with its Jacobian in the IR intrinsics and the shift, and every board frame's plane
 // with its Jacobian in the four pose blocks. Each residual then costs a few dozen multiply-adds.
 #pragma once

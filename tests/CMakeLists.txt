@@ -48,20 +48,23 @@ rigcal_test(io_test
 add_dependencies(io_test rigcal)
 rigcal_test(solver_test
   test_util.cc
-  solver/staged_test.cc
-  solver/fast_start_test.cc
-  solver/initial_start_test.cc
-  solver/compare_test.cc
-  solver/check_test.cc
-  solver/frame_rejection_test.cc
+  solver/staged/depth_only_start_test.cc
+  solver/staged/staged_test.cc
+  solver/start/fast_start_test.cc
+  solver/start/initial_start_test.cc
+  solver/joint/joint_parts_test.cc
+  solver/joint/frame_rejection_test.cc
+  solver/joint/model_check_test.cc
+  solver/uncertainty/marginal_covariance_test.cc
+  solver/uncertainty/projection_uncertainty_test.cc
+  solver/calibrate_test.cc
+  solver/calibrate_targets_test.cc
   solver/depth_only_test.cc
-  solver/joint_test.cc
-  solver/joint_uncertainty_test.cc
-  solver/joint_parts_test.cc
-  solver/joint_targets_test.cc
-  solver/apply_test.cc
-  solver/study_test.cc
-  solver/options_test.cc)
+  solver/options_test.cc
+  solver/apply/apply_test.cc
+  solver/evaluate/compare_test.cc
+  solver/evaluate/check_test.cc
+  solver/evaluate/study_test.cc)
 add_dependencies(solver_test rigcal)
 rigcal_fixture_tests(solver_test StagedDefault JointDefault VerticalShift)
 rigcal_test(tools_test

@@ -10,7 +10,7 @@
 
 #include <sys/wait.h>
 
-#include "solver/depth_samples.h"
+#include "solver/joint/depth_samples.h"
 
 namespace rigcal::test {
 

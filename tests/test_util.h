@@ -6,9 +6,9 @@
 
 #include "io/calibration_input.h"
 #include "io/simulate.h"
-#include "solver/joint_blocks.h"
-#include "solver/joint_problem.h"
-#include "solver/staged.h"
+#include "solver/joint/joint_blocks.h"
+#include "solver/joint/joint_problem.h"
+#include "solver/staged/staged.h"
 
 namespace rigcal::test {
 

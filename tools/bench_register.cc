@@ -15,8 +15,8 @@
 #include "io/scenario.h"
 #include "io/simulate.h"
 #include "residuals/rigid.h"
-#include "solver/apply.h"
-#include "solver/compare.h"
+#include "solver/apply/apply.h"
+#include "solver/evaluate/compare.h"
 
 using namespace rigcal;
 

@@ -14,12 +14,12 @@
 #include "io/atomic_file.h"
 #include "io/calibration_file.h"
 #include "io/calibration_input.h"
-#include "io/report_images.h"
 #include "io/error.h"
-#include "solver/fast_start.h"
-#include "solver/initial_start.h"
-#include "solver/joint.h"
-#include "solver/staged.h"
+#include "io/report_images.h"
+#include "solver/calibrate.h"
+#include "solver/staged/staged.h"
+#include "solver/start/fast_start.h"
+#include "solver/start/initial_start.h"
 #include "tools/command.h"
 
 DEFINE_string(corner_loss, "cauchy", "robust loss of corner residuals: none, huber or cauchy");

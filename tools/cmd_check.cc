@@ -1,5 +1,5 @@
 // rigcal check CALIB DATASET: a calibration judged on captures it was not made from, without refitting
-// it (solver/check.h, docs/check.md). Exit status 0 consistent, 4 inconsistent, 1 error.
+// it (solver/evaluate/check.h, docs/check.md). Exit status 0 consistent, 4 inconsistent, 1 error.
 #include <filesystem>
 #include <iostream>
 #include <map>
@@ -14,11 +14,11 @@
 #include "io/calibration_file.h"
 #include "io/calibration_input.h"
 #include "io/dataset.h"
-#include "io/report_images.h"
 #include "io/error.h"
 #include "io/rectification.h"
-#include "solver/apply.h"
-#include "solver/check.h"
+#include "io/report_images.h"
+#include "solver/apply/apply.h"
+#include "solver/evaluate/check.h"
 #include "tools/command.h"
 
 DEFINE_double(tolerance, 0.05, "check: a group is inconsistent when its pooled measured / predicted ratio exceeds 1 + max(tolerance, 4 standard errors)");

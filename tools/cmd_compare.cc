@@ -2,7 +2,7 @@
 #include <iostream>
 
 #include "io/calibration_file.h"
-#include "solver/compare.h"
+#include "solver/evaluate/compare.h"
 #include "tools/command.h"
 
 namespace rigcal {

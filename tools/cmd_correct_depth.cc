@@ -11,7 +11,7 @@
 #include "io/dataset.h"
 #include "io/error.h"
 #include "io/parallel.h"
-#include "solver/apply.h"
+#include "solver/apply/apply.h"
 #include "tools/command.h"
 
 DECLARE_string(out);

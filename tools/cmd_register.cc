@@ -12,7 +12,7 @@
 #include "io/dataset.h"
 #include "io/error.h"
 #include "io/rectification.h"
-#include "solver/apply.h"
+#include "solver/apply/apply.h"
 #include "tools/command.h"
 
 DEFINE_double(max_step, 0.05, "register: neighbouring depths further apart than this fraction are a discontinuity");

@@ -7,7 +7,7 @@
 #include "io/atomic_file.h"
 #include "io/calibration_file.h"
 #include "io/calibration_input.h"
-#include "solver/staged.h"
+#include "solver/staged/staged.h"
 #include "tools/command.h"
 
 DEFINE_string(stereo_model, "", "force the stereo pair's model: fisheye or pinhole (default: the dataset's)");

@@ -19,7 +19,7 @@
 #include "io/error.h"
 #include "io/parallel.h"
 #include "io/plot.h"
-#include "solver/study.h"
+#include "solver/evaluate/study.h"
 #include "tools/command.h"
 
 DEFINE_string(spec, "", "study: the study spec (OpenCV FileStorage YAML, see datasets/studies/README.md)");

@@ -40,7 +40,7 @@ Scene MakeScene(CameraModelType model, DepthEncoding enc) {
   return s;
 }
 
-// Caches at the scene's current values, as solver/depth_geometry_cache.h fills them.
+// Caches at the scene's current values, as solver/joint/depth_geometry_cache.h fills them.
 struct Caches {
   DepthRays rays;
   BoardPlanes planes;

@@ -1,7 +1,8 @@
-// Depth sensors without IR images (docs/conventions.md, "Depth-only sensors"): the plane-correspondence
-// transform against transforms made by hand, and the kinect-v1 scenario (raw disparity, Herrera's
-// distortion, no IR images) against its ground truth with the tolerances.
-#include "solver/depth_only_start.h"
+// Depth sensors without IR images (docs/conventions.md, "Depth-only sensors"), end to end: the kinect-v1
+// scenario (raw disparity, Herrera's distortion, no IR images) against its ground truth with the issue's
+// tolerances, and a millimetre RGB-D sensor. The plane-correspondence start alone:
+// tests/solver/staged/depth_only_start_test.cc.
+#include "solver/staged/depth_only_start.h"
 
 #include <cmath>
 #include <iostream>
@@ -12,85 +13,18 @@
 #include "io/scenario.h"
 #include "io/simulate.h"
 #include "residuals/rigid.h"
-#include "solver/apply.h"
-#include "solver/compare.h"
-#include "solver/fast_start.h"
-#include "solver/joint.h"
-#include "solver/staged.h"
-#include "solver/study.h"
+#include "solver/apply/apply.h"
+#include "solver/evaluate/compare.h"
+#include "solver/evaluate/study.h"
+#include "solver/calibrate.h"
+#include "solver/staged/staged.h"
+#include "solver/start/fast_start.h"
 #include "tests/test_util.h"
 
 namespace rigcal {
 namespace {
 
 using test::ScenarioPath;
-
-Eigen::Matrix3d Rot(double ax, double ay, double az) { return RotationFromAxisAngle(Eigen::Vector3d(ax, ay, az)); }
-
-// Planes n . p = d in the left frame, moved into the ir frame by p_ir = R p_left + t with the
-// equations themselves: n_ir = R n_left, d_ir = d_left + n_ir . t.
-TEST(DepthOnly, PlaneCorrespondencesGiveTheTransform) {
-  const Eigen::Matrix4d T_ir_left = MakeTransform(Rot(0.01, -0.02, 0.005), Eigen::Vector3d(-25.0, 0.4, 1.1));
-  const Eigen::Matrix3d R = T_ir_left.block<3, 3>(0, 0);
-  const Eigen::Vector3d t = T_ir_left.block<3, 1>(0, 3);
-  std::vector<Plane> left, ir;
-  for (const Eigen::Vector3d& n : {Eigen::Vector3d(0.3, 0.1, -1), Eigen::Vector3d(-0.4, 0.2, -1), Eigen::Vector3d(0.1, -0.5, -1),
-                                   Eigen::Vector3d(0.0, 0.35, -1), Eigen::Vector3d(0.5, 0.0, -1)}) {
-    Plane l;
-    l.n = -n.normalized();  // facing the camera: d > 0
-    l.d = 900.0 + 300.0 * left.size();
-    Plane i;
-    i.n = R * l.n;
-    i.d = l.d + i.n.dot(t);
-    left.push_back(l), ir.push_back(i);
-  }
-  const Eigen::Matrix4d T = LeftFromIrByPlanes(left, ir);
-  EXPECT_LT(RotationDifferenceDeg(T, InverseTransform(T_ir_left)), 1e-9);
-  EXPECT_LT((T.block<3, 1>(0, 3) - InverseTransform(T_ir_left).block<3, 1>(0, 3)).norm(), 1e-9);
-  // Boards all facing one way leave the translation along the other two directions free: refused.
-  std::vector<Plane> same(3, left[0]), same_ir(3, ir[0]);
-  try {
-    LeftFromIrByPlanes(same, same_ir);
-    ADD_FAILURE() << "parallel planes were accepted";
-  } catch (const std::exception& e) {
-    EXPECT_NE(std::string(e.what()).find("do not span three directions"), std::string::npos) << e.what();
-  }
-}
-
-// Six true pairs (as above) and two planes fitted across board and background (normals 40 and 70 deg
-// off, distances 1.5 m short): the consensus keeps exactly the six, and their transform is exact.
-TEST(DepthOnly, PlanesNoTransformExplainsAreLeftOut) {
-  const Eigen::Matrix4d T_ir_left = MakeTransform(Rot(0.004, 0.006, -0.002), Eigen::Vector3d(-25.0, 0.4, 1.1));
-  const Eigen::Matrix3d R = T_ir_left.block<3, 3>(0, 0);
-  const Eigen::Vector3d t = T_ir_left.block<3, 1>(0, 3);
-  std::vector<Plane> left, ir;
-  const std::vector<Eigen::Vector3d> normals = {{0.3, 0.1, -1}, {-0.4, 0.2, -1}, {0.1, -0.5, -1}, {0.7, 0.0, -1},
-                                                {0.0, 0.35, -1}, {0.5, 0.0, -1}, {-0.2, -0.3, -1}, {0.2, 0.6, -1}};
-  for (size_t k = 0; k < normals.size(); ++k) {
-    Plane l;
-    l.n = -normals[k].normalized();
-    l.d = 900.0 + 250.0 * k;
-    Plane i;
-    i.n = R * l.n;
-    i.d = l.d + i.n.dot(t);
-    if (k == 3 || k == 7) {  // a mixed fit: tilted away by 40 / 70 deg about x, much nearer
-      i.n = Rot(k == 3 ? 0.70 : 1.22, 0, 0) * i.n;
-      i.d = l.d - 1500.0;
-    }
-    left.push_back(l), ir.push_back(i);
-  }
-  const std::vector<int> keep = ConsistentPlanes(left, ir, 6.0, 60.0);
-  EXPECT_EQ(keep, (std::vector<int>{0, 1, 2, 4, 5, 6}));
-  std::vector<Plane> kl, ki;
-  for (int k : keep) kl.push_back(left[k]), ki.push_back(ir[k]);
-  const Eigen::Matrix4d T = LeftFromIrByPlanes(kl, ki);
-  EXPECT_LT(RotationDifferenceDeg(T, InverseTransform(T_ir_left)), 1e-9);
-  EXPECT_LT((T.block<3, 1>(0, 3) - InverseTransform(T_ir_left).block<3, 1>(0, 3)).norm(), 1e-9);
-  // With all eight the least-squares transform is centimetres off: the consensus is what saves it.
-  EXPECT_GT((LeftFromIrByPlanes(left, ir).block<3, 1>(0, 3) - InverseTransform(T_ir_left).block<3, 1>(0, 3)).norm(), 20.0);
-  // Fewer than four pairs: nothing to vote with, all kept.
-  EXPECT_EQ(ConsistentPlanes({left[0], left[1], left[3]}, {ir[0], ir[1], ir[3]}, 6.0, 60.0), (std::vector<int>{0, 1, 2}));
-}
 
 // The depth camera's intrinsics and T_left_ir against the simulation's truth, within the bounds.
 void ExpectDepthCamera(const SimulatedDataset& sim, const RigCalibration& c, double f_px, double c_px, double rot_deg, double t_mm) {

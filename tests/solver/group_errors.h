@@ -9,7 +9,7 @@
 #include <gtest/gtest.h>
 
 #include "io/calibration.h"
-#include "solver/compare.h"
+#include "solver/evaluate/compare.h"
 
 namespace rigcal::test {
 

@@ -4,9 +4,9 @@
 
 #include <gtest/gtest.h>
 
-#include "solver/apply.h"
-#include "solver/joint_options.h"
-#include "solver/staged.h"
+#include "solver/apply/apply.h"
+#include "solver/joint/joint_options.h"
+#include "solver/staged/staged.h"
 
 namespace rigcal {
 namespace {

@@ -1,0 +1,53 @@
+// The model-mismatch check (docs/joint.md, "Model check"): residual structure larger than the
+// estimated noise explains. Residuals are pooled by image region (corners per camera, depth over the
+// depth image) and by frame; a pool whose mean normalised residual lies more than `z_threshold`
+// standard errors from zero, and is at least `min_mean` of the noise, is flagged with where it is.
+// A held parameter that should be free, a too coarse D or a wrong camera model show up this way.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+
+#include "solver/joint/joint_residuals.h"
+
+namespace rigcal {
+
+struct ModelCheckOptions {
+  int regions_x = 8, regions_y = 6;
+  double z_threshold = 5.0;  // standard errors of the pool's mean
+  double min_mean = 0.1;     // of the noise sigma: smaller structure is not worth a flag
+  double clip = 4.0;         // normalised residuals are clipped here before pooling (outliers)
+};
+
+struct ModelCheckFlag {
+  std::string type;    // "left corners", "board depth", ...
+  std::string where;   // "region u 0-80, v 160-240" or "frame 014"
+  int count = 0;
+  double mean = 0;     // mean residual in px or the depth unit (corners: the larger component)
+  double z = 0;        // in standard errors
+  std::string Describe(const std::string& unit) const;
+};
+
+struct ModelCheck {
+  std::vector<ModelCheckFlag> flags;
+  int pools = 0;  // how many pools were tested
+};
+
+// One residual component as the check sees it.
+struct CheckedResidual {
+  std::string type;      // pools are per type: "left corners (u)", "depth", ...
+  std::string frame;     // "frame 014", "wall w003"
+  Eigen::Vector2d where; // pixel (in the camera's or the depth image)
+  cv::Size image;        // the image `where` lies in (regions divide it)
+  double normalised = 0; // in units of the estimated noise
+  double physical = 0;   // in px or the depth unit
+};
+
+ModelCheck CheckResiduals(const std::vector<CheckedResidual>& residuals, const ModelCheckOptions& options = {});
+// The joint problem's residuals as CheckedResiduals, then CheckResiduals.
+ModelCheck CheckModel(const JointProblem& problem, const ResidualValues& values, const ModelCheckOptions& options = {});
+
+}  // namespace rigcal

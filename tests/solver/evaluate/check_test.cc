@@ -1,0 +1,104 @@
+// rigcal check (solver/evaluate/check.h) on fresh simulated captures: the true calibration is consistent in
+// every group, and each of the small errors (2 mm or 0.2 deg in T_left_ir, 1 px in the IR
+// focal length) and a depth model without its pattern D is flagged in the group it belongs to.
+#include "solver/evaluate/check.h"
+
+#include <functional>
+#include <iostream>
+
+#include <Eigen/Geometry>
+#include <gtest/gtest.h>
+
+#include "io/calibration_input.h"
+#include "io/error.h"
+#include "io/scenario.h"
+#include "io/simulate.h"
+#include "tests/test_util.h"
+
+namespace rigcal {
+namespace {
+
+// The default rig at observation level (0.3 px corner noise, the scenario's depth noise), seed 7:
+// not the data any calibration of these tests was made from.
+const SimulatedDataset& Sim() {
+  static const SimulatedDataset sim = [] {
+    Scenario sc = ReadScenario(test::ScenarioPath("default"));
+    sc.level = SimulationLevel::kObservations;
+    return Simulate(sc, 7);
+  }();
+  return sim;
+}
+
+const CheckVerdict& Group(const CheckResult& r, const std::string& prefix) {
+  for (const auto& v : r.verdicts)
+    if (v.group.rfind(prefix, 0) == 0) return v;
+  static const CheckVerdict none;
+  ADD_FAILURE() << "no group " << prefix;
+  return none;
+}
+
+Eigen::Matrix4d Rotated(const Eigen::Matrix4d& T, double deg) {
+  Eigen::Matrix4d R = Eigen::Matrix4d::Identity();
+  R.block<3, 3>(0, 0) = Eigen::AngleAxisd(deg * M_PI / 180, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  return T * R;
+}
+
+TEST(Check, TheTrueCalibrationIsConsistentInEveryGroup) {
+  const CheckResult r = CheckCalibration(InputFromSimulation(Sim()), Sim().truth);
+  ASSERT_EQ(r.verdicts.size(), 5u);  // three camera pairs, board depth, wall depth
+  for (const auto& v : r.verdicts) {
+    // Two-sided: a prediction far too large (a ratio well below 1) hides errors as surely as one
+    // too small raises false alarms. Measured: 0.96-1.03 (docs/check.md).
+    EXPECT_GT(v.ratio, 0.9) << v.group;
+    EXPECT_LT(v.ratio, 1.1) << v.group;
+    EXPECT_TRUE(v.consistent) << v.group;
+    EXPECT_GE(v.frames, 8) << v.group;
+  }
+  EXPECT_TRUE(r.Consistent());
+  // Frames whose board is outside the depth view are named, not judged.
+  EXPECT_FALSE(r.log.empty());
+}
+
+struct Perturbation {
+  std::string name, group;
+  std::function<void(RigCalibration*)> apply;
+};
+
+TEST(Check, SmallErrorsAreFlaggedInTheirGroup) {
+  const CalibrationInput in = InputFromSimulation(Sim());
+  const std::vector<Perturbation> cases = {
+      {"T_left_ir +2 mm along x", "corners ir-left", [](RigCalibration* c) { (*c->T_left_ir)(0, 3) += 2; }},
+      {"T_left_ir +2 mm along z", "corners ir-left", [](RigCalibration* c) { (*c->T_left_ir)(2, 3) += 2; }},
+      {"T_left_ir 0.2 deg about y", "corners ir-left", [](RigCalibration* c) { *c->T_left_ir = Rotated(*c->T_left_ir, 0.2); }},
+      {"ir fx +1 px", "corners ir-left", [](RigCalibration* c) { c->cameras.at("ir").params[0] += 1; }},
+      {"no D", "depth walls", [](RigCalibration* c) { c->depth->distortion_map.release(); }},
+  };
+  for (const auto& p : cases) {
+    RigCalibration c = Sim().truth;
+    p.apply(&c);
+    const CheckResult r = CheckCalibration(in, c);
+    EXPECT_FALSE(r.Consistent()) << p.name;
+    const CheckVerdict& v = Group(r, p.group);
+    EXPECT_FALSE(v.consistent) << p.name << ": " << v.group << " ratio " << v.ratio << ", limit " << v.limit;
+    // What the error does not touch stays consistent: the check does not flag everything at once.
+    EXPECT_TRUE(Group(r, "corners left-right").consistent) << p.name;
+    std::cout << p.name << ":";
+    for (const auto& w : r.verdicts) std::cout << " [" << w.group.substr(0, 18) << " " << w.ratio << " / " << w.limit << "]";
+    std::cout << "\n";
+  }
+}
+
+TEST(Check, ACalibrationOfAnotherRigIsAnError) {
+  const CalibrationInput in = InputFromSimulation(Sim());
+  RigCalibration c = Sim().truth;
+  c.cameras.at("right").width = 640;
+  try {
+    CheckCalibration(in, c);
+    ADD_FAILURE() << "accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("right is 640x800 px"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace rigcal
