@@ -17,7 +17,7 @@ MUTATIONS=(
   "io/export_kalibr.cc|s/T(r, 3) \* 1e-3/T(r, 3)/|Kalibr translation in mm"
   "solver/start/fast_start.cc|s/for (double k : {0.5, 0.63, 0.8, 1.0, 1.25, 1.6, 2.0})/for (double k : {1.0})/|fast start without its focal scan"
   "io/corners_file.cc|s/if (!seen_views.insert({o.camera, o.stem}).second) {/if (false) {/|duplicate views accepted"
-  "solver/calibrate.cc|s/p->Count(ResidualKind::kWallDepth) == 0 \&\& !o.estimate_d_without_walls/false/|D free without walls"
+  "solver/calibrate.cc|s/p->Count(ResidualKind::kWallDepth) == 0 \&\& !r->o.estimate_d_without_walls/false/|D free without walls"
   "residuals/depth_model_herrera.h|s/const T dk = m + Spatial(g, s, d, m);/const T dk = m - Spatial(g, s, d, m);/|herrera correction with the pattern's sign flipped"
   "residuals/depth_model_linear.h|s/\*z = s\[0\] \* raw_mm + s\[1\];/*z = s[0] * raw_mm - s[1];/|linear model subtracting eta"
   "solver/staged/depth_only_start.cc|s/Eigen::Matrix3d R = svd.matrixV() \* svd.matrixU().transpose();/Eigen::Matrix3d R = svd.matrixU() * svd.matrixV().transpose();/|plane-correspondence rotation transposed"

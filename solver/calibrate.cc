@@ -410,114 +410,151 @@ std::unique_ptr<JointProblem> ChooseBoardPixelsAgain(const CalibrationInput& in,
   return next;
 }
 
-}  // namespace
+// --- RunJoint's steps, in order ---
 
-JointResult RunJoint(const CalibrationInput& in, const StagedResult& init, const JointOptions& o) {
-  if (const std::string why = o.Validate(); !why.empty()) throw Error("joint options: " + why);
-  const auto t0 = std::chrono::steady_clock::now();
-  JointResult res;
+// What one run of the joint hands from step to step.
+struct JointRun {
+  JointRun(const CalibrationInput& in, const JointOptions& o, JointResult* res) : in(in), o(o), res(res) {}
+  const CalibrationInput& in;
+  const JointOptions& o;
+  JointResult* res;
+  JointBlocks b;
+  StagedResult refined;                 // the start, its depth model refreshed on the refined cameras
+  std::vector<DepthSample> samples;
+  JointBlocks start;                    // the blocks before the first solve (DecideHolds' neutral values)
+  std::unique_ptr<JointProblem> owner;  // kept for rebuilding the problem without frames left out
+  Holds holds;
+  bool detail = false;                  // a per-pixel detail of D is estimated between the solves
+  DetailUpdate last_detail;
+  ceres::Solver::Summary summary;
+  JointProblem* p() { return owner.get(); }
+};
 
-  // Blocks; with depth, the cameras from their corners and the staged depth steps on them first.
-  JointBlocks b = BlocksFromStart(in, init, o, &res.log);
-  StagedResult refined = init;
+// 1. Blocks from the start; with depth, the cameras from their corners and the staged depth steps on
+// them first.
+void PrepareStart(const StagedResult& init, JointRun* r) {
+  const CalibrationInput& in = r->in;
+  r->b = BlocksFromStart(in, init, r->o, &r->res->log);
+  r->refined = init;
   const bool provisional = init.depth && init.depth->provisional;
   const bool staged_depth = init.depth && (init.depth->shift_estimated || init.depth->distortion_estimated || provisional);
-  if ((o.refine_start || provisional) && b.has_depth && !in.corners.empty()) {
-    RefineCamerasFromCorners(in, o, &b);
-    if (staged_depth) refined = RefreshDepthStart(in, init, o, &b, &res);
+  if ((r->o.refine_start || provisional) && r->b.has_depth && !in.corners.empty()) {
+    RefineCamerasFromCorners(in, r->o, &r->b);
+    if (staged_depth) r->refined = RefreshDepthStart(in, init, r->o, &r->b, r->res);
   }
-  if (provisional && (!refined.depth || refined.depth->provisional))
+  if (provisional && (!r->refined.depth || r->refined.depth->provisional))
     throw Error("the start's depth model was left to the joint (fast start), but the depth steps on the refined cameras "
                 "do not apply to this depth model or encoding; start from the staged procedure instead");
-  // Samples, problem.
-  std::vector<DepthSample> samples = ChooseDepthSamples(in, refined, o, &b, &res.log);
-  const JointBlocks start = b;
-  // Kept for rebuilding the problem without the frames left out.
-  auto owner = std::make_unique<JointProblem>(in, o, &b, samples);
-  JointProblem* p = owner.get();
+}
+
+// 2. The depth samples and the problem, with the holds asked for and D held when there are no walls.
+void BuildFirstProblem(JointRun* r) {
+  JointResult& res = *r->res;
+  r->samples = ChooseDepthSamples(r->in, r->refined, r->o, &r->b, &res.log);
+  r->start = r->b;
+  r->owner = std::make_unique<JointProblem>(r->in, r->o, &r->b, r->samples);
+  JointProblem* p = r->p();
   p->BuildProblem();
-  Holds holds;
-  holds.blocks = o.hold;
+  r->holds.blocks = r->o.hold;
   // Without walls, D's shape trades with the IR camera: boards at one distance (kinect-comparison, all
   // planes at 3 m) let a free D put 5-10 px into the IR focal length and 10-26 mm into f(Z) D, with
   // sigmas of 0.7 px (docs/joint.md, "Priors"). The paper estimates D from walls too; so does this.
-  if (b.has_depth && b.depth_model->HasPattern() && p->Count(ResidualKind::kWallDepth) == 0 && !o.estimate_d_without_walls &&
-      !holds.blocks.count("D")) {
-    holds.blocks.insert("D");
+  const JointBlocks& b = r->b;
+  if (b.has_depth && b.depth_model->HasPattern() && p->Count(ResidualKind::kWallDepth) == 0 && !r->o.estimate_d_without_walls &&
+      !r->holds.blocks.count("D")) {
+    r->holds.blocks.insert("D");
     res.held.push_back("D: no wall frames (flat surfaces filling the depth view), and board depth alone lets D trade with the IR "
                        "camera; held at the start (estimate_d_without_walls / --d_without_walls frees it)");
     LOG(WARNING) << "joint: " << res.held.back();
   }
-  p->SetHolds(holds);
+  p->SetHolds(r->holds);
   res.depth_residuals = p->Count(ResidualKind::kBoardDepth) + p->Count(ResidualKind::kWallDepth);
   res.d_parameters = p->NumDParameters();
-  res.d_cell_px = o.d_cell_px;
+  res.d_cell_px = r->o.d_cell_px;
   res.before = Summarize(*p, EvaluateResiduals(p)).stats;
-  res.setup_seconds = Seconds(t0);
   LOG(INFO) << "joint: " << p->problem().NumParameterBlocks() << " parameter blocks (" << res.d_parameters << " D values), "
             << p->problem().NumResidualBlocks() << " residual blocks (" << res.depth_residuals << " depth)";
+}
 
-  // First solve, what the data determine, noise, second solve.
-  const auto ts = std::chrono::steady_clock::now();
-  // The first solve only starts the noise estimate and the second solve: a relative cost change of
-  // 1e-6 (0.2 of the default rig's cost of 2e5) is close enough; the second converges to 1e-9.
-  // A per-pixel detail of D is estimated at the start and after each solve (solver/joint_detail.h),
-  // so that no solve, and no decision on what the data determine, sees D without it; the noise is
-  // that of the residuals the detail leaves. (Estimated only after the first solve, the grid took
-  // what it could of a fine pattern there and D's modes were held at that: f(Z) D 0.5 mm off at 2 m.)
-  const bool detail = b.dmap.detail && b.has_depth && b.depth_model->HasPattern();
-  DetailUpdate last_detail;
-  auto update_detail = [&](const std::string& when) {
-    last_detail = UpdateDetail(p);
-    LogDetail(when, last_detail, &res);
-  };
-  if (detail) update_detail("at the start");
-  ceres::Solver::Summary summary = SolveStep(p, "first solve", 0, o.estimate_noise ? 1e-6 : 1e-10);
-  if (detail) update_detail("after the first solve");
+void UpdateDetailAndLog(const std::string& when, JointRun* r) {
+  r->last_detail = UpdateDetail(r->p());
+  LogDetail(when, r->last_detail, r->res);
+}
+
+// 3. The first solve and the noise it shows. The first solve only starts the noise estimate and the
+// second solve: a relative cost change of 1e-6 (0.2 of the default rig's cost of 2e5) is close
+// enough; the second converges to 1e-9. A per-pixel detail of D is estimated at the start and after
+// each solve (solver/joint/joint_detail.h), so that no solve, and no decision on what the data
+// determine, sees D without it; the noise is that of the residuals the detail leaves. (Estimated only
+// after the first solve, the grid took what it could of a fine pattern there and D's modes were held
+// at that: f(Z) D 0.5 mm off at 2 m.)
+void FirstSolve(JointRun* r) {
+  const JointBlocks& b = r->b;
+  r->detail = b.dmap.detail && b.has_depth && b.depth_model->HasPattern();
+  if (r->detail) UpdateDetailAndLog("at the start", r);
+  r->summary = SolveStep(r->p(), "first solve", 0, r->o.estimate_noise ? 1e-6 : 1e-10);
+  if (r->detail) UpdateDetailAndLog("after the first solve", r);
   // The noise first: what the data determine is judged with sigmas in the data's own scale (with the
   // noise model's 0.1 px against 0.3 px corners, a shift known to 1.5 px looked known to 0.5 px).
-  if (o.estimate_noise) {
-    res.noise = EstimateNoise(p, o.corner_sigma_px);
-    for (const auto& n : res.noise) LOG(INFO) << "joint: " << n;
+  if (r->o.estimate_noise) {
+    r->res->noise = EstimateNoise(r->p(), r->o.corner_sigma_px);
+    for (const auto& n : r->res->noise) LOG(INFO) << "joint: " << n;
   }
-  res.frames_judged = o.reject_frames;
-  if (o.reject_frames) {
-    owner = LeaveOutContradictingFrames(in, o, samples, std::move(owner), &b, &res);
-    p = owner.get();
-    res.depth_residuals = p->Count(ResidualKind::kBoardDepth) + p->Count(ResidualKind::kWallDepth);
+}
+
+// 4. Frames that contradict the rest left out, and the board pixels chosen again with the solution.
+void JudgeFramesAndPixels(JointRun* r) {
+  JointResult& res = *r->res;
+  res.frames_judged = r->o.reject_frames;
+  if (r->o.reject_frames) {
+    r->owner = LeaveOutContradictingFrames(r->in, r->o, r->samples, std::move(r->owner), &r->b, &res);
+    res.depth_residuals = r->p()->Count(ResidualKind::kBoardDepth) + r->p()->Count(ResidualKind::kWallDepth);
   }
-  owner = ChooseBoardPixelsAgain(in, o, refined, &samples, std::move(owner), &b, &res, &summary);
-  p = owner.get();
+  r->owner = ChooseBoardPixelsAgain(r->in, r->o, r->refined, &r->samples, std::move(r->owner), &r->b, &res, &r->summary);
+}
+
+// 5. What the data determine, then the second solve with the estimated noise and the holds (and a
+// third after the detail of D moved), from the first solution with the first's trust region: no
+// steps spent growing it again.
+void SecondSolve(JointRun* r) {
+  JointProblem* p = r->p();
+  JointBlocks& b = r->b;
+  JointResult& res = *r->res;
   const double shift_solved[2] = {b.shift[0], b.shift[1]};
   const std::vector<double> depth_params_solved = b.depth_params;
-  const Holds decided = DecideHolds(p, start, o, &res);
+  const Holds decided = DecideHolds(p, r->start, r->o, &res);
+  const Holds& holds = r->holds;
   const bool holds_changed = decided.shift_u != holds.shift_u || decided.shift_v != holds.shift_v ||
                              decided.depth_params != holds.depth_params || decided.d_modes != holds.d_modes;
   if (holds_changed) {
     p->SetHolds(decided);
     HoldAtTheSolutionWhereTheStartHasNoValue(p, shift_solved, depth_params_solved, &res);
   }
-  if (o.estimate_noise || holds_changed || detail) {
-    // From the first solution with the first's trust region: no steps spent growing it again.
-    const double radius = summary.iterations.empty() ? 0.0 : summary.iterations.back().trust_region_radius;
-    const ceres::Solver::Summary second = SolveStep(p, "second solve", radius, 1e-9);
-    summary.iterations.insert(summary.iterations.end(), second.iterations.begin() + 1, second.iterations.end());
-    if (detail) {
-      update_detail("after the second solve");
-      if (last_detail.rms_change > 0) {
-        const double r2 = second.iterations.empty() ? radius : second.iterations.back().trust_region_radius;
-        const ceres::Solver::Summary third = SolveStep(p, "third solve (after the detail of D)", r2, 1e-9);
-        summary.iterations.insert(summary.iterations.end(), third.iterations.begin() + 1, third.iterations.end());
-      }
+  if (!(r->o.estimate_noise || holds_changed || r->detail)) return;
+  ceres::Solver::Summary& summary = r->summary;
+  const double radius = summary.iterations.empty() ? 0.0 : summary.iterations.back().trust_region_radius;
+  const ceres::Solver::Summary second = SolveStep(p, "second solve", radius, 1e-9);
+  summary.iterations.insert(summary.iterations.end(), second.iterations.begin() + 1, second.iterations.end());
+  if (r->detail) {
+    UpdateDetailAndLog("after the second solve", r);
+    if (r->last_detail.rms_change > 0) {
+      const double r2 = second.iterations.empty() ? radius : second.iterations.back().trust_region_radius;
+      const ceres::Solver::Summary third = SolveStep(p, "third solve (after the detail of D)", r2, 1e-9);
+      summary.iterations.insert(summary.iterations.end(), third.iterations.begin() + 1, third.iterations.end());
     }
-    summary.termination_type = second.termination_type;
-    summary.message = second.message;
-    summary.final_cost = second.final_cost;
-    res.full_report = summary.FullReport() + "\n--- second solve (estimated noise, held parameters) ---\n" + second.FullReport();
   }
-  res.solve_seconds = Seconds(ts);
-  res.d_detail_kept = detail && last_detail.pixels > 0 && last_detail.kept;
-  res.d_parameters = p->NumDParameters() - (detail && !res.d_detail_kept ? p->NumDetailPixels() : 0);
+  summary.termination_type = second.termination_type;
+  summary.message = second.message;
+  summary.final_cost = second.final_cost;
+  res.full_report = summary.FullReport() + "\n--- second solve (estimated noise, held parameters) ---\n" + second.FullReport();
+}
+
+// 6. What the solves did: reports, iterations, convergence, the linear solver Ceres used.
+void RecordSolverSummary(JointRun* r) {
+  JointResult& res = *r->res;
+  const ceres::Solver::Summary& summary = r->summary;
+  res.d_detail_kept = r->detail && r->last_detail.pixels > 0 && r->last_detail.kept;
+  res.d_parameters = r->p()->NumDParameters() - (r->detail && !res.d_detail_kept ? r->p()->NumDetailPixels() : 0);
   res.brief_report = summary.BriefReport();
   if (res.full_report.empty()) res.full_report = summary.FullReport();
   res.iterations = static_cast<int>(summary.iterations.size()) - 1;
@@ -527,59 +564,89 @@ JointResult RunJoint(const CalibrationInput& in, const StagedResult& init, const
      << ", elimination group sizes";
   for (int g : summary.linear_solver_ordering_used) ls << " " << g;
   res.linear_solver = ls.str();
+}
 
-  // Results.
+// 7. The calibration, the residuals at the solution and the model check, the board poses and walls.
+void CollectResults(const StagedResult& init, JointRun* r) {
+  JointProblem* p = r->p();
+  JointResult& res = *r->res;
   const ResidualValues values = EvaluateResiduals(p);
   const ResidualSummary rs = Summarize(*p, values);
   res.after = rs.stats, res.frame_rms = rs.frame_rms, res.frame_mean = rs.frame_mean, res.corner_residuals = rs.corner_residuals;
   res.model_check = CheckModel(*p, values);
-  res.calib = CalibrationFromBlocks(b, init.calib, p->EstimatedDPixels());
+  res.calib = CalibrationFromBlocks(r->b, init.calib, p->EstimatedDPixels());
   res.calib.provenance["method"] = "joint (rigcal, Ceres)";
-  res.calib.provenance["source"] = in.source;
-  for (const auto& [stem, pose] : b.left_board) res.T_left_board[stem] = pose.ToMatrix();
-  for (const auto& [stem, m] : b.wall_m) {
+  res.calib.provenance["source"] = r->in.source;
+  for (const auto& [stem, pose] : r->b.left_board) res.T_left_board[stem] = pose.ToMatrix();
+  for (const auto& [stem, m] : r->b.wall_m) {
     const double d = 1.0 / m.norm();
     res.wall_planes[stem] = Eigen::Vector4d(m.x() * d, m.y() * d, m.z() * d, d);
   }
+}
 
-  // Uncertainty.
-  if (o.covariance) {
-    const auto tc = std::chrono::steady_clock::now();
-    // The data and D's smoothness, without the priors that keep D's weak modes in place: those sit
-    // at the first solve's own estimate, which has the data's uncertainty, not theirs. Counted as
-    // information they put the IR focal lengths' sigma at 0.35-0.48 px where the realizations
-    // scattered by 1.3 px (noise-sweep at 1 px, the 12 of 30 runs that held D's mean; docs/joint.md,
-    // "Uncertainty").
-    std::vector<ceres::ResidualBlockId> ids = p->DataResidualIds();
-    const auto reg = p->SmoothnessIds();
-    ids.insert(ids.end(), reg.begin(), reg.end());
-    JointProblem::RawResiduals raw(p);
-    const MarginalCovariance cov = ComputeMarginalCovariance(p->problem(), ids, CalibrationRequests(*p), CovarianceOptions(*p, o.threads));
-    res.covariance_method = cov.method;
-    res.null_directions = cov.null_directions;
-    WriteUncertainty(cov, *p, res, &res.calib);
-    for (const auto& [cam, v] : b.intr) res.projection.push_back(ProjectionUncertainty(res.calib, cam, cov));
-    if (b.has_depth && res.calib.Has("right")) {
-      try {
-        res.registered_depth = RegisteredDepthSigma(res.calib, b, ComputeRectification(res.calib), cov);
-      } catch (const Error& e) {
-        res.registered_depth.problem = e.what();
-      }
+// 8. The uncertainty: from the data and D's smoothness, without the priors that keep D's weak modes
+// in place: those sit at the first solve's own estimate, which has the data's uncertainty, not
+// theirs. Counted as information they put the IR focal lengths' sigma at 0.35-0.48 px where the
+// realizations scattered by 1.3 px (noise-sweep at 1 px, the 12 of 30 runs that held D's mean;
+// docs/joint.md, "Uncertainty").
+void ComputeUncertainty(JointRun* r) {
+  JointProblem* p = r->p();
+  JointResult& res = *r->res;
+  const auto tc = std::chrono::steady_clock::now();
+  std::vector<ceres::ResidualBlockId> ids = p->DataResidualIds();
+  const auto reg = p->SmoothnessIds();
+  ids.insert(ids.end(), reg.begin(), reg.end());
+  JointProblem::RawResiduals raw(p);
+  const MarginalCovariance cov = ComputeMarginalCovariance(p->problem(), ids, CalibrationRequests(*p), CovarianceOptions(*p, r->o.threads));
+  res.covariance_method = cov.method;
+  res.null_directions = cov.null_directions;
+  WriteUncertainty(cov, *p, res, &res.calib);
+  for (const auto& [cam, v] : r->b.intr) res.projection.push_back(ProjectionUncertainty(res.calib, cam, cov));
+  if (r->b.has_depth && res.calib.Has("right")) {
+    try {
+      res.registered_depth = RegisteredDepthSigma(res.calib, r->b, ComputeRectification(res.calib), cov);
+    } catch (const Error& e) {
+      res.registered_depth.problem = e.what();
     }
-    res.covariance_seconds = Seconds(tc);
-    for (const auto& d : cov.null_directions) res.log.push_back("covariance: the data leave a direction free: " + d);
   }
+  res.covariance_seconds = Seconds(tc);
+  for (const auto& d : cov.null_directions) res.log.push_back("covariance: the data leave a direction free: " + d);
+}
+
+// 9. The paper's Table 1 row of the joint's calibration.
+void AppendTable1Row(const CalibrationInput& in, JointResult* res) {
   Table1Row row;
-  const RigCalibration& c = res.calib;
+  const RigCalibration& c = res->calib;
   row.model = c.Has("right") ? CameraModelName(c.cameras.at("right").model) : CameraModelName(c.cameras.at("left").model);
-  for (const auto& s : res.after) {
+  for (const auto& s : res->after) {
     if (s.name == "left corners" || s.name == "right corners")
       row.delta_lr = std::isnan(row.delta_lr) ? s.rms : std::hypot(row.delta_lr, s.rms) / std::sqrt(2.0);
     if (s.name == "ir corners") row.delta_li = s.rms;
   }
   Table1Geometry(c, in, &row);
   row.ok = true;
-  res.table1.push_back(row);
+  res->table1.push_back(row);
+}
+
+}  // namespace
+
+JointResult RunJoint(const CalibrationInput& in, const StagedResult& init, const JointOptions& o) {
+  if (const std::string why = o.Validate(); !why.empty()) throw Error("joint options: " + why);
+  const auto t0 = std::chrono::steady_clock::now();
+  JointResult res;
+  JointRun run(in, o, &res);
+  PrepareStart(init, &run);
+  BuildFirstProblem(&run);
+  res.setup_seconds = Seconds(t0);
+  const auto ts = std::chrono::steady_clock::now();
+  FirstSolve(&run);
+  JudgeFramesAndPixels(&run);
+  SecondSolve(&run);
+  res.solve_seconds = Seconds(ts);
+  RecordSolverSummary(&run);
+  CollectResults(init, &run);
+  if (o.covariance) ComputeUncertainty(&run);
+  AppendTable1Row(in, &res);
   return res;
 }
 

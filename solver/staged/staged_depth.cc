@@ -6,6 +6,7 @@
 #include <functional>
 #include <optional>
 #include <iomanip>
+#include <numeric>
 #include <sstream>
 
 #include <Eigen/Dense>
@@ -21,6 +22,7 @@
 #include "residuals/rigid.h"
 #include "solver/staged/depth_only_start.h"
 #include "solver/staged/staged.h"
+#include "solver/staged/staged_depth.h"
 
 namespace rigcal {
 
@@ -63,13 +65,6 @@ bool FitQuadratic(const std::vector<double>& x, const std::vector<double>& y, do
   return std::isfinite(c[0]) && std::isfinite(c[1]) && std::isfinite(c[2]);
 }
 
-struct WallFit {
-  Plane plane;
-  double std_mm = 0;
-  int points = 0;
-  bool ok = false;
-};
-
 // Eq. 8 on a grid: points from depth (Eq. 5, through the shift and the IR model), a plane fit, and
 // the std of Z_D - Z_p with Z_p where the pixel's ray meets the plane. With `depth` given, depth
 // values are corrected first.
@@ -104,32 +99,50 @@ WallFit FitWall(const cv::Mat1w& raw, double unit_mm, const cv::Mat3d& rays, int
   return w;
 }
 
-// The paper's steps on depth in mm: shift, walls, W and D of the polynomial model.
-StagedDepth EstimatePolynomialMm(const CalibrationInput& in, const RigCalibration& calib,
-                                 const std::map<std::string, Eigen::Matrix4d>& T_left_board, const StagedOptions& o,
-                                 DepthCalibration* depth, std::vector<std::string>* log) {
-  StagedDepth out;
-  const Camera& ir = calib.cameras.at("ir");
+// A board frame of the shift search: where the board can be in the depth image, and which of those
+// pixels show it.
+struct ShiftFrame {
+  Eigen::Matrix4d T_ir_board;
+  cv::Rect roi;   // where the board can be in the depth image, with room for the search
+  cv::Mat1b cls;  // inside roi: 1 board, 2 elsewhere, 0 no depth
+};
+
+// The plane of the board in the ir frame, facing the camera (d > 0).
+Plane BoardPlaneInIr(const Eigen::Matrix4d& T_ir_board) {
+  Plane plane;
+  plane.n = T_ir_board.block<3, 1>(0, 2);
+  plane.d = plane.n.dot(T_ir_board.block<3, 1>(0, 3));
+  if (plane.d < 0) plane.n = -plane.n, plane.d = -plane.d;
+  return plane;
+}
+
+// A frame whose depth does not show the board where the corners put it (a board moved between the
+// colour and the depth capture, something in front of it) would only add a constant to every
+// shift's score, or pull it: it disagrees when under half of the board's own outline agrees. Returns
+// the share that agrees, or -1 when too little of the outline has depth to tell.
+double OutlineAgreement(const ShiftFrame& f, const Camera& ir, const BoardSpec& board) {
+  std::vector<Eigen::Vector2d> own;
+  BoardSpec tight = board;
+  tight.margin_mm = 0;
+  if (!BoardOutlineInIr(ir, f.T_ir_board, tight, &own)) return -1;
+  std::vector<cv::Point> pts;
+  for (const auto& p : own) pts.emplace_back(static_cast<int>(std::lround(p.x() - f.roi.x)), static_cast<int>(std::lround(p.y() - f.roi.y)));
+  cv::Mat1b mask(f.roi.size(), uchar(0));
+  cv::fillPoly(mask, std::vector<std::vector<cv::Point>>{pts}, cv::Scalar(1));
+  const int seen = cv::countNonZero((f.cls != 0) & (mask == 1)), agree = cv::countNonZero((f.cls == 1) & (mask == 1));
+  if (seen <= 50) return -1;
+  return static_cast<double>(agree) / seen;
+}
+
+// The board frames of the shift search: every board frame with a left pose and its whole (grown)
+// outline in the depth image, its pixels classed as board or not against the plane the corners give
+// (within max(30 mm, 5%)). Frames whose depth disagrees with their corners are named in `out` and left out.
+std::vector<ShiftFrame> ShiftFrames(const CalibrationInput& in, const Camera& ir, const Eigen::Matrix4d& T_ir_left,
+                                    const std::map<std::string, Eigen::Matrix4d>& T_left_board, cv::Size size, const StagedOptions& o,
+                                    StagedDepth* out, std::vector<std::string>* log) {
   const BoardSpec& board = in.spec.board;
   const double unit = in.spec.depth.unit_mm;
-  depth->measurement = in.spec.depth;
-  cv::Size size(ir.width, ir.height);
-  if (!in.board_depth.empty()) size = in.board_depth.front().second.size();
-  else if (!in.wall_depth.empty()) size = in.wall_depth.front().second.size();
-  const Eigen::Matrix4d T_ir_left = InverseTransform(*calib.T_left_ir);
-
-  // 1. Shift: the board outline from the left camera's pose, moved by -shift into the depth image,
-  // against where the depth map shows the board. Pixels without depth (edge dropout) count for
-  // neither side, so equally good shifts form a plateau; its middle is taken. The board's white
-  // margin is not part of the contract's board description, so unless given it is found the same
-  // way (a margin grows the outline on all sides, a shift moves it), alternating the two searches.
   const cv::Mat3d rays0 = DepthRayMap(ir, size, 0.0, 0.0);
-  struct ShiftFrame {
-    Eigen::Matrix4d T_ir_board;
-    cv::Rect roi;   // where the board can be in the depth image, with room for the search
-    cv::Mat1b cls;  // inside roi: 1 board, 2 elsewhere, 0 no depth
-  };
-  const double max_margin = 2.0 * board.square_mm;
   std::vector<ShiftFrame> frames;
   for (const auto& [stem, raw] : in.board_depth) {
     auto it = T_left_board.find(stem);
@@ -137,7 +150,7 @@ StagedDepth EstimatePolynomialMm(const CalibrationInput& in, const RigCalibratio
     ShiftFrame f;
     f.T_ir_board = T_ir_left * it->second;
     BoardSpec big = board;
-    big.margin_mm = o.board_margin_mm >= 0 ? o.board_margin_mm : max_margin;
+    big.margin_mm = o.board_margin_mm >= 0 ? o.board_margin_mm : kMaxBoardMarginSquares * board.square_mm;
     std::vector<Eigen::Vector2d> poly;
     if (!BoardOutlineInIr(ir, f.T_ir_board, big, &poly)) continue;
     double x0 = 1e9, y0 = 1e9, x1 = -1e9, y1 = -1e9;
@@ -146,10 +159,7 @@ StagedDepth EstimatePolynomialMm(const CalibrationInput& in, const RigCalibratio
     if (x0 - pad < 0 || y0 - 4 < 0 || x1 + pad >= size.width || y1 + 4 >= size.height) continue;  // whole board in view
     f.roi = cv::Rect(cv::Point(static_cast<int>(x0 - pad), static_cast<int>(y0 - 4)),
                      cv::Point(static_cast<int>(x1 + pad) + 1, static_cast<int>(y1 + 4) + 1));
-    Plane plane;
-    plane.n = f.T_ir_board.block<3, 1>(0, 2);
-    plane.d = plane.n.dot(f.T_ir_board.block<3, 1>(0, 3));
-    if (plane.d < 0) plane.n = -plane.n, plane.d = -plane.d;
+    const Plane plane = BoardPlaneInIr(f.T_ir_board);
     f.cls = cv::Mat1b(f.roi.size(), uchar(0));
     for (int v = 0; v < f.roi.height; ++v) {
       for (int u = 0; u < f.roi.width; ++u) {
@@ -159,98 +169,105 @@ StagedDepth EstimatePolynomialMm(const CalibrationInput& in, const RigCalibratio
         f.cls(v, u) = std::abs(z - zp) < std::max(30.0, 0.05 * zp) ? 1 : 2;
       }
     }
-    // A frame whose depth does not show the board where the corners put it (a board moved between the
-    // colour and the depth capture, something in front of it) would only add a constant to every
-    // shift's score, or pull it: left out when under half of the board's own outline agrees.
-    {
-      std::vector<Eigen::Vector2d> own;
-      BoardSpec tight = board;
-      tight.margin_mm = 0;
-      if (BoardOutlineInIr(ir, f.T_ir_board, tight, &own)) {
-        std::vector<cv::Point> pts;
-        for (const auto& p : own) pts.emplace_back(static_cast<int>(std::lround(p.x() - f.roi.x)), static_cast<int>(std::lround(p.y() - f.roi.y)));
-        cv::Mat1b mask(f.roi.size(), uchar(0));
-        cv::fillPoly(mask, std::vector<std::vector<cv::Point>>{pts}, cv::Scalar(1));
-        const int seen = cv::countNonZero((f.cls != 0) & (mask == 1)), agree = cv::countNonZero((f.cls == 1) & (mask == 1));
-        if (seen > 50 && agree < 0.5 * seen) {
-          std::ostringstream m;
-          m << "depth of frame " << stem << ": " << std::lround(100.0 * agree / seen)
-            << "% of the board's outline where the corners put it has depth within max(30 mm, 5%) of the board plane; "
-               "colour and depth disagree; left out of the depth steps";
-          log->push_back(m.str());
-          out.frames_left_out.push_back(stem);
-          continue;
-        }
-      }
+    const double agree = OutlineAgreement(f, ir, board);
+    if (agree >= 0 && agree < 0.5) {
+      std::ostringstream m;
+      m << "depth of frame " << stem << ": " << std::lround(100.0 * agree)
+        << "% of the board's outline where the corners put it has depth within max(30 mm, 5%) of the board plane; "
+           "colour and depth disagree; left out of the depth steps";
+      log->push_back(m.str());
+      out->frames_left_out.push_back(stem);
+      continue;
     }
     frames.push_back(std::move(f));
   }
-  out.shift_frames = static_cast<int>(frames.size());
-  // Disagreement between the predicted outline and the measured board, summed over frames.
-  auto score = [&](double shift, double margin) {
-    BoardSpec b = board;
-    b.margin_mm = margin;
-    double total = 0;
-    std::vector<Eigen::Vector2d> poly;
-    for (const ShiftFrame& f : frames) {
-      if (!BoardOutlineInIr(ir, f.T_ir_board, b, &poly)) continue;
-      std::vector<cv::Point> pts;
-      for (const auto& p : poly)
-        pts.emplace_back(static_cast<int>(std::lround((p.x() - shift - f.roi.x) * 256)), static_cast<int>(std::lround((p.y() - f.roi.y) * 256)));
-      cv::Mat1b mask(f.roi.size(), uchar(0));
-      cv::fillPoly(mask, std::vector<std::vector<cv::Point>>{pts}, cv::Scalar(1), cv::LINE_8, 8);
-      total += cv::countNonZero((f.cls == 1) & (mask == 0)) + cv::countNonZero((f.cls == 2) & (mask == 1));
-    }
-    return total;
-  };
-  // Minimises `score` over lo + k step; returns the middle of the plateau of equally good values.
-  auto search = [&](double lo, double hi, double step, const std::function<double(double)>& f, double* plateau_lo, double* plateau_hi) {
-    const int n = static_cast<int>(std::lround((hi - lo) / step)) + 1;
-    std::vector<double> sc(n);
-    ParallelFor(n, [&](int k) { sc[k] = f(lo + k * step); }, o.threads);
-    const int best = static_cast<int>(std::min_element(sc.begin(), sc.end()) - sc.begin());
-    const double limit = sc[best] * 1.002 + 2;
-    int a = best, b = best;
-    while (a > 0 && sc[a - 1] <= limit) --a;
-    while (b + 1 < n && sc[b + 1] <= limit) ++b;
-    *plateau_lo = lo + a * step;
-    *plateau_hi = lo + b * step;
-    if (a == 0 && lo < 0) log->push_back("depth: best alignment at the end of the searched range; widen the search");
-    if (b + 1 == n) log->push_back("depth: best alignment at the end of the searched range; widen the search");
-    return lo + step * std::round(0.5 * (a + b));
-  };
+  return frames;
+}
+
+// Disagreement between the predicted outline (the board grown by `margin`, moved by -shift) and the
+// measured board, summed over frames: board pixels outside it plus other pixels inside it.
+double ShiftScore(const std::vector<ShiftFrame>& frames, const Camera& ir, const BoardSpec& board, double shift, double margin) {
+  BoardSpec b = board;
+  b.margin_mm = margin;
+  double total = 0;
+  std::vector<Eigen::Vector2d> poly;
+  for (const ShiftFrame& f : frames) {
+    if (!BoardOutlineInIr(ir, f.T_ir_board, b, &poly)) continue;
+    std::vector<cv::Point> pts;
+    for (const auto& p : poly)
+      pts.emplace_back(static_cast<int>(std::lround((p.x() - shift - f.roi.x) * 256)), static_cast<int>(std::lround((p.y() - f.roi.y) * 256)));
+    cv::Mat1b mask(f.roi.size(), uchar(0));
+    cv::fillPoly(mask, std::vector<std::vector<cv::Point>>{pts}, cv::Scalar(1), cv::LINE_8, 8);
+    total += cv::countNonZero((f.cls == 1) & (mask == 0)) + cv::countNonZero((f.cls == 2) & (mask == 1));
+  }
+  return total;
+}
+
+// Minimises `score` over lo + k step; returns the middle of the plateau of equally good values (pixels
+// without depth count for neither side, so equally good values form a plateau).
+double PlateauMiddle(double lo, double hi, double step, const std::function<double(double)>& score, int threads, double* plateau_lo,
+                     double* plateau_hi, std::vector<std::string>* log) {
+  const int n = static_cast<int>(std::lround((hi - lo) / step)) + 1;
+  std::vector<double> sc(n);
+  ParallelFor(n, [&](int k) { sc[k] = score(lo + k * step); }, threads);
+  const int best = static_cast<int>(std::min_element(sc.begin(), sc.end()) - sc.begin());
+  const double limit = sc[best] * 1.002 + 2;
+  int a = best, b = best;
+  while (a > 0 && sc[a - 1] <= limit) --a;
+  while (b + 1 < n && sc[b + 1] <= limit) ++b;
+  *plateau_lo = lo + a * step;
+  *plateau_hi = lo + b * step;
+  if (a == 0 && lo < 0) log->push_back("depth: best alignment at the end of the searched range; widen the search");
+  if (b + 1 == n) log->push_back("depth: best alignment at the end of the searched range; widen the search");
+  return lo + step * std::round(0.5 * (a + b));
+}
+
+}  // namespace
+
+void EstimateDepthShift(const CalibrationInput& in, const Camera& ir, const Eigen::Matrix4d& T_ir_left,
+                        const std::map<std::string, Eigen::Matrix4d>& T_left_board, cv::Size size, const StagedOptions& o,
+                        StagedDepth* out, std::vector<std::string>* log) {
+  const BoardSpec& board = in.spec.board;
+  const std::vector<ShiftFrame> frames = ShiftFrames(in, ir, T_ir_left, T_left_board, size, o, out, log);
+  out->shift_frames = static_cast<int>(frames.size());
   if (IsDepthOnly(in)) {
     // The ir camera is known from the depth maps alone: its principal point and the shift are one.
     log->push_back("depth shift: depth only (no ir corners), the shift is the ir camera's principal point; held at 0");
-  } else if (frames.empty()) {
-    log->push_back("depth shift: no board frame with a left pose and the whole board in the depth image; shift left at 0");
-  } else {
-    double margin = o.board_margin_mm >= 0 ? o.board_margin_mm : 0.5 * board.square_mm;
-    double shift = 0.0, mlo, mhi;
-    for (int round = 0; round < (o.board_margin_mm >= 0 ? 1 : 3); ++round) {
-      if (o.board_margin_mm < 0)
-        margin = search(0.0, max_margin, 0.5, [&](double m) { return score(shift, m); }, &mlo, &mhi);
-      shift = search(-o.shift_search_px, o.shift_search_px, o.shift_step_px, [&](double s) { return score(s, margin); },
-                     &out.shift_plateau_lo_px, &out.shift_plateau_hi_px);
-    }
-    out.shift_u_px = shift;
-    out.board_margin_mm = margin;
-    out.shift_estimated = true;
+    return;
   }
-  depth->shift_u_px = out.shift_u_px;
-  depth->shift_v_px = 0.0;
-  const cv::Mat3d rays = DepthRayMap(ir, size, depth->shift_u_px, depth->shift_v_px);
+  if (frames.empty()) {
+    log->push_back("depth shift: no board frame with a left pose and the whole board in the depth image; shift left at 0");
+    return;
+  }
+  // The board's white margin is not part of the contract's board description, so unless given it is
+  // found the same way (a margin grows the outline on all sides, a shift moves it), alternating the
+  // two searches.
+  const double max_margin = kMaxBoardMarginSquares * board.square_mm;
+  double margin = o.board_margin_mm >= 0 ? o.board_margin_mm : 0.5 * board.square_mm;
+  double shift = 0.0, mlo, mhi;
+  for (int round = 0; round < (o.board_margin_mm >= 0 ? 1 : 3); ++round) {
+    if (o.board_margin_mm < 0)
+      margin = PlateauMiddle(0.0, max_margin, 0.5, [&](double m) { return ShiftScore(frames, ir, board, shift, m); }, o.threads, &mlo,
+                             &mhi, log);
+    shift = PlateauMiddle(-o.shift_search_px, o.shift_search_px, o.shift_step_px,
+                          [&](double s) { return ShiftScore(frames, ir, board, s, margin); }, o.threads, &out->shift_plateau_lo_px,
+                          &out->shift_plateau_hi_px, log);
+  }
+  out->shift_u_px = shift;
+  out->board_margin_mm = margin;
+  out->shift_estimated = true;
+}
 
-  // 2. Walls: plane fits on the grid, residual std per distance, then W (Eq. 10).
+std::vector<WallFit> FitWalls(const CalibrationInput& in, const cv::Mat3d& rays, const StagedOptions& o, StagedDepth* out,
+                              std::vector<std::string>* log) {
   std::vector<WallFit> fits;
-  std::vector<double> dist, stds;
   for (const auto& [stem, raw] : in.wall_depth) {
-    if (raw.size() != size) {
+    if (raw.size() != rays.size()) {
       log->push_back("wall " + stem + ": depth map size differs from the board depth maps; skipped");
       fits.emplace_back();
       continue;
     }
-    WallFit w = FitWall(raw, unit, rays, o.wall_grid_px, nullptr);
+    WallFit w = FitWall(raw, in.spec.depth.unit_mm, rays, o.wall_grid_px, nullptr);
     fits.push_back(w);
     if (!w.ok) {
       log->push_back("wall " + stem + ": too few depth points for a plane; skipped");
@@ -261,13 +278,51 @@ StagedDepth EstimatePolynomialMm(const CalibrationInput& in, const RigCalibratio
     st.distance_mm = w.plane.DepthAlongRay(Eigen::Vector3d::UnitZ());
     st.points = w.points;
     st.std_before_mm = w.std_mm;
-    out.walls.push_back(st);
-    dist.push_back(st.distance_mm);
-    stds.push_back(st.std_before_mm);
+    out->walls.push_back(st);
   }
+  return fits;
+}
 
-  // 3. W from the std over distance (Eq. 10), D per pixel by least squares (Eq. 11) with
-  // Delta Z = Z_p - Z_D, the sign that makes Z + f(Z) D land on the plane.
+namespace {
+
+// Eq. 11's sums of one wall, per pixel: num = Delta Z f(Z), den = f(Z)^2 with Delta Z = Z_p - Z_D.
+void WallSums(const cv::Mat1w& raw, double unit, const cv::Mat3d& rays, const WallFit& w, const std::vector<double>& W, cv::Mat1d* num,
+              cv::Mat1d* den) {
+  *num = cv::Mat1d(raw.size(), 0.0);
+  *den = cv::Mat1d(raw.size(), 0.0);
+  for (int v = 0; v < raw.rows; ++v) {
+    for (int u = 0; u < raw.cols; ++u) {
+      if (raw(v, u) == 0 || std::isnan(rays(v, u)[0])) continue;
+      const double z = raw(v, u) * unit, zp = w.plane.DepthAlongRay(Ray(rays, u, v));
+      const double dz = zp - z;
+      if (std::abs(dz) > 6 * std::max(1.0, w.plane.rms_mm)) continue;
+      const double f = W[0] + z * (W[1] + z * W[2]);  // Eq. 10
+      (*num)(v, u) = dz * f;
+      (*den)(v, u) = f * f;
+    }
+  }
+}
+
+// D = num / den where den > 0, else 0; always a new buffer (copies of a DepthCalibration share their
+// cv::Mat data). Returns the pixels covered.
+int SolveD(const cv::Mat1d& num, const cv::Mat1d& den, cv::Mat1f* D) {
+  cv::Mat1f fresh(num.size(), 0.0f);
+  int covered = 0;
+  for (int v = 0; v < num.rows; ++v)
+    for (int u = 0; u < num.cols; ++u)
+      if (den(v, u) > 0) fresh(v, u) = static_cast<float>(num(v, u) / den(v, u)), ++covered;
+  *D = fresh;
+  return covered;
+}
+
+}  // namespace
+
+void EstimateDistortion(const CalibrationInput& in, const std::vector<WallFit>& fits, const cv::Mat3d& rays, const StagedOptions& o,
+                        DepthCalibration* depth, StagedDepth* out, std::vector<std::string>* log) {
+  const cv::Size size = rays.size();
+  const double unit = in.spec.depth.unit_mm;
+  std::vector<double> dist, stds;
+  for (const WallDepthStat& w : out->walls) dist.push_back(w.distance_mm), stds.push_back(w.std_before_mm);
   depth->distortion_map = cv::Mat1f::zeros(size);
   depth->model = "polynomial";
   depth->params.assign(3, 0.0);
@@ -275,96 +330,79 @@ StagedDepth EstimatePolynomialMm(const CalibrationInput& in, const RigCalibratio
     depth->params.assign(3, 0.0);
     log->push_back("depth distortion: " + std::to_string(dist.size()) +
                    " usable wall frames, at least 3 are needed for W and D; no correction estimated");
-  } else {
-    // Per-wall sums of Eq. 11, kept apart so that each wall can be left out for a held-out check.
-    std::vector<cv::Mat1d> num_i, den_i;
-    cv::Mat1d num(size, 0.0), den(size, 0.0);
-    size_t k = 0;
+    return;
+  }
+  // Per-wall sums of Eq. 11, kept apart so that each wall can be left out for a held-out check.
+  std::vector<cv::Mat1d> num_i, den_i;
+  cv::Mat1d num(size, 0.0), den(size, 0.0);
+  size_t k = 0;
+  for (const auto& [stem, raw] : in.wall_depth) {
+    const WallFit& w = fits[k++];
+    if (!w.ok) continue;
+    cv::Mat1d ni, di;
+    WallSums(raw, unit, rays, w, depth->params, &ni, &di);
+    num += ni;
+    den += di;
+    num_i.push_back(ni);
+    den_i.push_back(di);
+  }
+  const int covered = SolveD(num, den, &depth->distortion_map);
+  out->d_coverage = static_cast<double>(covered) / size.area();
+  // Held out: each wall corrected with the D of the other walls (same W).
+  for (size_t j = 0; j < out->walls.size(); ++j) {
+    DepthCalibration other = *depth;
+    SolveD(num - num_i[j], den - den_i[j], &other.distortion_map);
+    size_t m = 0, seen = 0;
     for (const auto& [stem, raw] : in.wall_depth) {
-      const WallFit& w = fits[k++];
-      if (!w.ok) continue;
-      cv::Mat1d ni(size, 0.0), di(size, 0.0);
-      for (int v = 0; v < size.height; ++v) {
-        for (int u = 0; u < size.width; ++u) {
-          if (raw(v, u) == 0 || std::isnan(rays(v, u)[0])) continue;
-          const double z = raw(v, u) * unit, zp = w.plane.DepthAlongRay(Ray(rays, u, v));
-          const double dz = zp - z;
-          if (std::abs(dz) > 6 * std::max(1.0, w.plane.rms_mm)) continue;
-          const double f = depth->params[0] + z * (depth->params[1] + z * depth->params[2]);  // Eq. 10
-          ni(v, u) = dz * f;
-          di(v, u) = f * f;
-        }
-      }
-      num += ni;
-      den += di;
-      num_i.push_back(ni);
-      den_i.push_back(di);
-    }
-    // Always a new buffer: copies of a DepthCalibration share their cv::Mat data.
-    auto solve_d = [&](const cv::Mat1d& nu, const cv::Mat1d& de, cv::Mat1f* D) {
-      cv::Mat1f fresh(size, 0.0f);
-      int covered = 0;
-      for (int v = 0; v < size.height; ++v)
-        for (int u = 0; u < size.width; ++u)
-          if (de(v, u) > 0) fresh(v, u) = static_cast<float>(nu(v, u) / de(v, u)), ++covered;
-      *D = fresh;
-      return covered;
-    };
-    const int covered = solve_d(num, den, &depth->distortion_map);
-    out.d_coverage = static_cast<double>(covered) / size.area();
-    // Held out: each wall corrected with the D of the other walls (same W).
-    for (size_t j = 0; j < out.walls.size(); ++j) {
-      DepthCalibration other = *depth;
-      solve_d(num - num_i[j], den - den_i[j], &other.distortion_map);
-      size_t m = 0, seen = 0;
-      for (const auto& [stem, raw] : in.wall_depth) {
-        if (!fits[m++].ok) continue;
-        if (seen++ == j) out.walls[j].std_held_out_mm = FitWall(raw, unit, rays, o.wall_grid_px, &other).std_mm;
-      }
-    }
-    // rigcal's gauge: D has RMS 1 over the covered pixels and mean >= 0; W carries the magnitude.
-    const cv::Mat1b has = den > 0;
-    const double rms = std::sqrt(cv::mean(depth->distortion_map.mul(depth->distortion_map), has)[0]);
-    if (rms > 0) {
-      double scale = 1.0 / rms;
-      if (cv::mean(depth->distortion_map, has)[0] < 0) scale = -scale;
-      depth->distortion_map *= scale;
-      for (double& w : depth->params) w /= scale;
-    }
-    out.distortion_estimated = true;
-    size_t j = 0;
-    k = 0;
-    for (const auto& [stem, raw] : in.wall_depth) {
-      if (!fits[k++].ok) continue;
-      out.walls[j++].std_after_mm = FitWall(raw, unit, rays, o.wall_grid_px, depth).std_mm;
+      if (!fits[m++].ok) continue;
+      if (seen++ == j) out->walls[j].std_held_out_mm = FitWall(raw, unit, rays, o.wall_grid_px, &other).std_mm;
     }
   }
+  // rigcal's gauge: D has RMS 1 over the covered pixels and mean >= 0; W carries the magnitude.
+  const cv::Mat1b has = den > 0;
+  const double rms = std::sqrt(cv::mean(depth->distortion_map.mul(depth->distortion_map), has)[0]);
+  if (rms > 0) {
+    double scale = 1.0 / rms;
+    if (cv::mean(depth->distortion_map, has)[0] < 0) scale = -scale;
+    depth->distortion_map *= scale;
+    for (double& w : depth->params) w /= scale;
+  }
+  out->distortion_estimated = true;
+  size_t j = 0;
+  k = 0;
+  for (const auto& [stem, raw] : in.wall_depth) {
+    if (!fits[k++].ok) continue;
+    out->walls[j++].std_after_mm = FitWall(raw, unit, rays, o.wall_grid_px, depth).std_mm;
+  }
+}
 
-  // 4. Board frames (Fig. 5): Z_B from the board pose, Z_D from a plane through the depth at the
-  // corners (projected into the depth image through T_left_ir, the IR model and the shift).
+void CheckBoardDepth(const CalibrationInput& in, const Camera& ir, const Eigen::Matrix4d& T_ir_left,
+                     const std::map<std::string, Eigen::Matrix4d>& T_left_board, const cv::Mat3d& rays, const DepthCalibration& depth,
+                     StagedDepth* out) {
+  const cv::Size size = rays.size();
+  const BoardSpec& board = in.spec.board;
+  const double unit = in.spec.depth.unit_mm;
   std::vector<double> zb, zd;
   double sq_raw = 0, sq_cor = 0;
-  const DepthCorrector corrector = depth->Corrector();
+  const DepthCorrector corrector = depth.Corrector();
   for (const auto& [stem, raw] : in.board_depth) {
     auto it = T_left_board.find(stem);
     if (it == T_left_board.end() || raw.size() != size) continue;
     const Eigen::Matrix4d T_ir_board = T_ir_left * it->second;
-    Eigen::Vector3d n = T_ir_board.block<3, 1>(0, 2);
-    double d = n.dot(T_ir_board.block<3, 1>(0, 3));
-    if (d < 0) n = -n, d = -d;
+    const Plane plane = BoardPlaneInIr(T_ir_board);
     BoardDepthCheck c;
     c.stem = stem;
-    c.z_board_mm = d * n.z();  // z of the foot of the perpendicular from the ir origin
+    c.z_board_mm = plane.d * plane.n.z();  // z of the foot of the perpendicular from the ir origin
     std::vector<Eigen::Vector3d> raw_pts, cor_pts;
     for (int i = 0; i < board.NumCorners(); ++i) {
       Eigen::Vector2d px;
       if (!ir.Project(ApplyTransform(T_ir_board, board.Corner(i)), &px)) continue;
-      const int u = static_cast<int>(std::lround(px.x() - depth->shift_u_px));
-      const int v = static_cast<int>(std::lround(px.y() - depth->shift_v_px));
+      const int u = static_cast<int>(std::lround(px.x() - depth.shift_u_px));
+      const int v = static_cast<int>(std::lround(px.y() - depth.shift_v_px));
       if (u < 0 || v < 0 || u >= size.width || v >= size.height || raw(v, u) == 0 || std::isnan(rays(v, u)[0])) continue;
       const double z = raw(v, u) * unit;
       double zc;
-      if (!corrector.Corrected(depth->D(u, v), z, &zc)) continue;
+      if (!corrector.Corrected(depth.D(u, v), z, &zc)) continue;
       raw_pts.push_back(z * Ray(rays, u, v));
       cor_pts.push_back(zc * Ray(rays, u, v));
     }
@@ -377,21 +415,43 @@ StagedDepth EstimatePolynomialMm(const CalibrationInput& in, const RigCalibratio
     sq_cor += std::pow(c.z_depth_corrected_mm - c.z_board_mm, 2);
     zb.push_back(c.z_board_mm);
     zd.push_back(c.z_depth_corrected_mm);
-    out.boards.push_back(c);
+    out->boards.push_back(c);
   }
-  if (!out.boards.empty()) {
-    out.board_rms_raw_mm = std::sqrt(sq_raw / out.boards.size());
-    out.board_rms_corrected_mm = std::sqrt(sq_cor / out.boards.size());
+  if (!out->boards.empty()) {
+    out->board_rms_raw_mm = std::sqrt(sq_raw / out->boards.size());
+    out->board_rms_corrected_mm = std::sqrt(sq_cor / out->boards.size());
   }
   if (zb.size() >= 2) {
     const double mx = std::accumulate(zd.begin(), zd.end(), 0.0) / zd.size(), my = std::accumulate(zb.begin(), zb.end(), 0.0) / zb.size();
     double sxy = 0, sxx = 0;
     for (size_t i = 0; i < zb.size(); ++i) sxy += (zd[i] - mx) * (zb[i] - my), sxx += (zd[i] - mx) * (zd[i] - mx);
     if (sxx > 0) {
-      out.fit_slope = sxy / sxx;
-      out.fit_intercept_mm = my - out.fit_slope * mx;
+      out->fit_slope = sxy / sxx;
+      out->fit_intercept_mm = my - out->fit_slope * mx;
     }
   }
+}
+
+namespace {
+
+// The paper's steps on depth in mm: shift, walls, W and D of the polynomial model, the board check.
+StagedDepth EstimatePolynomialMm(const CalibrationInput& in, const RigCalibration& calib,
+                                 const std::map<std::string, Eigen::Matrix4d>& T_left_board, const StagedOptions& o,
+                                 DepthCalibration* depth, std::vector<std::string>* log) {
+  StagedDepth out;
+  const Camera& ir = calib.cameras.at("ir");
+  depth->measurement = in.spec.depth;
+  cv::Size size(ir.width, ir.height);
+  if (!in.board_depth.empty()) size = in.board_depth.front().second.size();
+  else if (!in.wall_depth.empty()) size = in.wall_depth.front().second.size();
+  const Eigen::Matrix4d T_ir_left = InverseTransform(*calib.T_left_ir);
+  EstimateDepthShift(in, ir, T_ir_left, T_left_board, size, o, &out, log);
+  depth->shift_u_px = out.shift_u_px;
+  depth->shift_v_px = 0.0;
+  const cv::Mat3d rays = DepthRayMap(ir, size, depth->shift_u_px, depth->shift_v_px);
+  const std::vector<WallFit> fits = FitWalls(in, rays, o, &out, log);
+  EstimateDistortion(in, fits, rays, o, depth, &out, log);
+  CheckBoardDepth(in, ir, T_ir_left, T_left_board, rays, *depth, &out);
   return out;
 }
 

@@ -71,7 +71,7 @@ Columns CollectColumns(ceres::Problem& problem, const std::vector<ceres::Residua
 // G = sum b J^T J): for a Cauchy loss at 3 sigma its sigmas are 0.89x those of H^-1 alone, at
 // 1.5 sigma 0.76x, at 1 sigma 0.67x (computed from the loss; the pinhole-stereo scatter at 1 px was
 // 0.6-0.64x the prediction before). ceres::Covariance predicted 1.07x the scatter of a Cauchy loss at
-// 1.5 sigma, this 1.01x (tests/solver/joint_uncertainty_test.cc, RobustLossesGetTheSandwich).
+// 1.5 sigma, this 1.01x (tests/solver/uncertainty/marginal_covariance_test.cc, RobustLossesGetTheSandwich).
 struct LossWeights {
   double a = 1, b = 1;
 };
@@ -307,6 +307,180 @@ std::string DescribeDirection(const Eigen::VectorXd& v, const std::vector<int>& 
   return s.str();
 }
 
+// --- ComputeMarginalCovariance's steps, in order ---
+
+// 1. The residual blocks by whether they touch a diagonal block, each row's expected loss weights
+// (ExpectedLossWeights), and whether any loss makes the covariance a sandwich.
+struct WeightedBlocks {
+  std::vector<ceres::ResidualBlockId> plain, with_diag;
+  std::vector<std::vector<LossWeights>> plain_weights;  // per plain block, per row
+  std::vector<LossWeights> diag_row_weight;             // per row of the with_diag blocks, in order
+  bool sandwich = false;
+};
+WeightedBlocks WeighBlocks(ceres::Problem& problem, const std::vector<ceres::ResidualBlockId>& residuals,
+                           const std::vector<const double*>& diagonal_blocks) {
+  std::map<std::pair<const ceres::LossFunction*, int>, LossWeights> cache;
+  auto weights = [&](const ceres::LossFunction* loss, int k) {
+    auto it = cache.find({loss, k});
+    if (it == cache.end()) it = cache.emplace(std::make_pair(loss, k), ExpectedLossWeights(loss, k)).first;
+    return it->second;
+  };
+  const std::unordered_set<const double*> diag(diagonal_blocks.begin(), diagonal_blocks.end());
+  WeightedBlocks out;
+  std::vector<double*> params;
+  for (ceres::ResidualBlockId id : residuals) {
+    const ceres::CostFunction* cost = problem.GetCostFunctionForResidualBlock(id);
+    const int k = cost->num_residuals();
+    std::vector<LossWeights> w;
+    // A block of rows with their own losses (residuals/row_losses.h): each row is a residual of one.
+    if (const auto* rows = dynamic_cast<const RowLosses*>(cost)) {
+      for (int j = 0; j < k; ++j) w.push_back(weights(rows->RowLoss(j), 1));
+    } else {
+      w.assign(k, weights(problem.GetLossFunctionForResidualBlock(id), k));
+    }
+    for (const auto& x : w) out.sandwich = out.sandwich || x.a != x.b;
+    problem.GetParameterBlocksForResidualBlock(id, &params);
+    const bool touches_diag = std::any_of(params.begin(), params.end(), [&](double* p) { return diag.count(p) > 0; });
+    if (touches_diag) {
+      out.with_diag.push_back(id);
+      out.diag_row_weight.insert(out.diag_row_weight.end(), w.begin(), w.end());
+    } else {
+      out.plain.push_back(id);
+      out.plain_weights.push_back(std::move(w));
+    }
+  }
+  return out;
+}
+
+// 2. The information H (and the score variance G for a sandwich) over the dense columns, the diagonal
+// blocks marginalised. False when the Jacobian cannot be evaluated.
+bool AccumulateInformation(ceres::Problem& problem, const WeightedBlocks& wb, const Columns& c, int threads, Eigen::MatrixXd* H,
+                           Eigen::MatrixXd* G) {
+  *H = Eigen::MatrixXd::Zero(c.dense, c.dense);
+  if (wb.sandwich) *G = Eigen::MatrixXd::Zero(c.dense, c.dense);
+  if (!wb.plain.empty()) {
+    // One evaluation through the evaluation callback refreshes its caches; then block by block.
+    if (!problem.EvaluateResidualBlock(wb.plain.front(), false, nullptr, nullptr, nullptr)) return false;
+    AccumulateBlocks(problem, wb.plain, wb.plain_weights, c, wb.sandwich, H, wb.sandwich ? G : nullptr, threads);
+  }
+  if (!wb.with_diag.empty()) {
+    // Blocks with a diagonal block: a CRS Jacobian, the diagonal blocks marginalised row by row.
+    ceres::Problem::EvaluateOptions eo;
+    eo.parameter_blocks = c.order;
+    eo.residual_blocks = wb.with_diag;
+    eo.apply_loss_function = false;  // the losses enter through their expected weights
+    eo.num_threads = WorkerThreads(threads);
+    ceres::CRSMatrix J;
+    if (!problem.Evaluate(eo, nullptr, nullptr, nullptr, &J)) return false;
+    std::vector<LossWeights> rw = wb.diag_row_weight;
+    if (!wb.sandwich)
+      for (auto& w : rw) w.b = w.a;
+    const Reduced red = ReducedInformation(J, rw, c.dense, threads);
+    *H += red.S;
+    if (wb.sandwich) *G += red.M.size() ? red.M : red.S;
+  }
+  *H = (0.5 * (*H + H->transpose())).eval();
+  if (wb.sandwich) *G = (0.5 * (*G + G->transpose())).eval();
+  return true;
+}
+
+// 3. The requests as columns in the dense coordinates; a request on a held block, a block these
+// residuals do not touch, or a diagonal block (those are marginalised) is not valid.
+Eigen::MatrixXd RequestColumns(const std::vector<MarginalRequest>& requests, const Columns& c, std::vector<char>* valid) {
+  const int q = static_cast<int>(requests.size());
+  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(c.dense, q);
+  valid->assign(q, 1);
+  for (int j = 0; j < q; ++j)
+    for (const auto& [where, coef] : requests[j].terms) {
+      auto it = c.offset.find(where.first);
+      if (it == c.offset.end() || it->second >= c.dense) {
+        (*valid)[j] = 0;
+        continue;
+      }
+      A(it->second + where.second, j) += coef;
+    }
+  return A;
+}
+
+// 4. Jacobi scaling (the columns' sizes differ by 17 orders: a wall plane's m against a distortion
+// coefficient) over the columns with information; columns without any are null directions on their
+// own, and requests on them are not valid.
+struct Scaled {
+  std::vector<int> live;  // the dense columns with information
+  Eigen::MatrixXd H, A, G;
+};
+Scaled JacobiScale(const Eigen::MatrixXd& H, const Eigen::MatrixXd& G, const Eigen::MatrixXd& A, bool sandwich, const Columns& c,
+                   const MarginalOptions& o, std::vector<char>* valid, MarginalCovariance* out) {
+  Scaled sc;
+  std::vector<int> dead;
+  for (int i = 0; i < c.dense; ++i) (H(i, i) > 0 && std::isfinite(H(i, i)) ? sc.live : dead).push_back(i);
+  const int n = static_cast<int>(sc.live.size()), q = static_cast<int>(A.cols());
+  Eigen::VectorXd s(n);
+  sc.H.resize(n, n), sc.A.resize(n, q);
+  for (int i = 0; i < n; ++i) s(i) = 1.0 / std::sqrt(H(sc.live[i], sc.live[i]));
+  if (sandwich) sc.G.resize(n, n);
+  for (int i = 0; i < n; ++i) {
+    for (int k = 0; k < n; ++k) {
+      sc.H(i, k) = H(sc.live[i], sc.live[k]) * s(i) * s(k);
+      if (sandwich) sc.G(i, k) = G(sc.live[i], sc.live[k]) * s(i) * s(k);
+    }
+    sc.A.row(i) = A.row(sc.live[i]) * s(i);
+  }
+  for (int i : dead) {
+    out->null_directions.push_back((o.block_name ? o.block_name(c.owner[i]) : std::string("a parameter")) + " (no information)");
+    for (int j = 0; j < q; ++j)
+      if (A(i, j) != 0.0) (*valid)[j] = 0;
+  }
+  return sc;
+}
+
+// 5. The requests' covariance: a Cholesky factorisation when the scaled information is well
+// conditioned (reciprocal condition > 1e-13), else an eigen decomposition whose eigenvalues below
+// null_threshold of the largest are the directions the data leave free (named; requests touching
+// them not valid) and the rest the determined subspace (pseudo-inverse).
+Eigen::MatrixXd RequestCovariance(const Scaled& sc, bool sandwich, const Columns& c, const MarginalOptions& o, std::vector<char>* valid,
+                                  MarginalCovariance* out) {
+  const int n = static_cast<int>(sc.live.size()), q = static_cast<int>(sc.A.cols());
+  Eigen::MatrixXd C;
+  Eigen::LLT<Eigen::MatrixXd> llt(sc.H);
+  if (llt.info() == Eigen::Success && llt.rcond() > 1e-13) {
+    const Eigen::MatrixXd X = llt.solve(sc.A);
+    C = sandwich ? Eigen::MatrixXd(X.transpose() * sc.G * X) : Eigen::MatrixXd(sc.A.transpose() * X);
+    out->rank = n;
+    out->method = "Cholesky of the Jacobi-scaled reduced information (" + std::to_string(n) + " parameters)" +
+                  std::string(sandwich ? ", sandwich for the robust losses" : "");
+    return C;
+  }
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(sc.H);
+  const Eigen::VectorXd& lambda = es.eigenvalues();
+  const double lmax = lambda.maxCoeff();
+  int null = 0;
+  while (null < n && lambda(null) < o.null_threshold * lmax) ++null;
+  const Eigen::MatrixXd V = es.eigenvectors();
+  Eigen::MatrixXd VtA = V.transpose() * sc.A;
+  if (sandwich) {
+    // S^+ A on the determined subspace, then (S^+ A)^T M (S^+ A).
+    Eigen::MatrixXd W = VtA.bottomRows(n - null);
+    for (int k = 0; k < n - null; ++k) W.row(k) /= lambda(null + k);
+    const Eigen::MatrixXd X = V.rightCols(n - null) * W;
+    C = X.transpose() * sc.G * X;
+  } else {
+    Eigen::MatrixXd W = VtA.bottomRows(n - null);
+    for (int k = 0; k < n - null; ++k) W.row(k) /= std::sqrt(lambda(null + k));
+    C = W.transpose() * W;
+  }
+  for (int k = 0; k < null; ++k) out->null_directions.push_back(DescribeDirection(V.col(k), sc.live, c, o.block_name));
+  for (int j = 0; j < q; ++j) {
+    const double norm = sc.A.col(j).norm();
+    if (norm > 0 && VtA.col(j).head(null).norm() > 1e-4 * norm) (*valid)[j] = 0;
+  }
+  out->rank = n - null;
+  std::ostringstream m;
+  m << "eigen decomposition of the Jacobi-scaled reduced information: rank " << out->rank << " of " << c.dense;
+  out->method = m.str();
+  return C;
+}
+
 }  // namespace
 
 MarginalCovariance ComputeMarginalCovariance(ceres::Problem& problem, const std::vector<ceres::ResidualBlockId>& residuals,
@@ -321,143 +495,17 @@ MarginalCovariance ComputeMarginalCovariance(ceres::Problem& problem, const std:
     out.method = "no free parameters";
     return out;
   }
-  // Each row's expected loss weights (ExpectedLossWeights), per block.
-  std::map<std::pair<const ceres::LossFunction*, int>, LossWeights> cache;
-  auto weights = [&](const ceres::LossFunction* loss, int k) {
-    auto it = cache.find({loss, k});
-    if (it == cache.end()) it = cache.emplace(std::make_pair(loss, k), ExpectedLossWeights(loss, k)).first;
-    return it->second;
-  };
-  const std::unordered_set<const double*> diag(o.diagonal_blocks.begin(), o.diagonal_blocks.end());
-  std::vector<ceres::ResidualBlockId> plain, with_diag;
-  std::vector<std::vector<LossWeights>> plain_weights;
-  std::vector<LossWeights> diag_row_weight;
-  std::vector<double*> params;
-  bool sandwich = false;
-  for (ceres::ResidualBlockId id : residuals) {
-    const ceres::CostFunction* cost = problem.GetCostFunctionForResidualBlock(id);
-    const int k = cost->num_residuals();
-    std::vector<LossWeights> w;
-    // A block of rows with their own losses (residuals/row_losses.h): each row is a residual of one.
-    if (const auto* rows = dynamic_cast<const RowLosses*>(cost)) {
-      for (int j = 0; j < k; ++j) w.push_back(weights(rows->RowLoss(j), 1));
-    } else {
-      w.assign(k, weights(problem.GetLossFunctionForResidualBlock(id), k));
-    }
-    for (const auto& x : w) sandwich = sandwich || x.a != x.b;
-    problem.GetParameterBlocksForResidualBlock(id, &params);
-    const bool touches_diag = std::any_of(params.begin(), params.end(), [&](double* p) { return diag.count(p) > 0; });
-    if (touches_diag) {
-      with_diag.push_back(id);
-      diag_row_weight.insert(diag_row_weight.end(), w.begin(), w.end());
-    } else {
-      plain.push_back(id);
-      plain_weights.push_back(std::move(w));
-    }
+  const WeightedBlocks wb = WeighBlocks(problem, residuals, o.diagonal_blocks);
+  Eigen::MatrixXd H, G;
+  if (!AccumulateInformation(problem, wb, c, o.threads, &H, &G)) {
+    out.method = "the Jacobian could not be evaluated";
+    return out;
   }
-  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(c.dense, c.dense), G;
-  if (sandwich) G = Eigen::MatrixXd::Zero(c.dense, c.dense);
-  if (!plain.empty()) {
-    // One evaluation through the evaluation callback refreshes its caches; then block by block.
-    if (!problem.EvaluateResidualBlock(plain.front(), false, nullptr, nullptr, nullptr)) {
-      out.method = "the Jacobian could not be evaluated";
-      return out;
-    }
-    AccumulateBlocks(problem, plain, plain_weights, c, sandwich, &H, sandwich ? &G : nullptr, o.threads);
-  }
-  if (!with_diag.empty()) {
-    // Blocks with a diagonal block: a CRS Jacobian, the diagonal blocks marginalised row by row.
-    ceres::Problem::EvaluateOptions eo;
-    eo.parameter_blocks = c.order;
-    eo.residual_blocks = with_diag;
-    eo.apply_loss_function = false;  // the losses enter through their expected weights
-    eo.num_threads = WorkerThreads(o.threads);
-    ceres::CRSMatrix J;
-    if (!problem.Evaluate(eo, nullptr, nullptr, nullptr, &J)) {
-      out.method = "the Jacobian could not be evaluated";
-      return out;
-    }
-    std::vector<LossWeights> rw = diag_row_weight;
-    if (!sandwich)
-      for (auto& w : rw) w.b = w.a;
-    const Reduced red = ReducedInformation(J, rw, c.dense, o.threads);
-    H += red.S;
-    if (sandwich) G += red.M.size() ? red.M : red.S;
-  }
-  H = (0.5 * (H + H.transpose())).eval();
-  if (sandwich) G = (0.5 * (G + G.transpose())).eval();
-  // Requests as columns in the dense coordinates (a request on a diagonal block is not supported:
-  // those are marginalised).
-  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(c.dense, q);
-  std::vector<char> valid(q, 1);
-  for (int j = 0; j < q; ++j)
-    for (const auto& [where, coef] : requests[j].terms) {
-      auto it = c.offset.find(where.first);
-      if (it == c.offset.end() || it->second >= c.dense) {
-        valid[j] = 0;  // held, or not touched by these residuals
-        continue;
-      }
-      A(it->second + where.second, j) += coef;
-    }
-  // Jacobi scaling (the columns' sizes differ by 17 orders: a wall plane's m against a distortion
-  // coefficient); columns without any information are null directions on their own.
-  std::vector<int> live, dead;
-  for (int i = 0; i < c.dense; ++i) (H(i, i) > 0 && std::isfinite(H(i, i)) ? live : dead).push_back(i);
-  const int n = static_cast<int>(live.size());
-  Eigen::VectorXd s(n);
-  Eigen::MatrixXd Hs(n, n), As(n, q), Ms;
-  for (int i = 0; i < n; ++i) s(i) = 1.0 / std::sqrt(H(live[i], live[i]));
-  if (sandwich) Ms.resize(n, n);
-  for (int i = 0; i < n; ++i) {
-    for (int k = 0; k < n; ++k) {
-      Hs(i, k) = H(live[i], live[k]) * s(i) * s(k);
-      if (sandwich) Ms(i, k) = G(live[i], live[k]) * s(i) * s(k);
-    }
-    As.row(i) = A.row(live[i]) * s(i);
-  }
-  for (int i : dead) {
-    out.null_directions.push_back((o.block_name ? o.block_name(c.owner[i]) : std::string("a parameter")) + " (no information)");
-    for (int j = 0; j < q; ++j)
-      if (A(i, j) != 0.0) valid[j] = 0;
-  }
+  std::vector<char> valid;
+  const Eigen::MatrixXd A = RequestColumns(requests, c, &valid);
+  const Scaled sc = JacobiScale(H, G, A, wb.sandwich, c, o, &valid, &out);
   out.size = c.dense;
-  Eigen::MatrixXd C;
-  Eigen::LLT<Eigen::MatrixXd> llt(Hs);
-  if (llt.info() == Eigen::Success && llt.rcond() > 1e-13) {
-    const Eigen::MatrixXd X = llt.solve(As);
-    C = sandwich ? Eigen::MatrixXd(X.transpose() * Ms * X) : Eigen::MatrixXd(As.transpose() * X);
-    out.rank = n;
-    out.method = "Cholesky of the Jacobi-scaled reduced information (" + std::to_string(n) + " parameters)" +
-                 std::string(sandwich ? ", sandwich for the robust losses" : "");
-  } else {
-    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(Hs);
-    const Eigen::VectorXd& lambda = es.eigenvalues();
-    const double lmax = lambda.maxCoeff();
-    int null = 0;
-    while (null < n && lambda(null) < o.null_threshold * lmax) ++null;
-    const Eigen::MatrixXd V = es.eigenvectors();
-    Eigen::MatrixXd VtA = V.transpose() * As;
-    if (sandwich) {
-      // S^+ A on the determined subspace, then (S^+ A)^T M (S^+ A).
-      Eigen::MatrixXd W = VtA.bottomRows(n - null);
-      for (int k = 0; k < n - null; ++k) W.row(k) /= lambda(null + k);
-      const Eigen::MatrixXd X = V.rightCols(n - null) * W;
-      C = X.transpose() * Ms * X;
-    } else {
-      Eigen::MatrixXd W = VtA.bottomRows(n - null);
-      for (int k = 0; k < n - null; ++k) W.row(k) /= std::sqrt(lambda(null + k));
-      C = W.transpose() * W;
-    }
-    for (int k = 0; k < null; ++k) out.null_directions.push_back(DescribeDirection(V.col(k), live, c, o.block_name));
-    for (int j = 0; j < q; ++j) {
-      const double norm = As.col(j).norm();
-      if (norm > 0 && VtA.col(j).head(null).norm() > 1e-4 * norm) valid[j] = 0;
-    }
-    out.rank = n - null;
-    std::ostringstream m;
-    m << "eigen decomposition of the Jacobi-scaled reduced information: rank " << out.rank << " of " << c.dense;
-    out.method = m.str();
-  }
+  Eigen::MatrixXd C = RequestCovariance(sc, wb.sandwich, c, o, &valid, &out);
   C = (0.5 * (C + C.transpose())).eval();  // the sandwich's products are symmetric only to rounding
   for (int j = 0; j < q; ++j) {
     out.determined[j] = valid[j];
