@@ -50,6 +50,7 @@ rigcal_test(solver_test
   test_util.cc
   solver/staged/depth_only_start_test.cc
   solver/staged/staged_test.cc
+  solver/staged/staged_depth_test.cc
   solver/start/fast_start_test.cc
   solver/start/initial_start_test.cc
   solver/joint/joint_parts_test.cc

@@ -57,7 +57,10 @@ bool FitQuadratic(const std::vector<double>& x, const std::vector<double>& y, do
   if (x.size() < 3) return false;
   Eigen::MatrixXd A(x.size(), 3);
   Eigen::VectorXd b(x.size());
-  for (size_t i = 0; i < x.size(); ++i) A.row(i) << 1.0, x[i], x[i] * x[i], b(i) = y[i];
+  for (size_t i = 0; i < x.size(); ++i) {
+    A.row(i) << 1.0, x[i], x[i] * x[i];
+    b(i) = y[i];
+  }
   // Scale the columns so that mm^2 does not swamp the constant term.
   const Eigen::Vector3d s(1.0, 1e-3, 1e-6);
   const Eigen::Vector3d sol = (A * s.asDiagonal()).colPivHouseholderQr().solve(b);
