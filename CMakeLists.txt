@@ -56,6 +56,8 @@ add_library(rigcal_core
   io/import_opencv.cc
   io/import_ros.cc
   io/import_kalibr.cc
+  io/import_herrera.cc
+  io/distortion_refit.cc
   io/detect.cc
   io/calibration_input.cc
   io/parallel.cc

@@ -20,6 +20,7 @@ const std::vector<std::unique_ptr<ImportFormat>>& Formats() {
     f.push_back(MakeOpenCvImport());
     f.push_back(MakeRosImport());
     f.push_back(MakeKalibrImport());
+    f.push_back(MakeHerreraImport());
     return f;
   }();
   return formats;

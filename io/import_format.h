@@ -37,6 +37,7 @@ class ImportFormat {
 std::unique_ptr<ImportFormat> MakeOpenCvImport();
 std::unique_ptr<ImportFormat> MakeRosImport();
 std::unique_ptr<ImportFormat> MakeKalibrImport();
+std::unique_ptr<ImportFormat> MakeHerreraImport();
 
 // format.Read with yaml-cpp's conversion errors (a key of the wrong kind) turned into rigcal::Error
 // naming `path`.

@@ -8,6 +8,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include <gtest/gtest.h>
 #include <sys/wait.h>
 
 #include "solver/joint/depth_samples.h"
@@ -54,6 +55,13 @@ std::string RigcalBinary() { return RIGCAL_BINARY; }
 
 std::string ScenarioPath(const std::string& name) {
   return std::string(RIGCAL_SOURCE_DIR) + "/datasets/scenarios/" + name + ".yaml";
+}
+
+std::string SharedDataPath(const std::string& name) {
+  const std::string path = std::string(RIGCAL_SOURCE_DIR) + "/../shared/data/" + name;
+  std::error_code ec;
+  if (!std::filesystem::is_directory(path, ec)) ADD_FAILURE() << "the real capture " << path << " is missing (tests read it from ../shared/data)";
+  return path;
 }
 
 StagedResult TruthAsStart(const SimulatedDataset& sim) {

@@ -39,6 +39,9 @@ CommandResult Run(const std::string& command_line);
 std::string RigcalBinary();
 // Path of a shipped scenario, datasets/scenarios/<name>.yaml.
 std::string ScenarioPath(const std::string& name);
+// Path of a real capture in ../shared/data/<name> (beside the repository; CI has it). A missing
+// folder fails the calling test (ADD_FAILURE) instead of skipping it; the path is returned anyway.
+std::string SharedDataPath(const std::string& name);
 // A start at the truth: the simulation's calibration, board poses and board margin.
 StagedResult TruthAsStart(const SimulatedDataset& sim);
 

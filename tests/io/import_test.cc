@@ -8,9 +8,11 @@
 #include <gtest/gtest.h>
 
 #include "io/calibration_file.h"
+#include "io/distortion_refit.h"
 #include "io/error.h"
 #include "io/scenario.h"
 #include "residuals/rigid.h"
+#include "solver/apply/apply.h"
 #include "tests/test_util.h"
 
 namespace rigcal {
@@ -220,6 +222,80 @@ TEST(Import, BadFilesAreNamed) {
                                          "distortion_model: fov\ndistortion_coefficients:\n  rows: 1\n  cols: 1\n  data: [0.9]\n");
   expect_error("ros", dir / "left.yaml", "distortion_model 'fov'");
   expect_error("opencv", dir / "intrinsics.yml", "--width", {});
+}
+
+// Herrera et al.'s toolbox file of the shared Kinect v1 capture, against the values its README gives
+// (read off the file by hand) and the toolbox's conventions: X_colour = dR X_depth + dt in metres,
+// z = 1 / (dc[1] (d + dc_beta exp(dc_alpha[0] - dc_alpha[1] d)) + dc[0]) m.
+TEST(Import, HerreraToolboxFileOfTheSharedKinect) {
+  const std::string dir = test::SharedDataPath("kinect-v1-xw1120");
+  std::vector<std::string> notes;
+  const RigCalibration c = ImportCalibration(*FindImportFormat("herrera"), dir, {}, &notes);
+  EXPECT_TRUE(notes.empty());  // dkc is zero: nothing refitted
+  // The file stores float32 matrices (dt: f): the values hold to its 7 significant digits.
+  const Camera& left = c.cameras.at("left");
+  EXPECT_EQ(left.width, 640);
+  EXPECT_EQ(left.height, 480);
+  EXPECT_NEAR(left.fx(), 521.434591, 1e-4);
+  EXPECT_NEAR(left.fy(), 520.573960, 1e-4);
+  EXPECT_NEAR(left.cx(), 318.925258, 1e-4);
+  EXPECT_NEAR(left.cy(), 257.639992, 1e-4);
+  EXPECT_NEAR(left.params[4], 0.272374, 1e-7);   // k1
+  EXPECT_NEAR(left.params[8], 0.904713, 1e-7);   // k3, Bouguet's fifth
+  const Camera& ir = c.cameras.at("ir");
+  EXPECT_NEAR(ir.fx(), 582.430486, 1e-4);
+  EXPECT_NEAR(ir.cy(), 233.137497, 1e-4);
+  const Eigen::Matrix4d& T = *c.T_left_ir;
+  EXPECT_NEAR(T(0, 3), -35.377, 1e-5);
+  EXPECT_NEAR(T(1, 3), 1.933, 1e-5);
+  EXPECT_NEAR(T(2, 3), -3.101, 1e-5);
+  EXPECT_NEAR(T(0, 1), -0.008984, 1e-8);  // dR as written, not its transpose (0.009096)
+  ASSERT_TRUE(c.depth.has_value());
+  EXPECT_EQ(c.depth->model, "herrera");
+  EXPECT_EQ(c.depth->measurement.invalid, 2047);
+  // A raw disparity through rigcal's correction against the toolbox's formula written out here.
+  const double c0 = 2.389232, c1 = -0.002182, a0 = 1.417245, a1 = 0.002510;
+  cv::Mat1w raw(480, 640, uint16_t(2047));
+  raw(100, 200) = 700;
+  raw(400, 600) = 450;
+  const cv::Mat1f z = CorrectedDepthMm(*c.depth, raw);
+  for (const auto& [v, u] : {std::make_pair(100, 200), std::make_pair(400, 600)}) {
+    const double d = raw(v, u), beta = c.depth->distortion_map(v, u);
+    EXPECT_NEAR(z(v, u), 1000.0 / (c1 * (d + beta * std::exp(a0 - a1 * d)) + c0), 0.01) << u << " " << v;
+  }
+  EXPECT_EQ(z(0, 0), 0.0f);  // 2047: no measurement
+}
+
+TEST(Import, HerreraFileMissingAKeyIsNamed) {
+  test::TempDir dir;
+  test::WriteText(dir / "calib.yml", "%YAML:1.0\nrK1: !!opencv-matrix\n   rows: 3\n   cols: 3\n   dt: d\n"
+                                     "   data: [ 500., 0., 320., 0., 500., 240., 0., 0., 1. ]\n");
+  try {
+    ImportCalibration(*FindImportFormat("herrera"), dir.path(), {}, nullptr);
+    ADD_FAILURE() << "accepted";
+  } catch (const Error& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("calib.yml"), std::string::npos) << m;
+    EXPECT_NE(m.find("'rkc1' is missing"), std::string::npos) << m;
+  }
+}
+
+// The toolbox's depth camera maps a pixel to its ray by distorting K^-1 p; refitted as OpenCV
+// coefficients, projecting each ray gives its pixel back. To first order the inverse of a small
+// radial k1 is -k1 (x (1 + k r^2) (1 - k r^2) = x + O(k^2)).
+TEST(Import, HerreraDepthDistortionIsRefittedTheOpenCvWay) {
+  const Camera ir = Camera::Make(CameraModelType::kPinhole, 640, 480, 580, 580, 320, 240, {0, 0, 0, 0, 0});
+  const DistortionRefit fit = RefitInverseDistortion(ir, {0.02, 0.0, 0.0, 0.0, 0.0});
+  EXPECT_LT(fit.rms_px, 0.01);
+  EXPECT_LT(fit.max_px, 0.05);
+  EXPECT_NEAR(fit.camera.params[4], -0.02, 0.002);
+  for (int i : {6, 7}) EXPECT_NEAR(fit.camera.params[i], 0.0, 1e-6);  // no tangential part from a radial one
+  // A pixel's toolbox ray, projected through the refit, lands on the pixel.
+  const Eigen::Vector2d px(600.0, 50.0);
+  const double xn = (px.x() - 320) / 580, yn = (px.y() - 240) / 580, r2 = xn * xn + yn * yn;
+  Eigen::Vector2d back;
+  ASSERT_TRUE(fit.camera.Project(Eigen::Vector3d(xn * (1 + 0.02 * r2), yn * (1 + 0.02 * r2), 1.0), &back));
+  EXPECT_LT((back - px).norm(), 0.05);
 }
 
 }  // namespace
