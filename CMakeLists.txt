@@ -57,6 +57,12 @@ add_library(rigcal_core
   io/import_ros.cc
   io/import_kalibr.cc
   io/import_herrera.cc
+  io/import_iai_kinect2.cc
+  io/pgm.cc
+  io/board_numbering.cc
+  io/capture_format.cc
+  io/capture_herrera.cc
+  io/capture_iai_kinect2.cc
   io/distortion_refit.cc
   io/detect.cc
   io/calibration_input.cc
@@ -109,6 +115,7 @@ add_executable(rigcal
   tools/cmd_show.cc
   tools/cmd_export.cc
   tools/cmd_import.cc
+  tools/cmd_convert.cc
   tools/cmd_check.cc
   tools/cmd_simulate.cc
   tools/cmd_detect.cc

@@ -350,6 +350,9 @@ void DescribeTransform(std::ostringstream& out, const std::string& name, const E
 std::string DescribeCalibration(const RigCalibration& calib) {
   std::ostringstream out;
   out << std::fixed << std::setprecision(4);
+  // What the joint found wrong with itself comes first (provenance.verdict, solver/calibrate.cc).
+  auto verdict = calib.provenance.find("verdict");
+  if (verdict != calib.provenance.end() && verdict->second.rfind("passed", 0) != 0) out << "WARNING: " << verdict->second << "\n";
   for (const char* name : {"left", "right", "ir"}) {
     auto it = calib.cameras.find(name);
     if (it == calib.cameras.end()) continue;

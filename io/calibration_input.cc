@@ -8,6 +8,7 @@
 
 #include <glog/logging.h>
 
+#include "io/board_numbering.h"
 #include "io/error.h"
 #include "io/parallel.h"
 #include "io/simulate.h"
@@ -129,8 +130,10 @@ CalibrationInput InputFromDataset(const Dataset& ds, const InputOptions& options
       in.pending_cache = det.corners;
     }
     LOG(INFO) << "corners: detected " << det.corners.size() << " boards in " << det.images << " images";
+    in.notes = det.notes;
     KeepCompleteBoards(&in, det.corners, cache);
   }
+  for (const auto& n : AgreeBoardNumbering(in.spec.board, in.image_sizes, &in.corners)) in.notes.push_back(n);
   for (const char* sensor : {"depth", "wall"}) {
     const SensorFrames* s = ds.Sensor(sensor);
     if (!s) continue;
@@ -181,6 +184,9 @@ CalibrationInput InputFromSimulation(const SimulatedDataset& sim, const InputOpt
     std::vector<Detection> det(jobs.size());
     ParallelFor(static_cast<int>(jobs.size()), [&](int i) { det[i] = DetectChessboard(*jobs[i].image, sim.spec.board, options.detect); },
                 options.threads);
+    std::vector<std::string> cameras;
+    for (const auto& j : jobs) cameras.push_back(j.camera);
+    in.notes = DetectionNotes(cameras, det);
     std::vector<CornerObservation> obs;
     for (size_t i = 0; i < jobs.size(); ++i) {
       if (!det[i].found) {
@@ -193,6 +199,7 @@ CalibrationInput InputFromSimulation(const SimulatedDataset& sim, const InputOpt
     }
     KeepCompleteBoards(&in, obs, in.source);
   }
+  for (const auto& n : AgreeBoardNumbering(in.spec.board, in.image_sizes, &in.corners)) in.notes.push_back(n);
   if (sim.images.count("depth"))
     for (const auto& [stem, m] : sim.images.at("depth")) in.board_depth.emplace_back(stem, cv::Mat1w(m));
   if (sim.images.count("wall"))

@@ -26,6 +26,7 @@ struct CalibrationInput {
   std::vector<std::pair<std::string, cv::Mat1w>> board_depth;  // (stem, raw depth map)
   std::vector<std::pair<std::string, cv::Mat1w>> wall_depth;
   std::vector<std::string> problems;             // frames left out, each naming its file and why
+  std::vector<std::string> notes;                // what was done to the data (images stretched, boards renumbered)
   std::string source;                            // dataset folder or "simulation <scenario> seed N"
   // A fresh detection to cache as corners.yaml once the command has succeeded (CommitCornerCache).
   std::string pending_cache_path;

@@ -12,6 +12,7 @@
 
 #include "io/calibration_file.h"
 #include "io/error.h"
+#include "io/pgm.h"
 #include "io/parallel.h"
 #include "io/yaml_util.h"
 
@@ -115,12 +116,14 @@ cv::Mat ReadGreyImage(const std::string& path) {
   if (img.empty()) throw Error(path, "cannot read image (missing, empty or not an image format OpenCV reads)");
   if (img.channels() == 3) cv::cvtColor(img, img, cv::COLOR_BGR2GRAY);
   if (img.channels() == 4) cv::cvtColor(img, img, cv::COLOR_BGRA2GRAY);
-  if (img.depth() == CV_16U) img.convertTo(img, CV_8U, 1.0 / 257.0);
-  if (img.type() != CV_8UC1) throw Error(path, "unsupported image type " + TypeName(img));
+  // 16-bit images stay 16-bit: detection brings them to 8 bits its own way (io/detect.h, GreyTo8Bit).
+  if (img.type() != CV_8UC1 && img.type() != CV_16UC1) throw Error(path, "unsupported image type " + TypeName(img));
   return img;
 }
 
 cv::Mat1w ReadDepthMap(const std::string& path) {
+  // PGM by hand: OpenCV takes byte-swapped or 8-bit files without a word (io/pgm.h).
+  if (fs::path(path).extension() == ".pgm" || fs::path(path).extension() == ".PGM") return ReadPgm16(path);
   cv::Mat img;
   try {
     img = cv::imread(path, cv::IMREAD_UNCHANGED);

@@ -73,7 +73,7 @@ Dataset LoadDataset(const std::string& root, const LoadOptions& options = {});
 // what no command may overwrite.
 std::vector<std::string> DatasetFiles(const Dataset& ds);
 
-// Reads an image as 8-bit grey (colour is converted, 16-bit scaled); throws rigcal::Error naming the file.
+// Reads a grey image: 8 or 16 bit single channel (colour is converted); 16 bits stay as they are; throws rigcal::Error naming the file.
 cv::Mat ReadGreyImage(const std::string& path);
 // Reads a depth map: must be 16-bit single channel; throws rigcal::Error naming the file.
 cv::Mat1w ReadDepthMap(const std::string& path);

@@ -1,10 +1,15 @@
 #include "io/detect.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
+#include <map>
 
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
+
+#include "io/error.h"
+#include "io/parallel.h"
 
 namespace rigcal {
 
@@ -63,7 +68,11 @@ bool NormalizeCornerOrder(const cv::Mat& grey, const BoardSpec& board, std::vect
     const double r = 0.2 * std::min(dx.norm(), dy.norm());
     const double black = MeanAround(grey, 0.5 * (P(0, 0) + P(1, 1)), r);
     const double white = MeanAround(grey, 0.5 * (P(1, 0) + P(2, 1)), r);
-    if (!(black < white)) continue;
+    // A board that looks the same turned by 180 degrees (cols + rows even) has the same colour at both
+    // candidate corners 0; printed with that square white (iai_kinect2's 5x7), the colours decide
+    // nothing either way: both orderings stay, and the cameras of a frame are brought to agree by
+    // geometry (io/board_numbering.h).
+    if (!(black < white) && (C + R) % 2 != 0) continue;
     good.push_back({pts, P(0, 0).x() + P(0, 0).y()});
   }
   if (good.empty()) return false;
@@ -73,15 +82,72 @@ bool NormalizeCornerOrder(const cv::Mat& grey, const BoardSpec& board, std::vect
   return true;
 }
 
+cv::Mat GreyTo8Bit(const cv::Mat& in, std::string* note) {
+  cv::Mat grey = in;
+  if (grey.channels() != 1) cv::cvtColor(grey, grey, cv::COLOR_BGR2GRAY);
+  if (grey.depth() == CV_8U) return grey;
+  if (grey.depth() != CV_16U) {
+    grey.convertTo(grey, CV_8U);
+    return grey;
+  }
+  // Percentiles from a histogram of the 16-bit values.
+  std::vector<int> hist(65536, 0);
+  for (int v = 0; v < grey.rows; ++v) {
+    const uint16_t* row = grey.ptr<uint16_t>(v);
+    for (int u = 0; u < grey.cols; ++u) ++hist[row[u]];
+  }
+  const double total = static_cast<double>(grey.total());
+  int lo = 0, hi = 65535;
+  double seen = 0;
+  for (int k = 0; k < 65536; ++k) {
+    seen += hist[k];
+    if (seen < 0.005 * total) lo = k + 1;
+    if (seen >= 0.995 * total) {
+      hi = k;
+      break;
+    }
+  }
+  cv::Mat out;
+  if (hi - lo >= 16384 || hi <= lo) {
+    grey.convertTo(out, CV_8U, 1.0 / 257);
+    return out;
+  }
+  grey.convertTo(out, CV_8U, 255.0 / (hi - lo), -255.0 * lo / (hi - lo));
+  if (note) *note = "16-bit values " + std::to_string(lo) + "-" + std::to_string(hi) + " (0.5th-99.5th percentile) stretched to 8 bits";
+  return out;
+}
+
+namespace {
+
+// The detector on one 8-bit image: corners in OpenCV's order, refined, or a reason.
+bool FindCorners(const cv::Mat& grey, const BoardSpec& board, const DetectOptions& options, std::vector<cv::Point2f>* out,
+                 std::string* problem);
+
+}  // namespace
+
 Detection DetectChessboard(const cv::Mat& grey_in, const BoardSpec& board, const DetectOptions& options) {
   Detection d;
   if (grey_in.empty()) {
     d.problem = "empty image";
     return d;
   }
-  cv::Mat grey = grey_in;
-  if (grey.channels() != 1) cv::cvtColor(grey, grey, cv::COLOR_BGR2GRAY);
-  if (grey.depth() != CV_8U) grey.convertTo(grey, CV_8U, grey.depth() == CV_16U ? 1.0 / 257 : 1.0);
+  cv::Mat grey = GreyTo8Bit(grey_in, &d.preprocessing);
+  std::vector<cv::Point2f> corners;
+  if (!FindCorners(grey, board, options, &corners, &d.problem)) return d;
+  for (const auto& c : corners) d.points.emplace_back(c.x, c.y);
+  if (!NormalizeCornerOrder(grey, board, &d.points, &d.order_ambiguous)) {
+    d.points.clear();
+    d.problem = "corners found but their order cannot be matched to the board's colours";
+    return d;
+  }
+  d.found = true;
+  return d;
+}
+
+namespace {
+
+bool FindCorners(const cv::Mat& grey, const BoardSpec& board, const DetectOptions& options, std::vector<cv::Point2f>* out,
+                 std::string* problem) {
   const cv::Size pattern(board.cols, board.rows);
   std::vector<cv::Point2f> corners;
   bool found = false;
@@ -105,31 +171,32 @@ Detection DetectChessboard(const cv::Mat& grey_in, const BoardSpec& board, const
                        cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 50, 1e-3));
     }
   } catch (const cv::Exception& e) {
-    d.problem = std::string("OpenCV detector failed: ") + e.what();
-    return d;
+    *problem = std::string("OpenCV detector failed: ") + e.what();
+    return false;
   }
   if (!found || static_cast<int>(corners.size()) != board.NumCorners()) {
-    d.problem = "no complete " + std::to_string(board.cols) + "x" + std::to_string(board.rows) + " board found";
-    return d;
+    *problem = "no complete " + std::to_string(board.cols) + "x" + std::to_string(board.rows) + " board found";
+    return false;
   }
-  for (const auto& c : corners) d.points.emplace_back(c.x, c.y);
-  if (!NormalizeCornerOrder(grey, board, &d.points, &d.order_ambiguous)) {
-    d.points.clear();
-    d.problem = "corners found but their order cannot be matched to the board's colours";
-    return d;
-  }
-  d.found = true;
-  return d;
+  *out = corners;
+  return true;
 }
 
-}  // namespace rigcal
+}  // namespace
 
-#include <atomic>
-
-#include "io/error.h"
-#include "io/parallel.h"
-
-namespace rigcal {
+std::vector<std::string> DetectionNotes(const std::vector<std::string>& cameras, const std::vector<Detection>& detections) {
+  std::map<std::string, std::map<std::string, int>> done_to;  // camera -> what was done -> images
+  std::map<std::string, int> per_camera;
+  for (size_t i = 0; i < detections.size(); ++i) {
+    ++per_camera[cameras[i]];
+    if (detections[i].preprocessing.find("stretched") != std::string::npos)
+      ++done_to[cameras[i]]["16-bit values stretched from their 0.5th-99.5th percentile to 8 bits"];
+  }
+  std::vector<std::string> notes;
+  for (const auto& [cam, what] : done_to)
+    for (const auto& [text, n] : what) notes.push_back(cam + ": " + std::to_string(n) + " of " + std::to_string(per_camera[cam]) + " images: " + text);
+  return notes;
+}
 
 DatasetDetection DetectDataset(const Dataset& ds, const DetectOptions& options, int threads,
                                const std::function<void(int, int)>& progress) {
@@ -153,6 +220,9 @@ DatasetDetection DetectDataset(const Dataset& ds, const DetectOptions& options, 
   }, threads);
   DatasetDetection out;
   out.images = static_cast<int>(jobs.size());
+  std::vector<std::string> cameras;
+  for (const auto& j : jobs) cameras.push_back(j.camera);
+  out.notes = DetectionNotes(cameras, results);
   for (size_t i = 0; i < jobs.size(); ++i) {
     if (!results[i].found) {
       out.problems.push_back(jobs[i].path + ": " + results[i].problem + "; left out of the corner steps");

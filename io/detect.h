@@ -30,11 +30,18 @@ struct DetectOptions {
 
 struct Detection {
   bool found = false;
+  std::string preprocessing;             // what was done to the image before it was found ("" when nothing)
   std::string problem;                   // why not found
   std::vector<Eigen::Vector2d> points;   // all cols*rows corners in index order when found
   bool order_ambiguous = false;          // board symmetric under 180 deg (cols + rows even)
 };
 
+// 8 bits for the detector. A 16-bit image that uses under a quarter of its range (a projector-lit or
+// ToF IR stream: dark, with saturated speckles) is stretched from its 0.5th to its 99.5th percentile,
+// and `note` says so; other 16-bit images are divided by 257 as before.
+cv::Mat GreyTo8Bit(const cv::Mat& grey, std::string* note);
+
+// On GreyTo8Bit's image; `preprocessing` says what that did.
 Detection DetectChessboard(const cv::Mat& grey, const BoardSpec& board, const DetectOptions& options = {});
 
 // Reorders corners given in OpenCV's row-major order (cols per row, any start) into the board
@@ -60,7 +67,14 @@ struct DatasetDetection {
   std::vector<std::string> problems;       // "<file>: <why>; left out of the corner steps"
   int images = 0;
   int ambiguous = 0;  // boards whose order was decided by position (cols + rows even)
+  // What detection did to the images, per camera ("ir: 40 of 40 16-bit images stretched ..."), for the
+  // log and the report.
+  std::vector<std::string> notes;
 };
+
+// What detection did to the images, one line per camera and kind ("ir: 30 of 30 images: 16-bit values
+// stretched ..."): cameras[i] is the camera of detections[i].
+std::vector<std::string> DetectionNotes(const std::vector<std::string>& cameras, const std::vector<Detection>& detections);
 
 // Detects the board in every image of every camera of the dataset, on all cores. A failing image is
 // reported and skipped; it never stops the run. `progress(done, total)` may be empty.

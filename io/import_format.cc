@@ -21,6 +21,7 @@ const std::vector<std::unique_ptr<ImportFormat>>& Formats() {
     f.push_back(MakeRosImport());
     f.push_back(MakeKalibrImport());
     f.push_back(MakeHerreraImport());
+    f.push_back(MakeIaiKinect2Import());
     return f;
   }();
   return formats;

@@ -38,6 +38,7 @@ std::unique_ptr<ImportFormat> MakeOpenCvImport();
 std::unique_ptr<ImportFormat> MakeRosImport();
 std::unique_ptr<ImportFormat> MakeKalibrImport();
 std::unique_ptr<ImportFormat> MakeHerreraImport();
+std::unique_ptr<ImportFormat> MakeIaiKinect2Import();
 
 // format.Read with yaml-cpp's conversion errors (a key of the wrong kind) turned into rigcal::Error
 // naming `path`.

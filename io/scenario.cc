@@ -68,13 +68,21 @@ Scenario ReadScenario(const std::string& path) {
 
     const cv::FileNode b = root["board"];
     if (b.empty() || !b.isMap()) throw Error(path, "missing map 'board'");
-    CheckKeys(b, {"cols", "rows", "square_mm", "margin_mm"}, path, "board.");
+    CheckKeys(b, {"cols", "rows", "square_mm", "margin_mm", "panel_mm", "inverted"}, path, "board.");
     sc.board.cols = ReadInt(b["cols"], path, "board.cols", 2, kMaxBoardSide);
     sc.board.rows = ReadInt(b["rows"], path, "board.rows", 2, kMaxBoardSide);
     sc.board.square_mm = ReadNumber(b["square_mm"], path, "board.square_mm");
     sc.board.margin_mm = ReadNumberOr(b["margin_mm"], sc.board.square_mm, path, "board.margin_mm");
     const std::string bp = sc.board.Validate();
     if (!bp.empty()) throw Error(path, bp);
+    if (!b["panel_mm"].empty()) {
+      const std::vector<double> pv = ReadNumbers(b["panel_mm"], 4, path, "board.panel_mm");
+      for (int k = 0; k < 4; ++k) {
+        if (!(pv[k] >= 0 && pv[k] < 1e4)) throw Error(path, "'board.panel_mm' must be 4 numbers in 0..10000 (left, right, top, bottom)");
+        sc.depth.panel_mm[k] = pv[k];
+      }
+    }
+    if (!b["inverted"].empty()) sc.image.inverted = ReadIntOr(b["inverted"], 0, path, "board.inverted", 0, 1) == 1;
 
     const cv::FileNode c = root["cameras"];
     if (c.empty() || !c.isMap()) throw Error(path, "missing map 'cameras'");
@@ -99,7 +107,7 @@ Scenario ReadScenario(const std::string& path) {
       if (!sc.rig.Has("ir")) throw Error(path, "'depth' needs an 'ir' camera");
       CheckKeys(d, {"unit_mm", "shift_u", "shift_v", "W", "pattern", "range_mm", "noise_mm", "noise_mm_at_1m",
                     "hole_fraction", "edge_dropout_px", "background_mm", "model", "encoding", "invalid", "c0", "c1",
-                    "alpha", "mu", "eta_mm", "noise_disparity"},
+                    "alpha", "mu", "eta_mm", "noise_disparity", "dead_right_columns"},
                 path, "depth.");
       DepthCalibration dc;
       dc.measurement.unit_mm = ReadNumberOr(d["unit_mm"], 1.0, path, "depth.unit_mm");
@@ -134,7 +142,8 @@ Scenario ReadScenario(const std::string& path) {
       DepthSimulation& ds = sc.depth;
       const cv::FileNode p = d["pattern"];
       if (!p.empty()) {
-        CheckKeys(p, {"radial", "saddle", "waves", "wave_period_px"}, path, "depth.pattern.");
+        CheckKeys(p, {"constant", "radial", "saddle", "waves", "wave_period_px"}, path, "depth.pattern.");
+        ds.pattern.constant = ReadNumberOr(p["constant"], 0.0, path, "depth.pattern.constant");
         ds.pattern.radial = ReadNumberOr(p["radial"], 0.0, path, "depth.pattern.radial");
         ds.pattern.saddle = ReadNumberOr(p["saddle"], 0.0, path, "depth.pattern.saddle");
         ds.pattern.waves = ReadNumberOr(p["waves"], 0.0, path, "depth.pattern.waves");
@@ -148,12 +157,13 @@ Scenario ReadScenario(const std::string& path) {
       ds.edge_dropout_px = ReadIntOr(d["edge_dropout_px"], 0, path, "depth.edge_dropout_px", 0, 1000);
       ds.background_mm = ReadNumberOr(d["background_mm"], 3500.0, path, "depth.background_mm");
       ds.noise_disparity = ReadNumberOr(d["noise_disparity"], 0.0, path, "depth.noise_disparity");
+      ds.dead_right_columns = ReadIntOr(d["dead_right_columns"], 0, path, "depth.dead_right_columns", 0, 1000);
       if (ds.noise_disparity < 0) throw Error(path, "'depth.noise_disparity' must not be negative");
       if (ds.noise_mm < 0 || ds.noise_mm_at_1m < 0) throw Error(path, "depth noise must not be negative");
       if (ds.hole_fraction < 0 || ds.hole_fraction >= 1) throw Error(path, "'depth.hole_fraction' must be in [0, 1)");
       if (ds.edge_dropout_px < 0) throw Error(path, "'depth.edge_dropout_px' must not be negative");
       const Camera& ir = sc.rig.cameras.at("ir");
-      const bool any_pattern = ds.pattern.radial != 0 || ds.pattern.saddle != 0 || ds.pattern.waves != 0;
+      const bool any_pattern = ds.pattern.constant != 0 || ds.pattern.radial != 0 || ds.pattern.saddle != 0 || ds.pattern.waves != 0;
       if (any_pattern) dc.distortion_map = MakeDepthPattern(ds.pattern, ir.width, ir.height);
       else dc.distortion_map = cv::Mat1f::zeros(ir.height, ir.width);
       if (const std::string why = dc.Validate(); !why.empty()) throw Error(path, "'depth': " + why);
@@ -190,7 +200,9 @@ Scenario ReadScenario(const std::string& path) {
     }
     const cv::FileNode im = root["image"];
     if (!im.empty()) {
-      CheckKeys(im, {"supersample", "blur_px", "noise_grey", "black", "white", "background"}, path, "image.");
+      CheckKeys(im, {"supersample", "blur_px", "noise_grey", "black", "white", "background", "panel", "ir_bits", "ir_scale", "ir_offset",
+                     "ir_speckles"},
+                path, "image.");
       ImageSettings& is = sc.image;
       is.supersample = ReadIntOr(im["supersample"], is.supersample, path, "image.supersample", 1, 16);
       is.blur_px = ReadNumberOr(im["blur_px"], is.blur_px, path, "image.blur_px");
@@ -198,6 +210,13 @@ Scenario ReadScenario(const std::string& path) {
       is.black = ReadNumberOr(im["black"], is.black, path, "image.black");
       is.white = ReadNumberOr(im["white"], is.white, path, "image.white");
       is.background = ReadNumberOr(im["background"], is.background, path, "image.background");
+      is.panel = ReadNumberOr(im["panel"], is.panel, path, "image.panel");
+      is.ir_bits = ReadIntOr(im["ir_bits"], is.ir_bits, path, "image.ir_bits", 8, 16);
+      if (is.ir_bits != 8 && is.ir_bits != 16) throw Error(path, "'image.ir_bits' must be 8 or 16");
+      is.ir_scale = ReadNumberOr(im["ir_scale"], is.ir_scale, path, "image.ir_scale");
+      is.ir_offset = ReadNumberOr(im["ir_offset"], is.ir_offset, path, "image.ir_offset");
+      is.ir_speckles = ReadNumberOr(im["ir_speckles"], is.ir_speckles, path, "image.ir_speckles");
+      if (!(is.ir_speckles >= 0 && is.ir_speckles < 0.1)) throw Error(path, "'image.ir_speckles' must be in [0, 0.1)");
       if (is.supersample < 1 || is.supersample > 16) throw Error(path, "'image.supersample' must be 1..16");
     }
     const cv::FileNode ob = root["observations"];
@@ -235,7 +254,7 @@ cv::Mat1f MakeDepthPattern(const DepthPattern& p, int width, int height) {
     for (int u = 0; u < width; ++u) {
       const double x = (u - 0.5 * (width - 1)) / half;
       const double y = (v - 0.5 * (height - 1)) / half;
-      D(v, u) = static_cast<float>(p.radial * (x * x + y * y) + p.saddle * x * y +
+      D(v, u) = static_cast<float>(p.constant + p.radial * (x * x + y * y) + p.saddle * x * y +
                                    p.waves * std::sin(2 * M_PI * u / p.wave_period_px) *
                                        std::cos(2 * M_PI * v / p.wave_period_px));
     }

@@ -15,9 +15,10 @@ namespace rigcal {
 enum class SimulationLevel { kImage, kObservations };
 
 // D(u, v) of the simulated depth sensor, before normalisation to RMS 1 over the map:
-// radial * r^2 + saddle * x y + waves * sin(2 pi u / period) cos(2 pi v / period), with x, y the
+// constant + radial * r^2 + saddle * x y + waves * sin(2 pi u / period) cos(2 pi v / period), with x, y the
 // pixel coordinates relative to the map centre divided by half the map width, r^2 = x^2 + y^2.
 struct DepthPattern {
+  double constant = 0.0;  // a pattern-free D: a correction by distance alone (a ToF sensor's offset)
   double radial = 1.0;
   double saddle = 0.0;
   double waves = 0.0;
@@ -34,6 +35,10 @@ struct DepthSimulation {
   int edge_dropout_px = 0;      // no measurement within this many px of a depth discontinuity
   double background_mm = 3500.0;  // fronto-parallel background (ir frame) behind the board
   double noise_disparity = 0.0;   // kinect_disparity: Gaussian noise in disparity units (then noise_mm* unused)
+  int dead_right_columns = 0;     // the map's rightmost columns never measure (a Kinect v1's 8)
+  // The board printed on a larger flat panel (mm beyond the board's white margin on its left, right,
+  // top and bottom, board frame -x, +x, -y, +y): the depth sees the whole panel.
+  double panel_mm[4] = {0, 0, 0, 0};
 
   double SigmaMm(double z_mm) const { return noise_mm + noise_mm_at_1m * (z_mm / 1000.0) * (z_mm / 1000.0); }
 };
@@ -78,6 +83,14 @@ struct ImageSettings {
   double blur_px = 0.6;    // Gaussian blur sigma
   double noise_grey = 2.0; // sensor noise sigma in grey levels (8 bit)
   double black = 25.0, white = 230.0, background = 120.0;
+  double panel = 40.0;     // grey level of the panel around the board (DepthSimulation::panel_mm)
+  // The squares' colours swapped (iai_kinect2's 5x7 print: white squares at the corners; only a
+  // board with cols + rows even stays a board of the contract's kind, numbered by geometry).
+  bool inverted = false;
+  // IR images as a projector-lit or ToF IR stream writes them: 16 bit, grey g -> ir_offset + ir_scale g,
+  // and ir_speckles of the pixels saturated (65535). ir_bits 8: as the other cameras.
+  int ir_bits = 8;
+  double ir_scale = 16.0, ir_offset = 1000.0, ir_speckles = 0.0;
 };
 
 struct Scenario {

@@ -213,8 +213,10 @@ cv::Mat3d DepthPixelRays(const RigCalibration& rig) {
   return DepthRayMap(ir, cv::Size(ir.width, ir.height), rig.depth->shift_u_px, rig.depth->shift_v_px);
 }
 
+constexpr double kNoPanel[4] = {0, 0, 0, 0};
+
 cv::Mat RenderWithRays(const cv::Mat3d& corner_rays, const Eigen::Matrix4d& T_cam_board, const BoardSpec& board,
-                       const ImageSettings& is, uint64_t noise_seed) {
+                       const ImageSettings& is, uint64_t noise_seed, const double* panel_mm) {
   const int H = corner_rays.rows - 1, W = corner_rays.cols - 1;
   const Eigen::Matrix4d T_board_cam = InverseTransform(T_cam_board);
   const Eigen::Matrix3d R = T_board_cam.topLeftCorner<3, 3>();
@@ -240,12 +242,15 @@ cv::Mat RenderWithRays(const cv::Mat3d& corner_rays, const Eigen::Matrix4d& T_ca
     }
   }
   const double s = board.square_mm, m = board.margin_mm;
+  const double* pn = panel_mm;
   auto intensity = [&](double x, double y) {
     if (x >= board.MinX() && x < board.MaxX() && y >= board.MinY() && y < board.MaxY()) {
       const int a = static_cast<int>(std::floor(x / s)), b = static_cast<int>(std::floor(y / s));
-      return BoardSpec::SquareIsBlack(a, b) ? is.black : is.white;
+      return BoardSpec::SquareIsBlack(a, b) != is.inverted ? is.black : is.white;
     }
     if (x >= board.MinX() - m && x <= board.MaxX() + m && y >= board.MinY() - m && y <= board.MaxY() + m) return is.white;
+    if (x >= board.MinX() - m - pn[0] && x <= board.MaxX() + m + pn[1] && y >= board.MinY() - m - pn[2] && y <= board.MaxY() + m + pn[3])
+      return is.panel;
     return is.background;
   };
   cv::Mat1f img(H, W);
@@ -298,6 +303,18 @@ cv::Mat RenderWithRays(const cv::Mat3d& corner_rays, const Eigen::Matrix4d& T_ca
   return out;
 }
 
+// An 8-bit IR rendering as a 16-bit IR stream writes it (ImageSettings::ir_bits): offset + scale g, a
+// share of the pixels saturated.
+cv::Mat SixteenBitIr(const cv::Mat& grey, const ImageSettings& is, uint64_t seed) {
+  cv::Mat1w out;
+  grey.convertTo(out, CV_16U, is.ir_scale, is.ir_offset);
+  std::mt19937_64 gen(seed);
+  std::uniform_int_distribution<int> ru(0, out.cols - 1), rv(0, out.rows - 1);
+  const long n = std::lround(is.ir_speckles * out.total());
+  for (long k = 0; k < n; ++k) out(rv(gen), ru(gen)) = 65535;
+  return out;
+}
+
 // Z (in the frame of `rays`, which have z = 1) of the surface each ray meets, for a camera at T_ir_cam:
 // board frames (T_ir_board) hit the board's physical extent, else the fronto-parallel background
 // z_ir = background_mm; wall frames hit the wall plane (ir frame). `range` applies the depth sensor's
@@ -317,6 +334,7 @@ cv::Mat1d TrueDepthWithRays(const cv::Mat3d& rays, const Eigen::Matrix4d& T_ir_c
     o = T_board_cam.topRightCorner<3, 1>();
   }
   const double m = board.margin_mm;
+  const double* pn = sim.panel_mm;  // the panel the board is printed on: the depth sees it all
   for (int v = 0; v < rays.rows; ++v) {
     for (int u = 0; u < rays.cols; ++u) {
       const cv::Vec3d& rv = rays(v, u);
@@ -330,7 +348,8 @@ cv::Mat1d TrueDepthWithRays(const cv::Mat3d& rays, const Eigen::Matrix4d& T_ir_c
         const Eigen::Vector3d d = R * r;
         const double tb = -o.z() / d.z();
         const double x = o.x() + tb * d.x(), y = o.y() + tb * d.y();
-        if (tb > 0 && x >= board.MinX() - m && x <= board.MaxX() + m && y >= board.MinY() - m && y <= board.MaxY() + m) {
+        if (tb > 0 && x >= board.MinX() - m - pn[0] && x <= board.MaxX() + m + pn[1] && y >= board.MinY() - m - pn[2] &&
+            y <= board.MaxY() + m + pn[3]) {
           t = tb;
           which = 1;
         } else {
@@ -385,7 +404,7 @@ ViewDepthTruth ViewTruthWithRays(const RigCalibration& rig, const DepthSimulatio
 
 cv::Mat RenderBoardImage(const Camera& cam, const Eigen::Matrix4d& T_cam_board, const BoardSpec& board,
                          const ImageSettings& settings, uint64_t noise_seed) {
-  return RenderWithRays(PixelCornerRays(cam), T_cam_board, board, settings, noise_seed);
+  return RenderWithRays(PixelCornerRays(cam), T_cam_board, board, settings, noise_seed, kNoPanel);
 }
 
 cv::Mat1d TrueDepthMap(const RigCalibration& rig, const DepthSimulation& sim, const BoardSpec& board,
@@ -426,6 +445,8 @@ cv::Mat1w MeasureDepth(const cv::Mat1d& true_mm, const cv::Mat1b& surface_id, co
       raw(v, u) = static_cast<uint16_t>(value);
     }
   }
+  for (int v = 0; v < raw.rows; ++v)
+    for (int u = std::max(0, raw.cols - sim.dead_right_columns); u < raw.cols; ++u) raw(v, u) = static_cast<uint16_t>(model.measurement.invalid);
   return raw;
 }
 
@@ -637,7 +658,8 @@ SimulatedDataset Simulate(const Scenario& sc, uint64_t seed, const SimulateOptio
       }
     } else {
       const Eigen::Matrix4d T = sc.rig.CameraFromLeft(job.sensor) * pose_for(job.sensor, job.frame);
-      results[j] = RenderWithRays(corner_rays.at(job.sensor), T, sc.board, sc.image, noise_seed);
+      results[j] = RenderWithRays(corner_rays.at(job.sensor), T, sc.board, sc.image, noise_seed, sc.depth.panel_mm);
+      if (job.sensor == "ir" && sc.image.ir_bits == 16) results[j] = SixteenBitIr(results[j], sc.image, noise_seed + 1);
     }
     const int n = ++done;
     if (options.progress) options.progress(n, static_cast<int>(jobs.size()));

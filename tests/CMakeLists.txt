@@ -43,6 +43,7 @@ rigcal_test(io_test
   io/import_test.cc
   io/fuzz_findings_test.cc
   io/yaml_util_test.cc
+  io/capture_test.cc
   io/detect_test.cc
   io/rectification_test.cc)
 add_dependencies(io_test rigcal)

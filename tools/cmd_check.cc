@@ -115,6 +115,7 @@ int RunCheck(const std::vector<std::string>& args) {
   }
   const CalibrationInput in = InputFromDataset(ds, io);
   for (const auto& p : in.problems) LOG(WARNING) << p;
+  for (const auto& n : in.notes) LOG(INFO) << n;
   CheckOptions o;
   o.tolerance = FLAGS_tolerance;
   o.depth_step_px = FLAGS_depth_step_px;

@@ -48,6 +48,7 @@ int RunStagedCommand(const std::vector<std::string>& args) {
   }
   const CalibrationInput in = InputFromDataset(ds, in_opts);
   for (const auto& p : in.problems) LOG(WARNING) << p;
+  for (const auto& n : in.notes) LOG(INFO) << n;
   const StagedResult r = RunStaged(in, options);
   for (const auto& l : r.log) LOG(WARNING) << l;
   WriteCalibration(FLAGS_out, r.calib);

@@ -162,5 +162,53 @@ TEST(Detect, NotFoundSaysWhy) {
   EXPECT_FALSE(ParseDetector("harris", &parsed));
 }
 
+// A symmetric board printed the other way round (iai_kinect2's 5x7: the squares at both candidate
+// corners 0 are white): the colours decide nothing, and the board is taken anyway, its order by
+// position (before: "corners found but their order cannot be matched to the board's colours").
+TEST(Detect, SymmetricBoardWithWhiteCornerSquaresIsTaken) {
+  const BoardSpec b = Board(5, 7);
+  cv::Mat img = DrawBoard(b, cv::Size(640, 560));
+  img = 255 - img;  // every square's colour swapped: the outer square at corner 0 is white
+  const Detection d = DetectChessboard(img, b, With(Detector::kSectorBased));
+  ASSERT_TRUE(d.found) << d.problem;
+  EXPECT_TRUE(d.order_ambiguous);
+  EXPECT_LT(WorstError(d, DrawnCorners(b)), 0.1);
+}
+
+// A dark 16-bit IR image with saturated speckles (a projector-lit or ToF stream, median near 4000):
+// divided by 257 as before, the board has 6 grey levels of contrast and its refined corners land up to
+// 7 px off (measured 6.96 px worst); stretched from its percentiles it has the full range, the
+// detection says so, and the corners are where they are drawn (measured 0.24 px worst: the speckles).
+TEST(Detect, DarkSixteenBitImageIsStretched) {
+  const BoardSpec b = Board(9, 6);
+  const cv::Mat1b drawn = DrawBoard(b, cv::Size(640, 480));
+  cv::Mat1w ir(drawn.size());
+  for (int v = 0; v < ir.rows; ++v)
+    for (int u = 0; u < ir.cols; ++u) ir(v, u) = static_cast<uint16_t>(3000 + 8 * drawn(v, u));  // 3200 .. 4840
+  for (int k = 0; k < 300; ++k) ir((k * 7919) % 480, (k * 104729) % 640) = 65535;  // saturated speckles (0.1%)
+  std::string note;
+  const cv::Mat g = GreyTo8Bit(ir, &note);
+  double lo, hi;
+  cv::minMaxLoc(g, &lo, &hi);
+  EXPECT_EQ(lo, 0.0);
+  EXPECT_EQ(hi, 255.0);
+  EXPECT_NE(note.find("stretched"), std::string::npos) << note;
+  const Detection d = DetectChessboard(ir, b, With(Detector::kSectorBased));
+  ASSERT_TRUE(d.found) << d.problem;
+  EXPECT_NE(d.preprocessing.find("stretched"), std::string::npos);
+  EXPECT_LT(WorstError(d, DrawnCorners(b)), 0.3);
+  cv::Mat1b divided;
+  ir.convertTo(divided, CV_8U, 1.0 / 257);
+  const Detection old = DetectChessboard(divided, b, With(Detector::kSectorBased));
+  EXPECT_TRUE(!old.found || WorstError(old, DrawnCorners(b)) > 1.0) << "the old way was as good: the image does not test the stretch";
+  // A 16-bit image over the whole range is divided by 257, as before, and nothing is said.
+  cv::Mat1w full;
+  drawn.convertTo(full, CV_16U, 257.0);
+  std::string none;
+  const cv::Mat g2 = GreyTo8Bit(full, &none);
+  EXPECT_TRUE(none.empty());
+  EXPECT_EQ(cv::norm(g2, drawn, cv::NORM_INF), 0.0);
+}
+
 }  // namespace
 }  // namespace rigcal

@@ -4,6 +4,7 @@
 #include "io/import_format.h"
 
 #include <cmath>
+#include <filesystem>
 
 #include <gtest/gtest.h>
 
@@ -296,6 +297,58 @@ TEST(Import, HerreraDepthDistortionIsRefittedTheOpenCvWay) {
   Eigen::Vector2d back;
   ASSERT_TRUE(fit.camera.Project(Eigen::Vector3d(xn * (1 + 0.02 * r2), yn * (1 + 0.02 * r2), 1.0), &back));
   EXPECT_LT((back - px).norm(), 0.05);
+}
+
+// kinect2_calibration's four files as it writes them (cv::FileStorage), made here: X_colour = R X_ir
+// + T in metres, depthShift added to the raw depth in mm, Kinect v2 sizes.
+TEST(Import, IaiKinect2FilesAsKinect2CalibrationWritesThem) {
+  test::TempDir dir;
+  const cv::Mat Kc = (cv::Mat_<double>(3, 3) << 1060.5, 0, 955.2, 0, 1061.2, 540.7, 0, 0, 1);
+  const cv::Mat Ki = (cv::Mat_<double>(3, 3) << 365.1, 0, 256.9, 0, 365.3, 207.2, 0, 0, 1);
+  const cv::Mat Dc = (cv::Mat_<double>(1, 5) << 0.05, -0.07, 0.001, -0.002, 0.01), Di = (cv::Mat_<double>(1, 5) << 0.09, -0.27, 0, 0, 0.09);
+  const Eigen::Matrix3d R = RotationFromAxisAngle(Eigen::Vector3d(0.002, -0.004, 0.001));
+  cv::Mat Rm(3, 3, CV_64F), T = (cv::Mat_<double>(3, 1) << -0.0521, 0.0003, 0.0011);
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) Rm.at<double>(r, c) = R(r, c);
+  {
+    cv::FileStorage f(dir / "calib_color.yaml", cv::FileStorage::WRITE);
+    f << "cameraMatrix" << Kc << "distortionCoefficients" << Dc << "rotation" << cv::Mat::eye(3, 3, CV_64F) << "projection" << cv::Mat::eye(4, 4, CV_64F);
+  }
+  {
+    cv::FileStorage f(dir / "calib_ir.yaml", cv::FileStorage::WRITE);
+    f << "cameraMatrix" << Ki << "distortionCoefficients" << Di << "rotation" << cv::Mat::eye(3, 3, CV_64F) << "projection" << cv::Mat::eye(4, 4, CV_64F);
+  }
+  {
+    cv::FileStorage f(dir / "calib_pose.yaml", cv::FileStorage::WRITE);
+    f << "rotation" << Rm << "translation" << T << "essential" << cv::Mat::eye(3, 3, CV_64F) << "fundamental" << cv::Mat::eye(3, 3, CV_64F);
+  }
+  {
+    cv::FileStorage f(dir / "calib_depth.yaml", cv::FileStorage::WRITE);
+    f << "depthShift" << -24.3;
+  }
+  std::vector<std::string> notes;
+  const RigCalibration c = ImportCalibration(*FindImportFormat("iai_kinect2"), dir.path(), {}, &notes);
+  EXPECT_EQ(c.cameras.at("left").width, 1920);
+  EXPECT_EQ(c.cameras.at("ir").height, 424);
+  EXPECT_DOUBLE_EQ(c.cameras.at("left").fx(), 1060.5);
+  EXPECT_DOUBLE_EQ(c.cameras.at("ir").cy(), 207.2);
+  EXPECT_DOUBLE_EQ(c.cameras.at("ir").params[4], 0.09);
+  // X_colour = R X_ir + T: an ir point 1 m ahead lands in left where R and T (in mm) put it.
+  const Eigen::Vector3d p_ir(0.1, -0.2, 1000.0), p_left = R * p_ir + Eigen::Vector3d(-52.1, 0.3, 1.1);
+  EXPECT_LT((ApplyTransform(*c.T_left_ir, p_ir) - p_left).norm(), 1e-9);
+  ASSERT_TRUE(c.depth.has_value());
+  cv::Mat1w raw(424, 512, uint16_t(0));
+  raw(200, 250) = 1500;
+  const cv::Mat1f z = CorrectedDepthMm(*c.depth, raw);
+  EXPECT_NEAR(z(200, 250), 1500 - 24.3, 1e-3);  // depthShift added
+  EXPECT_EQ(z(0, 0), 0.0f);
+  std::filesystem::remove(dir / "calib_pose.yaml");
+  try {
+    ImportCalibration(*FindImportFormat("iai_kinect2"), dir.path(), {}, &notes);
+    ADD_FAILURE() << "accepted without calib_pose.yaml";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("calib_pose.yaml"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace
