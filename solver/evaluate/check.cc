@@ -138,8 +138,35 @@ void CheckCornerTransfers(const CalibrationInput& in, const RigCalibration& cali
 struct DepthResiduals {
   std::vector<double> r, z;
   std::vector<Eigen::Vector3d> rays;
+  std::vector<cv::Point> where;  // the pixel of each residual
   double noise_mm = NAN;
 };
+
+// The standard error of the mean of `d.r` when the residuals are correlated over the image (a real
+// sensor's are): from the scatter of the means of a 4 x 4 grid of blocks over the pixels' bounding box
+// (blocks of 20 pixels or more; batch means). NaN with fewer than 4 such blocks.
+double BlockMeansStandardError(const DepthResiduals& d) {
+  if (d.where.empty()) return NAN;
+  int u0 = d.where[0].x, u1 = u0, v0 = d.where[0].y, v1 = v0;
+  for (const auto& p : d.where) u0 = std::min(u0, p.x), u1 = std::max(u1, p.x), v0 = std::min(v0, p.y), v1 = std::max(v1, p.y);
+  constexpr int kCells = 4;
+  std::vector<double> sum(kCells * kCells, 0.0);
+  std::vector<int> n(kCells * kCells, 0);
+  for (size_t i = 0; i < d.r.size(); ++i) {
+    const int cx = std::min(kCells - 1, (d.where[i].x - u0) * kCells / std::max(1, u1 - u0 + 1));
+    const int cy = std::min(kCells - 1, (d.where[i].y - v0) * kCells / std::max(1, v1 - v0 + 1));
+    sum[cy * kCells + cx] += d.r[i], ++n[cy * kCells + cx];
+  }
+  std::vector<double> means;
+  for (int k = 0; k < kCells * kCells; ++k)
+    if (n[k] >= 20) means.push_back(sum[k] / n[k]);
+  if (means.size() < 4) return NAN;
+  double m = 0, s2 = 0;
+  for (double x : means) m += x;
+  m /= means.size();
+  for (double x : means) s2 += (x - m) * (x - m);
+  return std::sqrt(s2 / (means.size() - 1) / means.size());
+}
 
 DepthResiduals Residuals(const cv::Mat1f& z_mm, const cv::Mat3d& rays, const Plane& plane, const cv::Mat1b& mask, int step) {
   DepthResiduals out;
@@ -161,6 +188,7 @@ DepthResiduals Residuals(const cv::Mat1f& z_mm, const cv::Mat3d& rays, const Pla
       out.r.push_back(r);
       out.z.push_back(z_mm(v, u));
       out.rays.push_back(ray);
+      out.where.emplace_back(u, v);
     }
   }
   if (diffs.size() >= 20) out.noise_mm = 1.4826 * Median(diffs) / std::sqrt(2.0);
@@ -256,7 +284,13 @@ void CheckBoardDepth(const CalibrationInput& in, const RigCalibration& calib, co
     d.mean_mm = Mean(c.r), d.rms_mm = Rms(c.r);
     d.noise_mm = c.noise_mm;
     const Vector6d g = MeanDepthGradient(T_ir_left, f.T_cam_board, c.rays);
-    d.predicted_mm = std::sqrt(g.dot(f.cov * g) + d.noise_mm * d.noise_mm / d.points);
+    // The mean's uncertainty from the depth: independent pixels' noise, or the block means' scatter
+    // when that is larger (a real sensor's errors are correlated over the image: on
+    // kinect-v1-xw1120 the independent figure made the published calibration's ratio 5.0).
+    const double independent = d.noise_mm / std::sqrt(static_cast<double>(d.points));
+    const double blocks = BlockMeansStandardError(c);
+    const double depth_se = std::isfinite(blocks) ? std::max(independent, blocks) : independent;
+    d.predicted_mm = std::sqrt(g.dot(f.cov * g) + depth_se * depth_se);
     res->depth.push_back(d);
   }
 }
@@ -291,6 +325,9 @@ void CheckWallDepth(const CalibrationInput& in, const RigCalibration& calib, con
   }
 }
 
+constexpr double kMaxAllowance = 1.0;  // a group's limit is at most 1 + this
+constexpr double kFarFrame = 3.0;      // frames beyond this ratio are named
+
 // Pooled ratio of a group, its limit and its worst frame. The limit allows the tolerance or 4 standard
 // errors of the mean of the frames' ratios, whichever is larger (few frames judge loosely).
 void AddVerdict(const std::string& group, const std::vector<std::pair<std::string, double>>& ratios, double tolerance,
@@ -308,12 +345,21 @@ void AddVerdict(const std::string& group, const std::vector<std::pair<std::strin
   const double n = static_cast<double>(ratios.size()), mean = sum / n;
   const double sd = n > 1 ? std::sqrt(std::max(0.0, (sq - n * mean * mean) / (n - 1))) : 1.0;
   v.ratio = std::sqrt(sq / n);
-  v.limit = 1 + std::max(tolerance, 4 * sd / std::sqrt(n));
+  // At most 2: the frames' own spread must not excuse the disagreement it is made of (a calibration
+  // 170 mm off on Herrera's sample got "ratio 369.8, limit 472.2: consistent").
+  v.limit = 1 + std::min(kMaxAllowance, std::max(tolerance, 4 * sd / std::sqrt(n)));
   v.consistent = v.ratio <= v.limit;
   std::ostringstream w;
   w.precision(3);
   w << worst->first << " (" << worst->second << ")";
   v.worst = w.str();
+  for (const auto& r : ratios)
+    if (r.second > kFarFrame) {
+      std::ostringstream f;
+      f.precision(3);
+      f << r.first << " (" << r.second << ")";
+      v.far_frames.push_back(f.str());
+    }
   res->verdicts.push_back(v);
 }
 
@@ -385,6 +431,12 @@ std::string CheckReport(const CheckResult& r, const std::string& calib_path, con
   for (const auto& v : r.verdicts)
     s << "| " << v.group << " | " << v.frames << " | " << v.ratio << " | " << v.limit << " | "
       << (v.consistent ? "consistent" : "**inconsistent**") << " | " << v.worst << " |\n";
+  for (const auto& v : r.verdicts)
+    if (!v.far_frames.empty()) {
+      s << "\n" << v.group << ": frames beyond 3 times their prediction:";
+      for (const auto& f : v.far_frames) s << " " << f;
+      s << "\n";
+    }
   if (r.table1.delta_lri == r.table1.delta_lri || r.table1.delta_y == r.table1.delta_y)
     s << "\nThe paper's Table 1 figures on this data: Delta_LRI " << r.table1.delta_lri << " px, Delta_||y " << r.table1.delta_y << " px.\n";
   if (!r.corners.empty()) {

@@ -8,7 +8,8 @@
 // - depth on walls: per frame the spread of corrected depth about its own fitted plane, against the
 //   depth noise (from neighbouring pixels' differences).
 // A group is consistent when its pooled ratio (RMS over frames of measured / predicted; 1 when the
-// calibration is exact) is at most 1 + max(tolerance, 4 standard errors of the frames' ratios).
+// calibration is exact) is at most 1 + min(1, max(tolerance, 4 standard errors of the frames' ratios));
+// frames beyond 3 times their prediction are named.
 #pragma once
 
 #include <string>
@@ -53,6 +54,7 @@ struct CheckVerdict {
   double limit = NAN;  // 1 + max(tolerance, 4 standard errors)
   bool consistent = true;
   std::string worst;   // the frame with the largest ratio and its figure
+  std::vector<std::string> far_frames;  // frames beyond 3 times their prediction, with their ratios
 };
 
 struct CheckResult {
