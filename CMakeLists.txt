@@ -90,6 +90,8 @@ add_library(rigcal_core
   solver/uncertainty/marginal_covariance.cc
   solver/joint/model_check.cc
   solver/uncertainty/projection_uncertainty.cc
+  solver/uncertainty/parameter_requests.cc
+  solver/uncertainty/camera_guard.cc
   solver/calibrate.cc
   solver/calibrate_report.cc
   io/scenario.cc

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <iomanip>
 #include <memory>
+#include <optional>
 #include <set>
 #include <sstream>
 
@@ -17,7 +18,10 @@
 #include "solver/joint/joint_detail.h"
 #include "solver/joint/joint_noise.h"
 #include "solver/joint/joint_problem.h"
+#include "solver/staged/depth_only_start.h"
+#include "solver/uncertainty/camera_guard.h"
 #include "solver/uncertainty/marginal_covariance.h"
+#include "solver/uncertainty/parameter_requests.h"
 
 namespace rigcal {
 
@@ -54,106 +58,45 @@ ceres::Solver::Summary SolveStep(JointProblem* p, const std::string& label, doub
   return summary;
 }
 
-// --- Names and coordinates of the parameters (docs/conventions.md, "Uncertainty") ---
-
-// The tangent index of an ambient coordinate of a block, -1 when it is held.
-int TangentIndex(JointProblem& p, const double* block, int ambient) {
-  if (!p.problem().HasParameterBlock(const_cast<double*>(block)) || p.problem().IsParameterBlockConstant(const_cast<double*>(block)))
-    return -1;
-  const JointBlocks& b = p.blocks();
-  const Holds& h = p.holds();
-  std::set<int> held;
-  if (block == b.shift) {
-    if (h.shift_u || h.blocks.count("shift_u")) held.insert(0);
-    if (h.shift_v || h.blocks.count("shift_v")) held.insert(1);
-  } else if (block == b.depth_params.data()) {
-    held = h.depth_params;
-    for (int i : b.depth_model->AlwaysHeld(b.gauge.encoding)) held.insert(i);
-  }
-  if (held.count(ambient)) return -1;
-  int index = 0;
-  for (int i = 0; i < ambient; ++i) index += held.count(i) ? 0 : 1;
-  return index;
-}
-
-// Requests for every parameter the calibration reports, in natural units: intrinsics as they are,
-// transforms as translation (mm) and left-perturbation rotation vector (deg; the quaternion
-// manifold's tangent is half the rotation vector), shift (px), the depth model's solve parameters,
-// and the D nodes the registered-depth sigma needs.
-std::vector<MarginalRequest> CalibrationRequests(JointProblem& p) {
-  const JointBlocks& b = p.blocks();
-  std::vector<MarginalRequest> out;
-  auto add = [&](const std::string& name, const double* block, int ambient, double coef = 1.0) {
-    const int t = TangentIndex(p, block, ambient);
-    if (t >= 0) out.push_back({name, {{{block, t}, coef}}});
-  };
-  for (const auto& [cam, v] : b.intr) {
-    const auto names = IntrinsicNames(b.models.at(cam));
-    for (size_t i = 0; i < names.size(); ++i) add(cam + "." + names[i], v.data(), static_cast<int>(i));
-  }
-  // A pose block's tangent is [half the rotation vector of the left perturbation, translation].
-  const double deg = 2.0 * 180.0 / M_PI;
-  for (const auto& [solved, pose] : {std::make_pair(std::string("T_right_left"), &b.right_left), std::make_pair(std::string("T_ir_left"), &b.ir_left)}) {
-    const auto names = TransformParameterNames(solved);
-    double* block = const_cast<double*>(pose->data());
-    if (!p.problem().HasParameterBlock(block) || p.problem().IsParameterBlockConstant(block)) continue;
-    for (int i = 0; i < 3; ++i) out.push_back({names[i], {{{block, 3 + i}, 1.0}}});
-    for (int i = 0; i < 3; ++i) out.push_back({names[3 + i], {{{block, i}, deg}}});
-  }
-  if (b.has_depth) {
-    add("depth.shift_u", b.shift, 0);
-    add("depth.shift_v", b.shift, 1);
-    const auto names = b.depth_model->SolveParamNames(b.gauge.encoding);
-    for (size_t i = 0; i < names.size(); ++i) add("depth_model." + names[i], b.depth_params.data(), static_cast<int>(i));
-    for (int node : RegisteredDepthNodes(b)) add("D." + std::to_string(node), &b.dmap.nodes[node], 0);
-  }
-  return out;
-}
-
-MarginalOptions CovarianceOptions(const JointProblem& p, int threads) {
-  const JointBlocks& b = p.blocks();
-  MarginalOptions mo;
-  mo.threads = threads;
-  mo.block_name = [&b](const double* block) -> std::string {
-    for (const auto& [cam, v] : b.intr)
-      if (block == v.data()) return cam;
-    if (block == b.right_left.data()) return "T_left_right";
-    if (block == b.ir_left.data()) return "T_left_ir";
-    if (block == b.shift) return "depth shift";
-    if (block == b.depth_params.data()) return "depth model";
-    if (!b.dmap.nodes.empty() && block >= b.dmap.nodes.data() && block < b.dmap.nodes.data() + b.dmap.nodes.size()) return "D";
-    for (const auto& [stem, m] : b.wall_m)
-      if (block == m.data()) return "wall planes";
-    return "board poses";
-  };
-  return mo;
-}
-
-// The low-order modes of D (mean, x, y, x y) as functionals of the data nodes.
-std::vector<MarginalRequest> DModeRequests(JointProblem& p) {
-  const JointBlocks& b = p.blocks();
-  const std::vector<int>& nodes = p.DataNodes();
-  std::vector<MarginalRequest> out;
-  if (nodes.size() < 8) return out;
-  Eigen::MatrixXd B(nodes.size(), 4);
-  for (size_t i = 0; i < nodes.size(); ++i) {
-    const Eigen::Vector2d q = b.dmap.NodePosition(nodes[i]);
-    B.row(i) << 1.0, q.x(), q.y(), q.x() * q.y();
-  }
-  const Eigen::MatrixXd P = (B.transpose() * B).ldlt().solve(B.transpose());
-  const char* names[4] = {"D mean", "D slope in u", "D slope in v", "D saddle"};
-  for (int m = 0; m < 4; ++m) {
-    MarginalRequest r{names[m], {}};
-    for (size_t i = 0; i < nodes.size(); ++i) {
-      const int t = TangentIndex(p, &b.dmap.nodes[nodes[i]], 0);
-      if (t >= 0) r.terms.push_back({{&b.dmap.nodes[nodes[i]], t}, P(m, i)});
-    }
-    out.push_back(r);
-  }
-  return out;
-}
-
 // --- Steps ---
+
+// A low-order mode of D that the data do not determine goes back to its start value (the staged walls'
+// D, whose plane fits leave it near zero), as the shift and the shape parameters do: held where the
+// first solve left it, it kept what that solve had put into it (on kinect-v1-xw1120, the depth
+// camera's cy 21 px and T_left_ir 43 mm from the published calibration against 6 px and 25 mm).
+// `mode` is a linear functional of the nodes; its difference is removed along the same functional's
+// least-squares direction (the nodes' change of least norm).
+void ResetDMode(const MarginalRequest& mode, const JointBlocks& start, JointBlocks* b) {
+  double now = 0, was = 0, norm2 = 0;
+  const double* base = b->dmap.nodes.data();
+  for (const auto& [where, coef] : mode.terms) {
+    const size_t i = static_cast<size_t>(where.first - base);
+    now += coef * b->dmap.nodes[i];
+    was += coef * start.dmap.nodes[i];
+    norm2 += coef * coef;
+  }
+  if (!(norm2 > 0)) return;
+  for (const auto& [where, coef] : mode.terms) b->dmap.nodes[static_cast<size_t>(where.first - base)] += (was - now) * coef / norm2;
+}
+
+// What `holds` holds beyond `before`, back at its neutral start: the shift at the start's (the staged
+// search's, or 0 for shift_v, the contract's horizontal misalignment), the depth model's shape flat and
+// its other parameters at the start, D's low-order modes at the start's (ResetDMode).
+void ResetHeldToStart(JointProblem* p, const Holds& holds, const Holds& before, const JointBlocks& start) {
+  JointBlocks& b = p->mutable_blocks();
+  if (holds.shift_u && !before.shift_u) b.shift[0] = start.shift[0];
+  if (holds.shift_v && !before.shift_v) b.shift[1] = start.shift[1];
+  const auto shape = b.depth_model->ShapeParams(b.gauge.encoding);
+  for (int i : holds.depth_params) {
+    if (before.depth_params.count(i)) continue;
+    const bool is_shape = std::find(shape.begin(), shape.end(), i) != shape.end();
+    b.depth_params[i] = is_shape ? 0.0 : start.depth_params[i];
+  }
+  const std::vector<MarginalRequest> modes = DModeRequests(*p);
+  for (int m : holds.d_modes)
+    if (std::find(before.d_modes.begin(), before.d_modes.end(), m) == before.d_modes.end() && m < static_cast<int>(modes.size()))
+      ResetDMode(modes[m], start, &b);
+}
 
 // What the data determine: after the first solve, the data-only sigma of each parameter that may be
 // free (the shift, the depth model's shape, D's low-order modes); those beyond their threshold are held
@@ -172,18 +115,14 @@ Holds DecideHolds(JointProblem* p, const JointBlocks& start, const JointOptions&
     const int t = TangentIndex(*p, block, ambient);
     if (t >= 0) cands.push_back({MarginalRequest::Coordinate(name, block, t), threshold, std::move(hold)});
   };
-  coordinate("shift_u", b.shift, 0, o.undetermined_shift_px, [&] { h.shift_u = true, b.shift[0] = start.shift[0]; });
-  // (the start of the shift: the staged search's, or 0 for shift_v, the contract's horizontal misalignment)
-  coordinate("shift_v", b.shift, 1, o.undetermined_shift_px, [&] { h.shift_v = true, b.shift[1] = start.shift[1]; });
+  coordinate("shift_u", b.shift, 0, o.undetermined_shift_px, [&] { h.shift_u = true; });
+  coordinate("shift_v", b.shift, 1, o.undetermined_shift_px, [&] { h.shift_v = true; });
   const auto names = b.depth_model->SolveParamNames(b.gauge.encoding);
   const auto shape = b.depth_model->ShapeParams(b.gauge.encoding);
   for (size_t i = 0; i < names.size(); ++i) {
     const bool is_shape = std::find(shape.begin(), shape.end(), static_cast<int>(i)) != shape.end();
     coordinate("depth model " + names[i], b.depth_params.data(), static_cast<int>(i),
-               is_shape ? o.undetermined_shape : INFINITY, [&, i, is_shape] {
-                 h.depth_params.insert(static_cast<int>(i));
-                 b.depth_params[i] = is_shape ? 0.0 : start.depth_params[i];
-               });
+               is_shape ? o.undetermined_shape : INFINITY, [&, i] { h.depth_params.insert(static_cast<int>(i)); });
   }
   if (b.depth_model->HasPattern() && !h.blocks.count("D")) {
     const std::vector<MarginalRequest> modes = DModeRequests(*p);
@@ -194,7 +133,8 @@ Holds DecideHolds(JointProblem* p, const JointBlocks& start, const JointOptions&
                              ? o.disparity_sigma
                              : o.depth_sigma_mm + o.depth_sigma_mm_at_1m * (z / 1000) * (z / 1000);
     for (size_t m = 0; m < modes.size(); ++m)
-      cands.push_back({modes[m], o.undetermined_d_mode * noise, [&, m] { h.d_modes.push_back(static_cast<int>(m)); }});
+      if (std::find(h.d_modes.begin(), h.d_modes.end(), static_cast<int>(m)) == h.d_modes.end())
+        cands.push_back({modes[m], o.undetermined_d_mode * noise, [&, m] { h.d_modes.push_back(static_cast<int>(m)); }});
   }
   if (cands.empty()) return h;
   std::vector<MarginalRequest> reqs;
@@ -204,18 +144,63 @@ Holds DecideHolds(JointProblem* p, const JointBlocks& start, const JointOptions&
   ids.insert(ids.end(), reg.begin(), reg.end());
   JointProblem::RawResiduals raw(p);
   const MarginalCovariance cov = ComputeMarginalCovariance(p->problem(), ids, reqs, CovarianceOptions(*p, o.threads));
-  for (size_t i = 0; i < cands.size(); ++i) {
-    const double sigma = cov.Sigma(static_cast<int>(i));
-    if (cov.determined[i] && sigma <= cands[i].threshold) continue;
+  // One at a time, the worst first: holding a parameter conditions the others on it (for the joint
+  // Gaussian, C <- C - C[:, j] C[j, j]^-1 C[j, :]), so that a mode that traded only with an undetermined
+  // shift is judged without that trade. Undetermined ones (a direction the data leave free) go first.
+  const int n = static_cast<int>(cands.size());
+  std::vector<char> held(n, 0);
+  auto hold = [&](int i, const std::string& why) {
     std::ostringstream s;
-    s << std::setprecision(3) << cands[i].request.name << ": ";
-    if (!cov.determined[i]) s << "not determined by the data (a direction they leave free)";
-    else s << "the data determine it only to " << sigma << " (1 sigma), above " << cands[i].threshold;
-    s << (cands[i].request.name.rfind("D ", 0) == 0 ? "; held in place by a prior" : "; held at its neutral start value");
+    s << std::setprecision(3) << cands[i].request.name << ": " << why
+      << (cands[i].request.name.rfind("D ", 0) == 0 ? "; held in place by a prior" : "; held at its neutral start value");
     res->held.push_back(s.str());
     LOG(WARNING) << "joint: " << s.str();
     cands[i].hold();
+    held[i] = 1;
+  };
+  std::vector<int> determined;
+  for (int i = 0; i < n; ++i) {
+    LOG(INFO) << "joint: the data determine " << cands[i].request.name << " to " << cov.Sigma(i) << " (1 sigma, all candidates free; held above "
+              << cands[i].threshold << ")";
+    if (!cov.determined[i]) hold(i, "not determined by the data (a direction they leave free)");
+    else determined.push_back(i);
   }
+  Eigen::MatrixXd C(determined.size(), determined.size());
+  for (size_t a = 0; a < determined.size(); ++a)
+    for (size_t b2 = 0; b2 < determined.size(); ++b2) C(a, b2) = cov.covariance(determined[a], determined[b2]);
+  std::vector<char> done(determined.size(), 0);
+  while (true) {
+    int worst = -1;
+    double ratio = 1.0;
+    for (size_t a = 0; a < determined.size(); ++a) {
+      const double r = done[a] ? 0.0 : std::sqrt(std::max(0.0, C(a, a))) / cands[determined[a]].threshold;
+      if (r > ratio) ratio = r, worst = static_cast<int>(a);
+    }
+    if (worst < 0) break;
+    std::ostringstream why;
+    why << std::setprecision(3) << "the data determine it only to " << std::sqrt(C(worst, worst)) << " (1 sigma), above "
+        << cands[determined[worst]].threshold;
+    hold(determined[worst], why.str());
+    done[worst] = 1;
+    const Eigen::VectorXd c = C.col(worst);
+    const double cww = C(worst, worst);
+    if (cww > 0) C -= c * c.transpose() / cww;
+  }
+  for (size_t a = 0; a < determined.size(); ++a)
+    if (!done[a])
+      LOG(INFO) << "joint: " << cands[determined[a]].request.name << " stays free: " << std::sqrt(std::max(0.0, C(a, a)))
+                << " (1 sigma given what is held; threshold " << cands[determined[a]].threshold << ")";
+  // A flat D whose mean is held leaves nothing for the shape of f(Z) to scale: the shape goes too (on
+  // kinect-comparison it had stayed free, 8.6 mm of f(Z) D at 3 m where the truth has none).
+  if (h.d_flat && std::find(h.d_modes.begin(), h.d_modes.end(), 0) != h.d_modes.end())
+    for (int i : b.depth_model->ShapeParams(b.gauge.encoding))
+      if (!h.depth_params.count(i)) {
+        h.depth_params.insert(i);
+        res->held.push_back("depth model " + b.depth_model->SolveParamNames(b.gauge.encoding)[i] +
+                            ": D is held flat and its mean held, so nothing is left for it to shape; held at its neutral start value");
+        LOG(WARNING) << "joint: " << res->held.back();
+      }
+  ResetHeldToStart(p, h, p->holds(), start);
   return h;
 }
 
@@ -244,8 +229,9 @@ void LogDetail(const std::string& when, const DetailUpdate& u, JointResult* res)
   res->log.push_back(msg.str());
 }
 
-// The cameras from their corners alone: the same blocks in a problem without depth residuals.
-void RefineCamerasFromCorners(const CalibrationInput& in, const JointOptions& o, JointBlocks* b) {
+// The cameras from their corners alone: the same blocks in a problem without depth residuals. With
+// the guard on, returns their corners-only values and sigmas (solver/uncertainty/camera_guard.h).
+CameraReference RefineCamerasFromCorners(const CalibrationInput& in, const JointOptions& o, JointBlocks* b) {
   JointOptions co = o;
   co.max_iterations = std::max(o.max_iterations, 1);
   JointProblem corners(in, co, b, {});
@@ -254,6 +240,29 @@ void RefineCamerasFromCorners(const CalibrationInput& in, const JointOptions& o,
   h.blocks = o.hold;
   corners.SetHolds(h);
   SolveStep(&corners, "cameras from corners");
+  if (!o.guard_cameras) return {};
+  // The reference as the whole problem will be solved: its own noise estimated, its losses rescaled to
+  // it, solved again (kinect-v2 at image level: left cy 539.3 px from the first solve, 539.9 from the
+  // second, against the truth's 540.7; the sigmas assume the second).
+  if (o.estimate_noise) {
+    EstimateNoise(&corners, o.corner_sigma_px);
+    SolveStep(&corners, "cameras from corners, their noise estimated", 0, 1e-9);
+  }
+  return CornerReference(&corners, o.corner_sigma_px, o.threads);
+}
+
+// The blocks a solve holds to keep the cameras where their corners put them: the intrinsics of every
+// camera with corners and the transforms between two such cameras. (Not the board poses: they stay
+// the Schur complement's eliminated blocks; held, Ceres eliminated D's nodes instead, 280 s and 17 GB
+// per iteration on the default rig.)
+std::set<std::string> CornerCameraBlocks(const CalibrationInput& in, const JointBlocks& b) {
+  std::set<std::string> with;
+  for (const auto& ob : in.corners)
+    if (b.intr.count(ob.camera)) with.insert(ob.camera);
+  std::set<std::string> out = with;
+  if (with.count("left") && with.count("right")) out.insert("T_left_right");
+  if (with.count("left") && with.count("ir")) out.insert("T_left_ir");
+  return out;
 }
 
 // The blocks' current calibration as a start (its IR camera and depth model for choosing samples).
@@ -427,6 +436,9 @@ struct JointRun {
   bool detail = false;                  // a per-pixel detail of D is estimated between the solves
   DetailUpdate last_detail;
   ceres::Solver::Summary summary;
+  CameraReference reference;            // the cameras from their corners alone (the guard's reference)
+  double dispersion[kNumResidualKinds] = {1, 1, 1, 1, 1};  // WeighByDispersion's factors
+  std::optional<JointBlocks> depth_stage;  // the solution with the cameras held at their corners
   JointProblem* p() { return owner.get(); }
 };
 
@@ -439,12 +451,36 @@ void PrepareStart(const StagedResult& init, JointRun* r) {
   const bool provisional = init.depth && init.depth->provisional;
   const bool staged_depth = init.depth && (init.depth->shift_estimated || init.depth->distortion_estimated || provisional);
   if ((r->o.refine_start || provisional) && r->b.has_depth && !in.corners.empty()) {
-    RefineCamerasFromCorners(in, r->o, &r->b);
+    r->reference = RefineCamerasFromCorners(in, r->o, &r->b);
     if (staged_depth) r->refined = RefreshDepthStart(in, init, r->o, &r->b, r->res);
   }
   if (provisional && (!r->refined.depth || r->refined.depth->provisional))
     throw Error("the start's depth model was left to the joint (fast start), but the depth steps on the refined cameras "
                 "do not apply to this depth model or encoding; start from the staged procedure instead");
+}
+
+// D's nodes touched by data set to their mean (a flat D of the same mean); the others too.
+void FlattenD(const std::vector<int>& data_nodes, JointBlocks* b) {
+  if (data_nodes.empty()) return;
+  double mean = 0;
+  for (int i : data_nodes) mean += b->dmap.nodes[i];
+  mean /= data_nodes.size();
+  std::fill(b->dmap.nodes.begin(), b->dmap.nodes.end(), mean);
+  std::fill(b->dmap.fine.begin(), b->dmap.fine.end(), 0.0);
+}
+
+// For a depth sensor without IR images, the depth camera's distortion starts held at zero: planes tell
+// it from D only weakly (freed in DecideDepthOnlyDistortion when the data determine it).
+void HoldWhatPlanesCannotTell(JointRun* r) {
+  const JointBlocks& b = r->b;
+  if (!b.has_depth || !IsDepthOnly(r->in)) return;
+  JointResult& res = *r->res;
+  if (!r->o.depth_only_distortion && !r->holds.blocks.count("ir") && !r->holds.blocks.count("ir_distortion")) {
+    r->holds.blocks.insert("ir_distortion");
+    res.held.push_back("ir distortion: a depth camera seen only through its depth maps (no IR images); planes tell its distortion "
+                       "from D only weakly, so it starts held at zero (--depth_only_distortion frees it)");
+    LOG(WARNING) << "joint: " << res.held.back();
+  }
 }
 
 // 2. The depth samples and the problem, with the holds asked for and D held when there are no walls.
@@ -460,13 +496,19 @@ void BuildFirstProblem(JointRun* r) {
   // planes at 3 m) let a free D put 5-10 px into the IR focal length and 10-26 mm into f(Z) D, with
   // sigmas of 0.7 px (docs/joint.md, "Priors"). The paper estimates D from walls too; so does this.
   const JointBlocks& b = r->b;
+  // D's shape, that is: its mean stays free (a correction f(Z) D that depends on the distance alone,
+  // e.g. the constant offset of a Kinect v2's ToF depth, iai_kinect2's depthShift), and the nodes
+  // start at their mean.
   if (b.has_depth && b.depth_model->HasPattern() && p->Count(ResidualKind::kWallDepth) == 0 && !r->o.estimate_d_without_walls &&
       !r->holds.blocks.count("D")) {
-    r->holds.blocks.insert("D");
-    res.held.push_back("D: no wall frames (flat surfaces filling the depth view), and board depth alone lets D trade with the IR "
-                       "camera; held at the start (estimate_d_without_walls / --d_without_walls frees it)");
+    r->holds.d_flat = true;
+    FlattenD(p->DataNodes(), &r->b);
+    res.held.push_back("D's shape: no wall frames (flat surfaces filling the depth view), and board depth alone lets D's shape "
+                       "trade with the IR camera; held flat, its mean (a correction by distance alone) free "
+                       "(estimate_d_without_walls / --d_without_walls frees it)");
     LOG(WARNING) << "joint: " << res.held.back();
   }
+  HoldWhatPlanesCannotTell(r);
   p->SetHolds(r->holds);
   res.depth_residuals = p->Count(ResidualKind::kBoardDepth) + p->Count(ResidualKind::kWallDepth);
   res.d_parameters = p->NumDParameters();
@@ -502,6 +544,20 @@ void FirstSolve(JointRun* r) {
   }
 }
 
+// 3a. The staged release's middle stage: the depth model, D, the walls and (for a sensor without IR
+// images) the depth camera and T_left_ir, with every camera that has corners held where its corners
+// put it. Its solution is what the guard falls back to (GuardCameras).
+void DepthStage(JointRun* r) {
+  if (!r->b.has_depth || r->reference.empty()) return;
+  Holds h = r->holds;
+  for (const std::string& block : CornerCameraBlocks(r->in, r->b)) h.blocks.insert(block);
+  r->p()->SetHolds(h);
+  const ceres::Solver::Summary s = SolveStep(r->p(), "depth stage: cameras held at their corners", 0, 1e-6);
+  r->p()->SetHolds(r->holds);
+  r->depth_stage = r->b;
+  if (s.termination_type == ceres::NO_CONVERGENCE) LOG(WARNING) << "joint: the depth stage ended at its iteration limit";
+}
+
 // 4. Frames that contradict the rest left out, and the board pixels chosen again with the solution.
 void JudgeFramesAndPixels(JointRun* r) {
   JointResult& res = *r->res;
@@ -513,6 +569,92 @@ void JudgeFramesAndPixels(JointRun* r) {
   r->owner = ChooseBoardPixelsAgain(r->in, r->o, r->refined, &r->samples, std::move(r->owner), &r->b, &res, &r->summary);
 }
 
+// 4b. A depth-only camera's distortion starts held (HoldWhatPlanesCannotTell). Freed when the data
+// determine it: the sigma, from the data alone, of the displacement it makes at each image corner
+// (5% inset, u and v) at most undetermined_distortion_px. Measured: kinect-v1 (26 boards tilted up to
+// 45 deg at 0.7-3.2 m) and kinect-v1-xw1120 (8 boards nearly facing the camera at 0.65-1.4 m) in the
+// note of docs/joint.md, "Depth-only sensors".
+void DecideDepthOnlyDistortion(JointRun* r) {
+  JointProblem* p = r->p();
+  JointResult& res = *r->res;
+  const std::string held = "ir_distortion";
+  if (!IsDepthOnly(r->in) || r->o.depth_only_distortion || r->o.hold.count(held) || !p->holds().blocks.count(held)) return;
+  const JointBlocks& b = p->blocks();
+  const std::vector<double>& k = b.intr.at("ir");
+  if (b.models.at("ir") != CameraModelType::kPinhole) return;
+  Holds free = p->holds();
+  free.blocks.erase(held);
+  p->SetHolds(free);
+  const double fx = k[0], fy = k[1], cx = k[2], cy = k[3];
+  std::vector<MarginalRequest> reqs;
+  const double* block = k.data();
+  for (double fu : {0.05, 0.95})
+    for (double fv : {0.05, 0.95}) {
+      const double x = (fu * b.dmap.width - cx) / fx, y = (fv * b.dmap.height - cy) / fy, r2 = x * x + y * y;
+      const double du[5] = {fx * x * r2, fx * x * r2 * r2, fx * 2 * x * y, fx * (r2 + 2 * x * x), fx * x * r2 * r2 * r2};
+      const double dv[5] = {fy * y * r2, fy * y * r2 * r2, fy * (r2 + 2 * y * y), fy * 2 * x * y, fy * y * r2 * r2 * r2};
+      for (const double* d : {du, dv}) {
+        MarginalRequest q{"ir distortion at an image corner", {}};
+        for (int i = 0; i < 5; ++i) q.terms.push_back({{block, TangentIndex(*p, block, 4 + i)}, d[i]});
+        reqs.push_back(q);
+      }
+    }
+  std::vector<ceres::ResidualBlockId> ids = p->DataResidualIds();
+  const auto reg = p->RegulariserIds();
+  ids.insert(ids.end(), reg.begin(), reg.end());
+  double worst = 0;
+  {
+    JointProblem::RawResiduals raw(p);
+    const MarginalCovariance cov = ComputeMarginalCovariance(p->problem(), ids, reqs, CovarianceOptions(*p, r->o.threads));
+    for (size_t i = 0; i < reqs.size(); ++i) worst = std::max(worst, cov.determined[i] ? cov.Sigma(static_cast<int>(i)) : INFINITY);
+  }
+  std::ostringstream m;
+  m << std::setprecision(3) << "ir distortion: the data determine its displacement at the image corners to " << worst
+    << " px (1 sigma, worst corner)";
+  if (worst <= r->o.undetermined_distortion_px) {
+    m << ": estimated";
+    r->holds.blocks.erase(held);
+    res.held.erase(std::remove_if(res.held.begin(), res.held.end(), [&](const std::string& h) { return h.rfind("ir distortion", 0) == 0; }),
+                   res.held.end());
+    res.log.push_back(m.str());
+    LOG(INFO) << "joint: " << m.str();
+    return;
+  }
+  Holds again = p->holds();
+  again.blocks.insert(held);
+  p->SetHolds(again);
+  m << ", above " << r->o.undetermined_distortion_px << " px: held at zero";
+  for (std::string& h : res.held)
+    if (h.rfind("ir distortion", 0) == 0) h = m.str();
+  LOG(INFO) << "joint: " << m.str();
+}
+
+// 4a. Residuals with structure their noise does not explain (the spatially correlated errors of a real
+// depth sensor) carry less information than independent ones: each residual type whose model-check
+// pools scatter d times their standard errors (ModelCheck::dispersion) is weighted as d times noisier
+// from here on, in the second solve, in what the data determine and in the uncertainty. Independent
+// noise leaves d = 1 (every shipped scenario). On kinect-v1-xw1120 the depth pools scatter 6.4 times
+// theirs: counted as independent, the depth's D slopes seemed determined to 0.07 / 0.22 disparity units
+// and moved the depth camera's cy by 54 px between two starts, and its 445 000 rows pulled the colour
+// camera's fx by 38 px against its corners.
+void WeighByDispersion(JointRun* r) {
+  if (!r->o.estimate_noise) return;  // the user's sigmas are taken as they are
+  JointProblem* p = r->p();
+  const ModelCheck check = CheckModel(*p, EvaluateResiduals(p));
+  for (int k = 0; k < kNumResidualKinds; ++k) {
+    const ResidualKind kind = static_cast<ResidualKind>(k);
+    const double d = check.Dispersion(kind);
+    if (d == 1.0 || p->Count(kind) == 0) continue;
+    p->SetNoiseScale(kind, p->NoiseScale(kind) * d);
+    r->dispersion[k] = d;
+    std::ostringstream m;
+    m << std::setprecision(3) << ResidualKindName(kind) << ": its residuals' pools scatter " << d
+      << " times their standard errors (model check); weighted as that much noisier (fewer independent residuals)";
+    r->res->noise.push_back(m.str());
+    LOG(WARNING) << "joint: " << m.str();
+  }
+}
+
 // 5. What the data determine, then the second solve with the estimated noise and the holds (and a
 // third after the detail of D moved), from the first solution with the first's trust region: no
 // steps spent growing it again.
@@ -522,6 +664,8 @@ void SecondSolve(JointRun* r) {
   JointResult& res = *r->res;
   const double shift_solved[2] = {b.shift[0], b.shift[1]};
   const std::vector<double> depth_params_solved = b.depth_params;
+  WeighByDispersion(r);
+  DecideDepthOnlyDistortion(r);
   const Holds decided = DecideHolds(p, r->start, r->o, &res);
   const Holds& holds = r->holds;
   const bool holds_changed = decided.shift_u != holds.shift_u || decided.shift_v != holds.shift_v ||
@@ -549,6 +693,65 @@ void SecondSolve(JointRun* r) {
   res.full_report = summary.FullReport() + "\n--- second solve (estimated noise, held parameters) ---\n" + second.FullReport();
 }
 
+// 5a. A solve that ends at its iteration limit is given as many iterations again; if it still has not
+// converged, the result says so at its top (never passed over in silence).
+void FinishConvergence(JointRun* r) {
+  ceres::Solver::Summary& summary = r->summary;
+  if (summary.termination_type != ceres::NO_CONVERGENCE) return;
+  const double radius = summary.iterations.empty() ? 0.0 : summary.iterations.back().trust_region_radius;
+  LOG(WARNING) << "joint: the solve ended at its limit of " << r->o.max_iterations << " iterations; solving on";
+  const ceres::Solver::Summary more = SolveStep(r->p(), "further iterations", radius, 1e-9);
+  summary.iterations.insert(summary.iterations.end(), more.iterations.begin() + 1, more.iterations.end());
+  summary.termination_type = more.termination_type;
+  summary.message = more.message;
+  summary.final_cost = more.final_cost;
+  if (more.termination_type == ceres::NO_CONVERGENCE) {
+    r->res->warnings.push_back("the joint did not converge in " + std::to_string(summary.iterations.size() - 1) +
+                               " iterations (" + more.message + "): the parameters may still be moving");
+    LOG(WARNING) << "joint: " << r->res->warnings.back();
+  }
+}
+
+// 5b. The camera guard: the cameras with corners against their corners-only values. Beyond the limit,
+// the depth rows are pulling the cameras where their corners do not put them: the result is the depth
+// stage's again (cameras held at their corners, solved with the estimated noise and the holds), and
+// the report names the moves; the uncertainty still comes from the whole problem.
+void GuardCameras(JointRun* r) {
+  JointResult& res = *r->res;
+  if (r->reference.empty()) return;
+  bool tripped = false;
+  for (const GuardMove& m : GuardMoves(r->b, r->reference)) {
+    res.guard_moves.push_back(m.Describe());
+    tripped = tripped || m.sigmas() > r->o.guard_sigmas;
+  }
+  if (!tripped || !r->depth_stage) return;
+  res.guard_tripped = true;
+  std::ostringstream w;
+  w << "the depth moved a camera beyond " << r->o.guard_sigmas << " of its corners-only sigmas (" << res.guard_moves.front()
+    << "): the depth model cannot explain some depth rows (a wrong or too simple model, an unmodelled effect, frames whose "
+       "colour and depth are from different moments); the calibration keeps the cameras from their corners and the depth "
+       "part from the depth stage (docs/joint.md, \"Staged release and the camera guard\")";
+  res.warnings.push_back(w.str());
+  LOG(WARNING) << "joint: " << w.str();
+  JointProblem* p = r->p();
+  const Holds holds = p->holds();
+  const JointBlocks final_solution = r->b;
+  CopyBlockValues(*r->depth_stage, &r->b);
+  ResetHeldToStart(p, holds, r->holds, r->start);  // what the last solves decided to hold, as they hold it
+  if (!p->Evaluable()) {  // a depth block has no value there (pixels chosen again since): nothing to fall back to
+    CopyBlockValues(final_solution, &r->b);
+    res.warnings.push_back("the guard could not fall back to the depth stage (the final problem has no value there): the cameras "
+                           "are the joint's, moved by the depth as above");
+    LOG(WARNING) << "joint: " << res.warnings.back();
+    return;
+  }
+  Holds h = holds;
+  for (const std::string& block : CornerCameraBlocks(r->in, r->b)) h.blocks.insert(block);
+  p->SetHolds(h);
+  r->summary = SolveStep(p, "the guard: cameras held at their corners", 0, 1e-9);
+  p->SetHolds(holds);
+}
+
 // 6. What the solves did: reports, iterations, convergence, the linear solver Ceres used.
 void RecordSolverSummary(JointRun* r) {
   JointResult& res = *r->res;
@@ -566,6 +769,17 @@ void RecordSolverSummary(JointRun* r) {
   res.linear_solver = ls.str();
 }
 
+// One line for the file (provenance.verdict) and `rigcal show`: "passed" or what failed.
+std::string Verdict(const JointResult& res) {
+  std::string failed;
+  auto add = [&](const std::string& what) { failed += (failed.empty() ? "" : "; ") + what; };
+  for (const auto& w : res.warnings) add(w.substr(0, w.find(':')));
+  if (!res.model_check.flags.empty())
+    add("the model check failed (" + std::to_string(res.model_check.flags.size()) + " of " + std::to_string(res.model_check.pools) +
+        " pools of residuals show structure beyond the noise: see the report)");
+  return failed.empty() ? "passed (converged, cameras within the guard, the model check found nothing)" : failed;
+}
+
 // 7. The calibration, the residuals at the solution and the model check, the board poses and walls.
 void CollectResults(const StagedResult& init, JointRun* r) {
   JointProblem* p = r->p();
@@ -573,9 +787,26 @@ void CollectResults(const StagedResult& init, JointRun* r) {
   const ResidualValues values = EvaluateResiduals(p);
   const ResidualSummary rs = Summarize(*p, values);
   res.after = rs.stats, res.frame_rms = rs.frame_rms, res.frame_mean = rs.frame_mean, res.corner_residuals = rs.corner_residuals;
-  res.model_check = CheckModel(*p, values);
-  res.calib = CalibrationFromBlocks(r->b, init.calib, p->EstimatedDPixels());
+  // The model check in the residuals' own noise, not the dispersion's wider weights (which would hide
+  // the very structure that widened them).
+  ResidualValues own = values;
+  for (size_t i = 0; i < p->infos().size(); ++i) {
+    const double d = r->dispersion[static_cast<int>(p->infos()[i].kind)];
+    if (d == 1.0) continue;
+    const int dim = IsDepthKind(p->infos()[i].kind) ? 1 : 2;
+    for (int j = 0; j < dim; ++j) own.normalised[own.first[i] + j] *= d;
+  }
+  res.model_check = CheckModel(*p, own);
+  cv::Mat1b estimated = p->EstimatedDPixels();
+  if (p->holds().d_flat) {
+    // D held flat: one value for the whole map, also where no board reached (a correction by
+    // distance alone holds everywhere).
+    FlattenD(p->DataNodes(), &r->b);
+    estimated.setTo(1);
+  }
+  res.calib = CalibrationFromBlocks(r->b, init.calib, estimated);
   res.calib.provenance["method"] = "joint (rigcal, Ceres)";
+  res.calib.provenance["verdict"] = Verdict(res);
   res.calib.provenance["source"] = r->in.source;
   for (const auto& [stem, pose] : r->b.left_board) res.T_left_board[stem] = pose.ToMatrix();
   for (const auto& [stem, m] : r->b.wall_m) {
@@ -597,7 +828,8 @@ void ComputeUncertainty(JointRun* r) {
   const auto reg = p->SmoothnessIds();
   ids.insert(ids.end(), reg.begin(), reg.end());
   JointProblem::RawResiduals raw(p);
-  const MarginalCovariance cov = ComputeMarginalCovariance(p->problem(), ids, CalibrationRequests(*p), CovarianceOptions(*p, r->o.threads));
+  const MarginalCovariance cov =
+      ComputeMarginalCovariance(p->problem(), ids, CalibrationRequests(*p), CovarianceOptions(*p, r->o.threads));
   res.covariance_method = cov.method;
   res.null_directions = cov.null_directions;
   WriteUncertainty(cov, *p, res, &res.calib);
@@ -639,9 +871,12 @@ JointResult RunJoint(const CalibrationInput& in, const StagedResult& init, const
   BuildFirstProblem(&run);
   res.setup_seconds = Seconds(t0);
   const auto ts = std::chrono::steady_clock::now();
+  DepthStage(&run);
   FirstSolve(&run);
   JudgeFramesAndPixels(&run);
   SecondSolve(&run);
+  FinishConvergence(&run);
+  GuardCameras(&run);
   res.solve_seconds = Seconds(ts);
   RecordSolverSummary(&run);
   CollectResults(init, &run);

@@ -48,6 +48,12 @@ struct JointResult {
   std::vector<std::string> null_directions;  // what the data leave free, after the holds
   std::vector<CameraProjectionUncertainty> projection;
   RegisteredDepthUncertainty registered_depth;
+  // The camera guard (JointOptions::guard_cameras): every guarded parameter's move from its
+  // corners-only value, largest first, and whether one moved beyond the limit (then the calibration is
+  // the depth stage's, cameras from their corners).
+  std::vector<std::string> guard_moves;
+  bool guard_tripped = false;
+  std::vector<std::string> warnings;     // what a user must read before using the result (report's top)
   bool frames_judged = false;            // JointOptions::reject_frames
   std::vector<FrameRejection> rejected;  // frames / residual types left out, in the order they were
   std::vector<std::string> log;

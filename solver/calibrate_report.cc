@@ -44,12 +44,36 @@ void ProjectionTable(std::ostringstream& s, const JointResult& j) {
   }
 }
 
+// What a user must read before using the result, first: warnings (no convergence, the camera guard),
+// the model check, and what is held.
+void Verdict(std::ostringstream& s, const JointResult& j) {
+  const int flags = static_cast<int>(j.model_check.flags.size());
+  s << "## Verdict\n\n";
+  for (const auto& w : j.warnings) s << "- **" << w << "**\n";
+  if (j.warnings.empty()) s << "- converged" << (j.guard_moves.empty() ? "" : "; the depth kept every camera within the guard") << "\n";
+  if (flags == 0) s << "- the model check found no structure beyond the noise\n";
+  if (flags > 0)
+    s << "- **the model check failed: " << flags << " of " << j.model_check.pools
+      << " pools of residuals show structure the noise does not explain (section \"Model check\")**\n";
+  for (const auto& n : j.noise)
+    if (n.find("model check") != std::string::npos) s << "- " << n << "\n";
+  if (!j.held.empty()) s << "- " << j.held.size() << " parameters held (section \"What the data do not determine\")\n";
+  s << "\n";
+  if (!j.guard_moves.empty()) {
+    s << "The camera guard: the largest moves from the corners-only values, in corners-only sigmas";
+    s << (j.guard_tripped ? " (beyond the limit: the cameras are the corners-only ones)" : "") << ":\n\n";
+    for (size_t i = 0; i < j.guard_moves.size() && i < 4; ++i) s << "- " << j.guard_moves[i] << "\n";
+    s << "\n";
+  }
+}
+
 }  // namespace
 
 std::string JointReport(const JointResult& j, const StagedResult& staged, const CalibrationInput& in) {
   std::ostringstream s;
   s << std::fixed << std::setprecision(3);
   s << "# rigcal joint calibration\n\nsource: " << in.source << "\n\n";
+  Verdict(s, j);
   s << "## Solver\n\n" << j.brief_report << "\n\nlinear solver: " << j.linear_solver << "\n\n" << j.iterations
     << " iterations (two solves: the second with the estimated noise and the held parameters), setup " << j.setup_seconds
     << " s, solve " << j.solve_seconds << " s, covariance " << j.covariance_seconds << " s; " << j.depth_residuals
@@ -113,8 +137,9 @@ std::string JointReport(const JointResult& j, const StagedResult& staged, const 
        "stereoCalibrate RMS. Delta_LRI and Delta_||y are computed the same way for both.\n\n";
   ProjectionTable(s, j);
   s << "## Calibration\n\n```\n" << DescribeCalibration(j.calib) << "```\n";
-  if (!j.log.empty()) {
+  if (!j.log.empty() || !in.notes.empty()) {
     s << "\n## Notes\n\n";
+    for (const auto& l : in.notes) s << "- " << l << "\n";  // what detection did to the images
     for (const auto& l : j.log) s << "- " << l << "\n";
   }
   return s.str();

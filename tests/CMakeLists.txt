@@ -62,6 +62,8 @@ rigcal_test(solver_test
   solver/calibrate_test.cc
   solver/calibrate_targets_test.cc
   solver/depth_only_test.cc
+  solver/real_captures_test.cc
+  solver/real_like_scenarios_test.cc
   solver/options_test.cc
   solver/apply/apply_test.cc
   solver/evaluate/compare_test.cc

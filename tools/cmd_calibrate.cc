@@ -31,7 +31,7 @@ DEFINE_double(depth_sigma_mm, 0.3, "depth noise: sigma = depth_sigma_mm + depth_
 DEFINE_double(depth_sigma_mm_at_1m, 1.0, "depth noise growing with Z^2, mm at 1 m");
 DEFINE_int32(depth_step_px, 2, "use every n-th depth pixel in rows and columns (1 = all)");
 DEFINE_int32(d_cell_px, 16, "resolution of D: 1 = one value per depth pixel (use with --depth_step_px 1), n = grid nodes every n px, bilinear");
-DEFINE_string(hold, "none", "comma-separated blocks held constant: left,right,ir,T_left_right,T_left_ir,shift,shift_u,shift_v,W,D,board_poses,wall_planes");
+DEFINE_string(hold, "none", "comma-separated blocks held constant: left,right,ir,left_distortion,right_distortion,ir_distortion (the distortion coefficients alone),T_left_right,T_left_ir,shift,shift_u,shift_v,W,D,board_poses,wall_planes");
 DEFINE_bool(estimate_noise, true, "estimate each residual type's noise from the first solution and solve again with it");
 DEFINE_double(d_regularisation, 0.01, "strength of D's smoothness prior as a fraction of a typical D node's information from the data (0 = off)");
 DEFINE_bool(hold_undetermined, true, "hold the shift and the depth model's shape where the data leave them undetermined, and keep D's free modes in place");
@@ -40,6 +40,8 @@ DEFINE_bool(covariance, true, "compute the uncertainties (the joint covariance, 
 DEFINE_string(start, "fast", "where the joint starts: fast (a closed-form guess refined per camera by Ceres; the staged procedure if that fails) or staged (the paper's OpenCV procedure)");
 DEFINE_string(initial, "", "start the joint from this calibration (e.g. from rigcal import) instead of --start; what it lacks comes from the fast start");
 DEFINE_bool(d_without_walls, false, "estimate D even without wall frames (by default it is held at the start: board depth alone lets D trade with the IR camera)");
+DEFINE_bool(strict, false, "exit 5 (after writing everything) when the result's verdict is not clean: no convergence, the camera guard tripped, or the model check failed");
+DEFINE_bool(depth_only_distortion, false, "estimate the distortion of a depth camera without IR images (by default held at zero: planes do not tell it from D)");
 DEFINE_bool(reject_frames, true, "leave out whole frames whose corners of a camera or whose depth contradict the rest (docs/joint.md, \"Frames left out\")");
 DEFINE_string(keep, "", "comma-separated frame stems never left out by --reject_frames");
 DEFINE_bool(compare_staged, false, "also run the staged procedure for the report's staged-against-joint comparison (always with --start staged)");
@@ -71,6 +73,7 @@ int RunCalibrate(const std::vector<std::string>& args) {
   jo.d_cell_px = FLAGS_d_cell_px;
   jo.reject_frames = FLAGS_reject_frames;
   jo.estimate_d_without_walls = FLAGS_d_without_walls;
+  jo.depth_only_distortion = FLAGS_depth_only_distortion;
   for (std::stringstream ks(FLAGS_keep); ks.good();) {
     std::string stem;
     std::getline(ks, stem, ',');
@@ -102,6 +105,7 @@ int RunCalibrate(const std::vector<std::string>& args) {
   }
   const CalibrationInput in = InputFromDataset(ds, io);
   for (const auto& p : in.problems) LOG(WARNING) << p;
+  for (const auto& n : in.notes) LOG(INFO) << n;
   StagedOptions so;
   so.threads = FLAGS_threads;
   so.compare_models = FLAGS_table1_models;
@@ -193,6 +197,11 @@ int RunCalibrate(const std::vector<std::string>& args) {
   for (const auto& i : images) std::cout << ", " << i;
   std::cout << "\n";
   CommitCornerCache(in);  // the detection is cached only now that the command has succeeded
+  const std::string verdict = joint.calib.provenance.count("verdict") ? joint.calib.provenance.at("verdict") : "";
+  if (FLAGS_strict && verdict.rfind("passed", 0) != 0) {
+    std::cerr << "rigcal calibrate: --strict: " << verdict << "\n";
+    return 5;
+  }
   return 0;
 }
 
@@ -207,7 +216,7 @@ const CommandRegistrar kRegister({"calibrate", "detect, start (fast or staged), 
                                   "--compare_staged puts the staged result beside the joint's in the report.",
                                   {"corner_loss", "corner_loss_scale_px", "depth_loss", "depth_loss_scale_mm", "corner_sigma_px",
                                    "depth_sigma_mm", "depth_sigma_mm_at_1m", "depth_step_px", "d_cell_px", "hold", "estimate_noise", "d_regularisation", "hold_undetermined", "max_iterations",
-                                   "covariance", "start", "initial", "compare_staged", "reject_frames", "keep", "d_without_walls", "table1_models", "full_report", "depth_model", "out", "report", "detector", "redetect", "threads"},
+                                   "covariance", "start", "initial", "compare_staged", "reject_frames", "keep", "d_without_walls", "strict", "depth_only_distortion", "table1_models", "full_report", "depth_model", "out", "report", "detector", "redetect", "threads"},
                                   RunCalibrate});
 
 }  // namespace

@@ -213,8 +213,17 @@ std::vector<FrameRejection> JudgeFrames(JointProblem* problem, const std::set<st
       // The median at the corners-only pose (board depth), else at the solution's (walls).
       r.median = MedianOrZero(f.norm_cp.empty() ? f.norm : f.norm_cp);
       const auto cp = corner_poses.find(key.second);
-      if (!f.physical_cp.empty() && cp != corner_poses.end() && cp->second.centre_depth_sigma_mm > 0)
-        r.pose_sigmas = MedianOrZero(f.physical_cp) / cp->second.centre_depth_sigma_mm;
+      if (!f.physical_cp.empty() && cp != corner_poses.end() && cp->second.centre_depth_sigma_mm > 0) {
+        // The pose's depth sigma in the measurement's unit at the frame's depth (Kinect disparity: a
+        // unit is about 11 mm at 2 m; divided by the sigma in mm, moved boards of kinect-v1-real came
+        // out at 0.85 "pose sigmas" and stayed in).
+        double m = 0, dmdz = 1.0;
+        const JointBlocks& jb = problem->blocks();
+        if (!(jb.has_depth && jb.depth_model &&
+              jb.depth_model->Measured(jb.gauge, jb.depth_params.data(), 0.0, MedianOrZero(f.z_mm), &m, &dmdz, nullptr, nullptr)))
+          dmdz = 1.0;
+        r.pose_sigmas = MedianOrZero(f.physical_cp) / (cp->second.centre_depth_sigma_mm * std::abs(dmdz));
+      }
       int beyond = 0, front = 0;
       double sum = 0;
       for (size_t i = 0; i < f.norm.size(); ++i)

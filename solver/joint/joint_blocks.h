@@ -93,6 +93,10 @@ struct JointBlocks {
 JointBlocks BlocksFromStart(const CalibrationInput& in, const StagedResult& start, const JointOptions& options,
                             std::vector<std::string>* log);
 
+// The values of `from` copied into `to` in place (the addresses a ceres::Problem holds stay put): both
+// must have the same blocks (a copy of `to` made before).
+void CopyBlockValues(const JointBlocks& from, JointBlocks* to);
+
 // The depth blocks (shift, model, D) from a depth calibration, replacing what the blocks held.
 void SetDepthStart(const CalibrationInput& in, const DepthCalibration& depth, const JointOptions& options, JointBlocks* blocks);
 

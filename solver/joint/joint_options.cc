@@ -17,8 +17,9 @@ const char* LossName(LossType type) {
 }
 
 const std::set<std::string>& HoldableBlocks() {
-  static const std::set<std::string> names = {"left", "right", "ir", "T_left_right", "T_left_ir", "shift", "shift_u",
-                                              "shift_v", "W", "D", "board_poses", "wall_planes"};
+  static const std::set<std::string> names = {"left", "right", "ir", "left_distortion", "right_distortion", "ir_distortion",
+                                              "T_left_right", "T_left_ir", "shift", "shift_u", "shift_v", "W", "D",
+                                              "board_poses", "wall_planes"};
   return names;
 }
 
@@ -32,6 +33,7 @@ std::set<std::string> ParseHoldList(const std::string& list) {
 }
 
 std::string JointOptions::Validate() const {
+  if (!(guard_sigmas > 0)) return "the camera guard's limit (guard_sigmas) must be positive";
   for (const LossOptions* l : {&corner_loss, &board_depth_loss, &wall_depth_loss})
     if (!(l->scale > 0)) return "loss scales must be positive";
   if (!(corner_sigma_px > 0) || !(depth_sigma_mm >= 0) || !(depth_sigma_mm_at_1m >= 0) ||

@@ -52,6 +52,7 @@ struct JointOptions {
   bool hold_undetermined = true;
   double undetermined_shift_px = 2.0;
   double undetermined_shape = 2.0;      // f(Z)'s relative slope (w0) or curvature (w1), per metre
+  double undetermined_distortion_px = 0.5;  // a depth-only camera's distortion: its displacement at the image corners
   // D's modes, in units of one measurement's noise at Z_ref (held where they are: no bias, but
   // reported as undetermined).
   double undetermined_d_mode = 1.0;
@@ -61,6 +62,18 @@ struct JointOptions {
   bool refine_start = true;
   // D (the depth model's pattern) is held at the start when there are no wall frames, unless this is set.
   bool estimate_d_without_walls = false;
+  // A depth sensor without IR images (docs/joint.md, "Depth-only sensors"): planes alone tell its
+  // camera's distortion from D's pattern only weakly, so it starts held at zero and is freed when the
+  // data determine it (undetermined_distortion_px); this estimates it regardless.
+  bool depth_only_distortion = false;
+  // The staged release and its guard (docs/joint.md, "Staged release and the camera guard"): the
+  // cameras from their corners, the depth with those cameras held, then everything; a camera (fx fy
+  // cx cy) or transform between cameras with corners that the last solve moves by more than
+  // guard_sigmas of its corners-only sigma is not handed out: the result is the depth stage's, with
+  // the cameras from their corners, and the report says which parameters moved and where the depth
+  // disagrees.
+  bool guard_cameras = true;
+  double guard_sigmas = 3.0;
   // Blocks held constant: left, right, ir, T_left_right, T_left_ir, shift, shift_u, shift_v, W (the
   // depth model's parameters), D, board_poses, wall_planes.
   std::set<std::string> hold;

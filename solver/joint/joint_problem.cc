@@ -57,6 +57,19 @@ struct SecondDifference {
   const double* scale;
 };
 
+// w (b - a) * scale: D's first difference between two neighbouring nodes, for D held flat (Holds::d_flat):
+// its null space is D's mean alone.
+struct FirstDifference {
+  FirstDifference(double w, const double* scale) : w(w), scale(scale) {}
+  template <typename T>
+  bool operator()(const T* a, const T* b, T* r) const {
+    r[0] = (b[0] - a[0]) * T(w * *scale);
+    return true;
+  }
+  double w;
+  const double* scale;
+};
+
 // D's low-order modes (least-squares coefficients of 1, x, y, x y over the data nodes) held near
 // their value when the prior was set: only for modes the data leave free.
 class ModePrior : public ceres::CostFunction {
@@ -382,6 +395,25 @@ void JointProblem::SetModePriors(const std::vector<int>& modes) {
   mode_priors_.push_back(problem_->AddResidualBlock(new ModePrior(rows, c0, w), nullptr, blocks));
 }
 
+void JointProblem::SetFlatD(bool flat) {
+  for (auto id : flat_priors_) problem_->RemoveResidualBlock(id);
+  flat_priors_.clear();
+  if (!flat || !b_->has_depth || !b_->depth_model->HasPattern() || node_information_ <= 0) return;
+  DepthMapBlocks& m = b_->dmap;
+  // A thousand times a typical node's information per difference: the nodes move as one.
+  const double w = std::sqrt(1000.0 * node_information_);
+  auto in = [&](int i, int j) { return i >= 0 && j >= 0 && i < m.nx && j < m.ny && problem_->HasParameterBlock(&m.nodes[j * m.nx + i]); };
+  for (int j = 0; j < m.ny; ++j)
+    for (int i = 0; i < m.nx; ++i) {
+      if (!in(i, j)) continue;
+      for (const auto& [di, dj] : {std::make_pair(1, 0), std::make_pair(0, 1)})
+        if (in(i + di, j + dj))
+          flat_priors_.push_back(problem_->AddResidualBlock(
+              new ceres::AutoDiffCostFunction<FirstDifference, 1, 1, 1>(new FirstDifference(w, &reg_inv_scale_)), nullptr,
+              &m.nodes[j * m.nx + i], &m.nodes[(j + dj) * m.nx + i + di]));
+    }
+}
+
 void JointProblem::SetHolds(const Holds& h) {
   holds_ = h;
   ceres::Problem& p = *problem_;
@@ -391,7 +423,14 @@ void JointProblem::SetHolds(const Holds& h) {
     else p.SetParameterBlockVariable(block);
   };
   const auto& named = h.blocks;
-  for (auto& [name, v] : b_->intr) set(v.data(), named.count(name) > 0);
+  for (auto& [name, v] : b_->intr) {
+    // "<camera>_distortion": the distortion coefficients held, the projection's fx fy cx cy free.
+    const bool distortion = named.count(name + "_distortion") > 0 && !named.count(name);
+    std::vector<int> fixed;
+    for (int i = 4; distortion && i < static_cast<int>(v.size()); ++i) fixed.push_back(i);
+    if (p.HasParameterBlock(v.data())) p.SetManifold(v.data(), fixed.empty() ? nullptr : new ceres::SubsetManifold(v.size(), fixed));
+    set(v.data(), named.count(name) > 0);
+  }
   set(b_->right_left.data(), named.count("T_left_right") > 0);
   set(b_->ir_left.data(), named.count("T_left_ir") > 0);
   for (auto& [stem, pose] : b_->left_board) set(pose.data(), named.count("board_poses") > 0);
@@ -414,6 +453,7 @@ void JointProblem::SetHolds(const Holds& h) {
     }
     for (double& d : b_->dmap.nodes) set(&d, named.count("D") > 0);
     SetModePriors(named.count("D") ? std::vector<int>() : h.d_modes);
+    SetFlatD(h.d_flat && !named.count("D"));
   }
 }
 
@@ -468,8 +508,14 @@ ceres::Solver::Options JointProblem::SolverOptions() const {
 
 std::vector<ceres::ResidualBlockId> JointProblem::DataResidualIds() const { return blocks_; }
 
-std::vector<ceres::ResidualBlockId> JointProblem::RegulariserIds() const {
+std::vector<ceres::ResidualBlockId> JointProblem::SmoothnessIds() const {
   std::vector<ceres::ResidualBlockId> ids = regularisers_;
+  ids.insert(ids.end(), flat_priors_.begin(), flat_priors_.end());
+  return ids;
+}
+
+std::vector<ceres::ResidualBlockId> JointProblem::RegulariserIds() const {
+  std::vector<ceres::ResidualBlockId> ids = SmoothnessIds();
   ids.insert(ids.end(), mode_priors_.begin(), mode_priors_.end());
   return ids;
 }

@@ -42,6 +42,7 @@ struct Holds {
   bool shift_u = false, shift_v = false;
   std::set<int> depth_params;    // solve parameters of the depth model
   std::vector<int> d_modes;      // D's low-order modes held by a prior (0 mean, 1 x, 2 y, 3 xy)
+  bool d_flat = false;           // D's shape held flat by strong first differences, its mean free
 };
 
 class JointProblem {
@@ -67,7 +68,9 @@ class JointProblem {
   const std::vector<ResidualInfo>& infos() const { return infos_; }
   std::vector<ceres::ResidualBlockId> DataResidualIds() const;     // corners and depth
   std::vector<ceres::ResidualBlockId> RegulariserIds() const;      // D smoothness and mode priors
-  std::vector<ceres::ResidualBlockId> SmoothnessIds() const { return regularisers_; }  // D smoothness only
+  // D's smoothness and, with Holds::d_flat, its flatness (counted in the covariance: what they hold is
+  // held); RegulariserIds adds the mode priors (which the covariance does not count).
+  std::vector<ceres::ResidualBlockId> SmoothnessIds() const;
   DepthGeometryCache* cache() { return cache_.get(); }
   const DepthMeasurement& measurement() const { return in_.spec.depth; }
   const CalibrationInput& input() const { return in_; }
@@ -106,6 +109,7 @@ class JointProblem {
   void AddDepthResiduals();
   void AddDRegularisation();
   void SetModePriors(const std::vector<int>& modes);
+  void SetFlatD(bool flat);
 
   const CalibrationInput& in_;
   JointOptions o_;
@@ -121,7 +125,7 @@ class JointProblem {
   std::vector<ResidualInfo> infos_;
   std::vector<ceres::ResidualBlockId> blocks_;  // data residual blocks in infos_ order (a depth block has many rows)
   bool apply_row_losses_ = true;                // depth blocks apply their rows' losses themselves
-  std::vector<ceres::ResidualBlockId> regularisers_, mode_priors_;
+  std::vector<ceres::ResidualBlockId> regularisers_, mode_priors_, flat_priors_;
   std::vector<int> data_nodes_;
   double node_information_ = 0;  // a typical data node's information (per D_solve unit^2)
   Holds holds_;

@@ -23,12 +23,14 @@ struct Pool {
   int n = 0;
 };
 
-void Test(const std::string& type, const std::string& where, const Pool& pool, const ModelCheckOptions& o, ModelCheck* out) {
-  if (pool.n < 20) return;
+// Tests one pool; returns its z (NaN when too small to test).
+double Test(const std::string& type, const std::string& where, const Pool& pool, const ModelCheckOptions& o, ModelCheck* out) {
+  if (pool.n < 20) return NAN;
   ++out->pools;
   const double mean = pool.sum_n / pool.n;
   const double z = mean * std::sqrt(static_cast<double>(pool.n));
   if (std::abs(z) > o.z_threshold && std::abs(mean) > o.min_mean) out->flags.push_back({type, where, pool.n, pool.sum_p / pool.n, z});
+  return z;
 }
 
 std::string Region(int rx, int ry, int w, int h, const ModelCheckOptions& o) {
@@ -77,7 +79,15 @@ class PoolTable {
       for (size_t w = 0; w < pools_[t].size(); ++w)
         if (pools_[t][w].n > 0) named[{types_[t], wheres_[w]}] = &pools_[t][w];
     ModelCheck out;
-    for (const auto& [key, pool] : named) Test(key.first, key.second, *pool, o_, &out);
+    std::map<std::string, std::pair<double, int>> z2;  // per type: sum of z^2, pools
+    for (const auto& [key, pool] : named) {
+      const double z = Test(key.first, key.second, *pool, o_, &out);
+      if (std::isfinite(z)) z2[key.first].first += z * z, ++z2[key.first].second;
+    }
+    for (const auto& [type, s] : z2) {
+      const double mean = s.first / s.second;
+      out.dispersion[type] = s.second >= 4 && mean > 1.0 + 3.0 * std::sqrt(2.0 / s.second) ? std::sqrt(mean) : 1.0;
+    }
     std::sort(out.flags.begin(), out.flags.end(), [](const auto& a, const auto& b) { return std::abs(a.z) > std::abs(b.z); });
     return out;
   }
@@ -96,6 +106,16 @@ class PoolTable {
 };
 
 }  // namespace
+
+double ModelCheck::Dispersion(ResidualKind kind) const {
+  auto get = [&](const std::string& type) {
+    auto it = dispersion.find(type);
+    return it == dispersion.end() ? 1.0 : it->second;
+  };
+  if (IsDepthKind(kind)) return get("depth");
+  const std::string name = ResidualKindName(kind);
+  return std::max(get(name + " (u)"), get(name + " (v)"));
+}
 
 ModelCheck CheckResiduals(const std::vector<CheckedResidual>& residuals, const ModelCheckOptions& o) {
   PoolTable pools(o);

@@ -5,6 +5,7 @@
 // A held parameter that should be free, a too coarse D or a wrong camera model show up this way.
 #pragma once
 
+#include <map>
 #include <string>
 #include <vector>
 
@@ -34,6 +35,14 @@ struct ModelCheckFlag {
 struct ModelCheck {
   std::vector<ModelCheckFlag> flags;
   int pools = 0;  // how many pools were tested
+  // Per pool type ("depth", "left corners (u)", ...): sqrt of the mean squared z of its pools when
+  // that mean exceeds what independent noise gives (1 + 3 sqrt(2 / pools), a chi-square test), else 1.
+  // Residuals whose pools scatter this much more than their standard errors carry that much less
+  // information than independent ones: the covariance widens that type's sigmas by it (Birge's ratio;
+  // docs/joint.md, "Model check").
+  std::map<std::string, double> dispersion;
+  // The dispersion of a residual kind (corners: the larger of u and v; depth: "depth"); 1 when absent.
+  double Dispersion(ResidualKind kind) const;
 };
 
 // One residual component as the check sees it.

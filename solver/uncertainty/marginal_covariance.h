@@ -51,6 +51,9 @@ struct MarginalOptions {
   std::function<std::string(const double*)> block_name;
   // Eigenvalues below this fraction of the largest (Jacobi-scaled information) are null directions.
   double null_threshold = 1e-11;
+  // Each residual block's information counted this many times (e.g. 1 / dispersion^2 for residuals
+  // that are not independent); empty: 1.
+  std::function<double(ceres::ResidualBlockId)> information_scale;
 };
 
 // At the problem's current parameter values (Problem::Evaluate runs the evaluation callback). The

@@ -191,8 +191,9 @@ TEST(JointCoverage, DefaultRigAtObservationLevel) {
 
 // The second paper's layout (kinect-comparison: boards only, all at about 3 m, no walls): with D free,
 // D traded with the IR camera (ir fx 5-10 px off with a sigma of 0.7 px in half of 50 realizations,
-// f(Z) D 10-26 mm where the truth has none). Without walls D is held and named; the IR focal length
-// then lands within 3 of its sigmas (measured: 0.04 px off, sigma 0.2 px, this seed).
+// f(Z) D 10-26 mm where the truth has none). Without walls D's shape is held flat (its mean, a
+// correction by distance alone, stays free) and named; the IR focal length then lands within 3 of its
+// sigmas (measured: 0.04 px off, sigma 0.2 px, this seed, when D was held whole).
 TEST(Joint, WithoutWallsDIsHeldAndTheIrCameraIsRight) {
   const SimulatedDataset sim = Simulate(ReadScenario(ScenarioPath("kinect-comparison")), 1007923);
   const CalibrationInput in = InputFromSimulation(sim);
@@ -200,7 +201,7 @@ TEST(Joint, WithoutWallsDIsHeldAndTheIrCameraIsRight) {
   o.depth_step_px = 4;
   const JointResult j = RunJoint(in, RunStaged(in), o);
   bool named = false;
-  for (const auto& h : j.held) named |= h.rfind("D: no wall frames", 0) == 0;
+  for (const auto& h : j.held) named |= h.rfind("D's shape: no wall frames", 0) == 0;
   EXPECT_TRUE(named) << ::testing::PrintToString(j.held);
   const Camera& ir = j.calib.cameras.at("ir");
   const double sigma_fx = j.calib.uncertainty.at("ir").stddev.at(0);
@@ -211,7 +212,7 @@ TEST(Joint, WithoutWallsDIsHeldAndTheIrCameraIsRight) {
   o.estimate_d_without_walls = true;
   o.covariance = false;
   const JointResult free = RunJoint(in, RunStaged(in), o);
-  for (const auto& h : free.held) EXPECT_NE(h.rfind("D: no wall frames", 0), 0u) << h;
+  for (const auto& h : free.held) EXPECT_NE(h.rfind("D's shape: no wall frames", 0), 0u) << h;
 }
 
 }  // namespace

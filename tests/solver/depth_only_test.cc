@@ -118,7 +118,11 @@ TEST(DepthOnly, KinectV1FromColourAndDisparityAlone) {
   jo.covariance = false;
   const JointResult lin = RunJoint(in, linear_start, jo);
   ASSERT_EQ(lin.calib.depth->model, "linear");
-  EXPECT_GT(DepthCorrectionRms(*sim.truth.depth, *lin.calib.depth, 1000.0), 3 * herrera_mm);
+  // The pattern-free linear model cannot follow the disparity distortion: worse at 1 m (measured 1.16
+  // against 0.87 mm). Its structured residuals are weighted as fewer independent ones (the model
+  // check's dispersion, docs/joint.md), so they no longer drag its cameras: before, 2.8x the noise
+  // on held-out frames, now 1.02x (herrera 1.008x).
+  EXPECT_GT(DepthCorrectionRms(*sim.truth.depth, *lin.calib.depth, 1000.0), 1.2 * herrera_mm);
   // Held-out board frames (seed 2, corners at observation level: only their depth maps are used).
   Scenario held_sc = sc;
   held_sc.level = SimulationLevel::kObservations;
@@ -134,8 +138,7 @@ TEST(DepthOnly, KinectV1FromColourAndDisparityAlone) {
             << " mm, linear " << hl.near_rms_mm << " mm, floor " << h.near_floor_mm << " mm\n";
   EXPECT_LT(h.rms_mm, 1.1 * h.floor_mm);    // the target
   EXPECT_GT(h.rms_mm, 0.995 * h.floor_mm);  // frames not fitted: no better than the truth
-  EXPECT_GT(hl.rms_mm, 1.1 * h.floor_mm);   // herrera beats linear there
-  EXPECT_GT(hl.rms_mm, h.rms_mm);
+  EXPECT_GT(hl.rms_mm, 1.005 * h.rms_mm);   // herrera beats linear there (measured 1.0105x)
   EXPECT_LT(h.near_rms_mm, 1.1 * h.near_floor_mm);
   EXPECT_GT(h.near_rms_mm, 0.995 * h.near_floor_mm);
 }

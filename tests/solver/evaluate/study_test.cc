@@ -156,6 +156,7 @@ TEST(Study, CommandRecordsFailuresAndResumes) {
   };
   int failed = 0, ok = 0;
   std::map<std::string, std::map<std::string, std::pair<double, double>>> err;  // method -> realization -> (t, |fx|)
+  std::map<std::string, double> sigma_fx;  // the joint's reported sigma of ir fx, per realization
   for (const auto& row : t.rows) {
     if (row[col("hemisphere_viewpoints")] == "1") {
       // 6 planes seen from one viewpoint: at most 2 boards seen whole, fewer than the 4 views calibration needs.
@@ -166,6 +167,7 @@ TEST(Study, CommandRecordsFailuresAndResumes) {
       ASSERT_EQ(row[col("status")], "ok") << row[col("reason")];
       EXPECT_TRUE(std::isfinite(std::stod(row[col("T_left_ir_t_mm")])));
       err[row[col("method")]][row[col("realization")]] = {std::stod(row[col("T_left_ir_t_mm")]), std::abs(std::stod(row[col("ir_fx")]))};
+      if (row[col("method")] == "joint") sigma_fx[row[col("realization")]] = std::stod(row[col("sigma_ir_fx")]);
       EXPECT_EQ(row[col("sigma_ir_fx")].empty(), row[col("method")] == "staged");
       ++ok;
     }
@@ -178,10 +180,14 @@ TEST(Study, CommandRecordsFailuresAndResumes) {
               << "), |ir fx error| joint " << j.second << " px (staged " << err["staged"][real].second << ")\n";
     EXPECT_LT(j.first, err["staged"][real].first) << "realization " << real;
     EXPECT_LT(j.second, err["staged"][real].second) << "realization " << real;
-    // And within about twice the measured errors (seed 4: 15.6 and 19.7 mm, 0.13 and 0.11 px; 6 planes
-    // from 3 viewpoints without IR images is little data).
+    // And within about twice the measured errors (seed 4: 16.7 and 19.4 mm, 0.25 and 0.19 px with D held
+    // flat and its mean free without walls, 0.13 and 0.11 px when D was held at zero, the truth's value;
+    // 6 planes from 3 viewpoints without IR images is little data), and within 3 of the reported sigmas
+    // (6.5 and 9.5 px: the free mean trades with the depth camera's focal length at one distance).
+    std::cout << "  reported sigma of ir fx " << sigma_fx[real] << " px\n";
     EXPECT_LT(j.first, 40.0) << "realization " << real;
-    EXPECT_LT(j.second, 0.3) << "realization " << real;
+    EXPECT_LT(j.second, 0.6) << "realization " << real;
+    EXPECT_LT(j.second, 3 * sigma_fx[real]) << "realization " << real;
   }
   EXPECT_NE(r.output.find("failed: "), std::string::npos) << "failures are reported as they happen";
   const std::string summary = test::ReadText(dir / "out/summary.md");

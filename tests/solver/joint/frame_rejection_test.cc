@@ -96,12 +96,14 @@ void ExpectEveryInconsistentFrameAndOnlyThoseLeftOut(const Scenario& sc, uint64_
   std::cout << "with rejection / without the frames: T_left_ir " << e.li_t_mm << " / " << r.li_t_mm << " mm, f D " << e.depth_mm
             << " / " << r.depth_mm << " mm, ir " << e.intrinsics_px.at("ir") << " / " << r.intrinsics_px.at("ir") << " px\n";
 
-  // Without the rejection the same data give a worse answer: what the test above guards.
+  // Without the rejection the same data give a worse answer: what the test above guards. (Since the
+  // dispersion weighting and the camera guard, the bad frames pull less even when kept: default rig,
+  // seed 1, T_left_ir + f D error 4.96 mm kept against 2.71 mm with the rejection, 1.83x.)
   const JointResult kept = RunJoint(in, FastStart(in), off);
   EXPECT_FALSE(kept.frames_judged);
   EXPECT_TRUE(kept.rejected.empty());
   const test::GroupErrors k = test::Errors(sim.truth, kept.calib);
-  EXPECT_GT(k.li_t_mm + k.depth_mm, 2 * (e.li_t_mm + e.depth_mm)) << "the bad frames did not matter";
+  EXPECT_GT(k.li_t_mm + k.depth_mm, 1.5 * (e.li_t_mm + e.depth_mm)) << "the bad frames did not matter";
 }
 
 TEST(FrameRejection, DefaultRigLeavesOutEveryInconsistentFrameAndOnlyThose) {

@@ -336,7 +336,10 @@ TEST(JointSolve, WithoutNoiseEstimationTheGivenSigmasSetTheUncertainty) {
                  sc = c.calib.uncertainty.at(cam).stddev[0], sd = d.calib.uncertainty.at(cam).stddev[0];
     std::cout << cam << " fx sigma: given x1 " << sa << ", x2 " << sb << "; estimated from x1 " << sc << ", from x2 " << sd << "\n";
     EXPECT_NEAR(sb / sa, 2.0, 0.04) << cam;
-    EXPECT_NEAR(sd / sc, 1.0, 0.02) << cam;
+    // Estimated, the given sigmas matter only through the path to the minimum (the depth stage and the
+    // first solve run at the given weights and stop at a relative cost change of 1e-6): measured 1.7%
+    // (left) and 4.9% (ir) since the staged release, 2% before.
+    EXPECT_NEAR(sd / sc, 1.0, 0.06) << cam;
     // Nearly the same answer (measured 0.024 / 0.041 px: the robust losses' scales are in px and mm).
     EXPECT_NEAR(b.calib.cameras.at(cam).fx(), a.calib.cameras.at(cam).fx(), 0.1) << cam;
   }

@@ -1,0 +1,98 @@
+// The scenarios that teach the simulator what real RGB-D sensors do (issue 27): kinect-v1-real (colour
+// at 1280x1024 against 640x480 raw disparity, the dead right columns, a board on a larger panel, a tenth
+// of the frames with colour and depth from different moments) and kinect-v2 (1920x1080 colour, dark
+// 16-bit IR with saturated speckles, ToF depth in mm with a distance-dependent offset, a small
+// 180-degree-symmetric 5x7 board printed with white corner squares, no walls). Over 5 seeds at the
+// observation level every intrinsic lies within 3 of its reported sigmas, and no run lets the depth move
+// a camera beyond the guard without saying so; one seed at the image level goes through detection.
+#include <cmath>
+#include <iostream>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "io/calibration_input.h"
+#include "io/scenario.h"
+#include "io/simulate.h"
+#include "solver/calibrate.h"
+#include "solver/evaluate/compare.h"
+#include "solver/start/fast_start.h"
+#include "tests/test_util.h"
+
+namespace rigcal {
+namespace {
+
+// Every intrinsic with a sigma within `k` of it from the truth; returns the largest error in sigmas.
+double WorstIntrinsic(const RigCalibration& truth, const RigCalibration& c, double k, const std::string& what) {
+  double worst = 0;
+  for (const auto& [cam, e] : c.cameras) {
+    const Camera& t = truth.cameras.at(cam);
+    const Uncertainty& u = c.uncertainty.at(cam);
+    for (size_t i = 0; i < e.params.size(); ++i) {
+      if (!(u.stddev[i] > 0) || !std::isfinite(u.stddev[i])) continue;  // held
+      const double z = std::abs(e.params[i] - t.params[i]) / u.stddev[i];
+      worst = std::max(worst, z);
+      EXPECT_LT(z, k) << what << ": " << cam << "." << u.names[i] << " " << e.params[i] << " against " << t.params[i] << " +- "
+                      << u.stddev[i];
+    }
+  }
+  return worst;
+}
+
+// The guard's moves as the result reports them: beyond the limit only with the fall-back said.
+void ExpectGuardHonest(const JointResult& r, const std::string& what) {
+  ASSERT_FALSE(r.guard_moves.empty()) << what << ": no camera guarded";
+  if (r.guard_tripped) {
+    bool said = false;
+    for (const auto& w : r.warnings) said |= w.find("beyond 3 of its corners-only sigmas") != std::string::npos;
+    EXPECT_TRUE(said) << what;
+  }
+}
+
+void FiveSeeds(const std::string& scenario) {
+  Scenario sc = ReadScenario(test::ScenarioPath(scenario));
+  sc.level = SimulationLevel::kObservations;
+  double worst = 0;
+  for (uint64_t seed = 11; seed <= 15; ++seed) {
+    const SimulatedDataset sim = Simulate(sc, seed);
+    const CalibrationInput in = InputFromSimulation(sim);
+    JointOptions o;
+    o.depth_step_px = 4;
+    const JointResult r = RunJoint(in, FastStart(in), o);
+    const std::string what = scenario + " seed " + std::to_string(seed);
+    worst = std::max(worst, WorstIntrinsic(sim.truth, r.calib, 3.0, what));
+    ExpectGuardHonest(r, what);
+    std::cout << what << ": largest intrinsic error " << worst << " sigmas, guard " << r.guard_moves.front()
+              << (r.guard_tripped ? " (tripped)" : "") << "\n";
+  }
+}
+
+TEST(RealLikeScenarios, KinectV1RealFiveSeeds) { FiveSeeds("kinect-v1-real"); }
+TEST(RealLikeScenarios, KinectV2FiveSeeds) { FiveSeeds("kinect-v2"); }
+
+// Image level, seed 1: the 16-bit IR images are stretched and said to be; the symmetric, white-cornered
+// board is found in every camera; the depth offset by distance (24 mm at 1 m) is taken by D's free
+// mean; the cameras within 3 of their sigmas. Measured: left within 0.2 px, IR 0.08 px, T_left_ir
+// 0.015 mm, f(Z) D 0.10 mm at 1 m.
+TEST(RealLikeScenarios, KinectV2ImageLevel) {
+  const SimulatedDataset sim = Simulate(ReadScenario(test::ScenarioPath("kinect-v2")), 1);
+  const CalibrationInput in = InputFromSimulation(sim);
+  bool stretched = false;
+  for (const auto& n : in.notes) stretched |= n.find("ir: 30 of 30 images: 16-bit values stretched") != std::string::npos;
+  EXPECT_TRUE(stretched) << ::testing::PrintToString(in.notes);
+  int left = 0, ir = 0;
+  for (const auto& ob : in.corners) left += ob.camera == "left", ir += ob.camera == "ir";
+  EXPECT_GE(left, 27);  // of 30
+  EXPECT_GE(ir, 20);
+  JointOptions o;
+  o.depth_step_px = 4;
+  const JointResult r = RunJoint(in, FastStart(in), o);
+  WorstIntrinsic(sim.truth, r.calib, 3.0, "kinect-v2 image level");
+  ExpectGuardHonest(r, "kinect-v2 image level");
+  EXPECT_FALSE(r.guard_tripped);
+  EXPECT_LT(DepthCorrectionRms(*sim.truth.depth, *r.calib.depth, 1000.0), 1.0);
+  EXPECT_LT(CompareTransform(*sim.truth.T_left_ir, *r.calib.T_left_ir).translation_mm, 0.5);
+}
+
+}  // namespace
+}  // namespace rigcal
