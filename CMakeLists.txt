@@ -92,6 +92,7 @@ add_library(rigcal_core
   solver/uncertainty/projection_uncertainty.cc
   solver/uncertainty/parameter_requests.cc
   solver/uncertainty/camera_guard.cc
+  solver/uncertainty/consider.cc
   solver/calibrate.cc
   solver/calibrate_report.cc
   io/scenario.cc

@@ -129,7 +129,7 @@ cv::Mat ToCvMat(const Eigen::Matrix4d& T) {
   return M;
 }
 
-cv::Mat ReadMatNode(const cv::FileNode& node, const std::string& file, const std::string& key) {
+cv::Mat ReadMatNode(const cv::FileNode& node, const std::string& file, const std::string& key, bool nan_allowed) {
   if (node.empty()) throw Error(file, "missing key '" + key + "'");
   CheckMatrixNode(node, file, key);
   cv::Mat m;
@@ -141,7 +141,8 @@ cv::Mat ReadMatNode(const cv::FileNode& node, const std::string& file, const std
   if (m.empty()) throw Error(file, "'" + key + "' is not a matrix or is empty");
   cv::Mat d;
   m.convertTo(d, CV_64F);
-  if (!cv::checkRange(d)) throw Error(file, "'" + key + "' has non-finite values");
+  for (auto it = d.begin<double>(); it != d.end<double>(); ++it)
+    if (std::isinf(*it) || (std::isnan(*it) && !nan_allowed)) throw Error(file, "'" + key + "' has non-finite values");
   return d;
 }
 
@@ -294,7 +295,8 @@ RigCalibration ReadCalibration(const std::string& path) {
       if (!cn.isMap()) throw Error(path, "'covariance' is not a map");
       CovarianceMatrix c;
       for (const auto& n : cn["names"]) c.names.push_back(static_cast<std::string>(n));
-      const cv::Mat M = ReadMatNode(cn["matrix"], path, "covariance.matrix");
+      // NaN rows and columns: parameters the data do not determine (docs/conventions.md).
+      const cv::Mat M = ReadMatNode(cn["matrix"], path, "covariance.matrix", true);
       if (M.rows != M.cols || M.rows != static_cast<int>(c.names.size()))
         throw Error(path, "'covariance.matrix' must be N x N with N = the number of covariance.names");
       c.matrix.resize(M.rows, M.cols);

@@ -23,7 +23,8 @@ RigCalibration ReadCalibration(const std::string& path);
 
 // Small readers shared by the file formats, throwing rigcal::Error with `file` and the key named.
 Eigen::Matrix4d ReadTransformNode(const cv::FileNode& node, const std::string& file, const std::string& key);
-cv::Mat ReadMatNode(const cv::FileNode& node, const std::string& file, const std::string& key);
+// NaN is refused unless `nan_allowed` (a covariance's undetermined rows); infinities always.
+cv::Mat ReadMatNode(const cv::FileNode& node, const std::string& file, const std::string& key, bool nan_allowed = false);
 cv::Mat ToCvMat(const Eigen::Matrix4d& T);
 
 }  // namespace rigcal

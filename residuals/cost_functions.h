@@ -11,6 +11,7 @@
 #include <vector>
 
 #include <ceres/autodiff_cost_function.h>
+#include <ceres/cost_function.h>
 #include <ceres/jet.h>
 #include <ceres/rotation.h>
 #include <Eigen/Core>
@@ -96,6 +97,30 @@ struct PriorResidual {
   }
   double prior[N];
   double inv_sigma;
+};
+
+// Chosen coordinates of a block (size n) near x0, each with its own sigma, the other coordinates
+// free: a held parameter's plausible spread carried into the covariance (solver/uncertainty/consider.h).
+class CoordinatePrior : public ceres::CostFunction {
+ public:
+  CoordinatePrior(int n, std::vector<int> index, std::vector<double> x0, std::vector<double> sigma)
+      : index_(std::move(index)), x0_(std::move(x0)), sigma_(std::move(sigma)) {
+    set_num_residuals(static_cast<int>(index_.size()));
+    mutable_parameter_block_sizes()->push_back(n);
+  }
+  bool Evaluate(double const* const* p, double* r, double** J) const override {
+    const int n = parameter_block_sizes()[0], m = num_residuals();
+    for (int k = 0; k < m; ++k) r[k] = (p[0][index_[k]] - x0_[k]) / sigma_[k];
+    if (J && J[0]) {
+      std::fill(J[0], J[0] + m * n, 0.0);
+      for (int k = 0; k < m; ++k) J[0][k * n + index_[k]] = 1.0 / sigma_[k];
+    }
+    return true;
+  }
+
+ private:
+  std::vector<int> index_;
+  std::vector<double> x0_, sigma_;
 };
 
 }  // namespace rigcal

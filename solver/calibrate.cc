@@ -1,5 +1,6 @@
 #include "solver/calibrate.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <iomanip>
@@ -18,8 +19,10 @@
 #include "solver/joint/joint_detail.h"
 #include "solver/joint/joint_noise.h"
 #include "solver/joint/joint_problem.h"
+#include "solver/evaluate/check.h"
 #include "solver/staged/depth_only_start.h"
 #include "solver/uncertainty/camera_guard.h"
+#include "solver/uncertainty/consider.h"
 #include "solver/uncertainty/marginal_covariance.h"
 #include "solver/uncertainty/parameter_requests.h"
 
@@ -350,6 +353,7 @@ void WriteUncertainty(const MarginalCovariance& cov, const JointProblem& p, cons
   for (size_t i = 0; i < cov.names.size(); ++i) {
     const std::string& n = cov.names[i];
     if (n.rfind("D.", 0) == 0 || n.rfind("depth_model.", 0) == 0) continue;
+    if ((n == "depth.shift_u" && p.holds().shift_u) || (n == "depth.shift_v" && p.holds().shift_v)) continue;  // held
     cm.names.push_back(n);
     idx.push_back(static_cast<int>(i));
   }
@@ -357,7 +361,8 @@ void WriteUncertainty(const MarginalCovariance& cov, const JointProblem& p, cons
   for (size_t a = 0; a < idx.size(); ++a)
     for (size_t k = 0; k < idx.size(); ++k) cm.matrix(a, k) = cov.covariance(idx[a], idx[k]);
   cm.note = "joint covariance at the solution (robust losses applied); transforms in the solved directions T_right_left and "
-            "T_ir_left: t mm, rotation vector deg of the left perturbation R' = exp(r) R; NaN: not determined; held parameters are absent";
+            "T_ir_left: t mm, rotation vector deg of the left perturbation R' = exp(r) R; NaN: not determined; held parameters are absent, "
+            "except a held distortion, with the spread it was given (docs/joint.md, \"Held is not known\")";
   c->covariance = cm;
 }
 
@@ -585,20 +590,14 @@ void DecideDepthOnlyDistortion(JointRun* r) {
   Holds free = p->holds();
   free.blocks.erase(held);
   p->SetHolds(free);
-  const double fx = k[0], fy = k[1], cx = k[2], cy = k[3];
   std::vector<MarginalRequest> reqs;
   const double* block = k.data();
-  for (double fu : {0.05, 0.95})
-    for (double fv : {0.05, 0.95}) {
-      const double x = (fu * b.dmap.width - cx) / fx, y = (fv * b.dmap.height - cy) / fy, r2 = x * x + y * y;
-      const double du[5] = {fx * x * r2, fx * x * r2 * r2, fx * 2 * x * y, fx * (r2 + 2 * x * x), fx * x * r2 * r2 * r2};
-      const double dv[5] = {fy * y * r2, fy * y * r2 * r2, fy * (r2 + 2 * y * y), fy * 2 * x * y, fy * y * r2 * r2 * r2};
-      for (const double* d : {du, dv}) {
-        MarginalRequest q{"ir distortion at an image corner", {}};
-        for (int i = 0; i < 5; ++i) q.terms.push_back({{block, TangentIndex(*p, block, 4 + i)}, d[i]});
-        reqs.push_back(q);
-      }
-    }
+  const Eigen::Matrix<double, 8, 5> at_corners = PinholeDistortionAtCorners(k, b.dmap.width, b.dmap.height);
+  for (int row = 0; row < 8; ++row) {
+    MarginalRequest q{"ir distortion at an image corner", {}};
+    for (int i = 0; i < 5; ++i) q.terms.push_back({{block, TangentIndex(*p, block, 4 + i)}, at_corners(row, i)});
+    reqs.push_back(q);
+  }
   std::vector<ceres::ResidualBlockId> ids = p->DataResidualIds();
   const auto reg = p->RegulariserIds();
   ids.insert(ids.end(), reg.begin(), reg.end());
@@ -815,6 +814,60 @@ void CollectResults(const StagedResult& init, JointRun* r) {
   }
 }
 
+// 7b. rigcal check on the calibration's own frames (docs/check.md; docs/joint.md, "Checked on its
+// own frames"): each board frame's corrected depth against the plane of its colour corners. Fitted
+// to those frames, a calibration whose depth model explains them stays within the check's limit;
+// beyond it the model does not (kinect-v1-real seed 12: ratio 3.04 with frames 015, 016, 021 and 023
+// named, the colour camera's k1 5 of its joint sigmas off, the model check silent). The board depth
+// then counts as that much noisier in the covariance (the sigmas widen by what the check measured;
+// the estimate stays) and the verdict says so.
+void CheckOwnFrames(JointRun* r) {
+  JointResult& res = *r->res;
+  if (!r->o.check_own_frames || !r->b.has_depth || r->in.board_depth.empty()) return;
+  CheckOptions co;
+  co.threads = r->o.threads;
+  co.depth_step_px = std::max(2, r->o.depth_step_px);
+  // The frames the calibration was made from: those the joint left out are not its own.
+  CalibrationInput own = r->in;
+  for (const FrameRejection& f : res.rejected) {
+    if (f.type == ResidualKindName(ResidualKind::kBoardDepth))
+      own.board_depth.erase(std::remove_if(own.board_depth.begin(), own.board_depth.end(), [&](const auto& d) { return d.first == f.stem; }),
+                            own.board_depth.end());
+    for (const auto& [cam, v] : r->b.intr)
+      if (f.type == cam + " corners")
+        own.corners.erase(std::remove_if(own.corners.begin(), own.corners.end(),
+                                         [&](const CornerObservation& o) { return o.camera == cam && o.stem == f.stem; }),
+                          own.corners.end());
+  }
+  if (own.board_depth.empty()) return;
+  CheckResult c;
+  try {
+    c = CheckCalibration(own, res.calib, co);
+  } catch (const Error& e) {
+    res.log.push_back(std::string("check on its own frames: ") + e.what());
+    return;
+  }
+  for (const CheckVerdict& v : c.verdicts) {
+    if (v.group.rfind("depth boards", 0) != 0) continue;
+    std::ostringstream m;
+    m << std::setprecision(3) << "depth boards on the calibration's own frames: ratio " << v.ratio << ", limit " << v.limit;
+    if (v.consistent) {
+      LOG(INFO) << "joint: " << m.str() << ": consistent";
+      continue;
+    }
+    const ResidualKind kind = ResidualKind::kBoardDepth;
+    const double f = v.ratio / std::max(1.0, r->dispersion[static_cast<int>(kind)]);
+    if (f > 1.0) r->p()->SetNoiseScale(kind, r->p()->NoiseScale(kind) * f);
+    m << " (rigcal check)";
+    for (size_t i = 0; i < v.far_frames.size(); ++i) m << (i ? ", " : "; frames beyond 3 times their prediction: ") << v.far_frames[i];
+    if (f > 1.0) m << "; the board depth counts as " << f << " times noisier in the sigmas";
+    else m << "; the board depth already counts as " << r->dispersion[static_cast<int>(kind)] << " times noisier (its dispersion)";
+    res.warnings.push_back("the depth model does not explain the board depth: " + m.str());
+    LOG(WARNING) << "joint: " << res.warnings.back();
+  }
+  res.calib.provenance["verdict"] = Verdict(res);
+}
+
 // 8. The uncertainty: from the data and D's smoothness, without the priors that keep D's weak modes
 // in place: those sit at the first solve's own estimate, which has the data's uncertainty, not
 // theirs. Counted as information they put the IR focal lengths' sigma at 0.35-0.48 px where the
@@ -824,12 +877,22 @@ void ComputeUncertainty(JointRun* r) {
   JointProblem* p = r->p();
   JointResult& res = *r->res;
   const auto tc = std::chrono::steady_clock::now();
-  std::vector<ceres::ResidualBlockId> ids = p->DataResidualIds();
-  const auto reg = p->SmoothnessIds();
-  ids.insert(ids.end(), reg.begin(), reg.end());
-  JointProblem::RawResiduals raw(p);
-  const MarginalCovariance cov =
-      ComputeMarginalCovariance(p->problem(), ids, CalibrationRequests(*p), CovarianceOptions(*p, r->o.threads));
+  MarginalCovariance cov;
+  {
+    // Held is not known: what was held for lack of data gets its spread back for the covariance.
+    ConsiderHeld consider(p, r->o, IsDepthOnly(r->in));
+    std::vector<ceres::ResidualBlockId> ids = p->DataResidualIds();
+    const auto reg = p->SmoothnessIds();
+    ids.insert(ids.end(), reg.begin(), reg.end());
+    const auto priors = consider.Priors();
+    ids.insert(ids.end(), priors.begin(), priors.end());
+    MarginalOptions mo = CovarianceOptions(*p, r->o.threads);
+    mo.information_scale = consider.InformationScale(mo.information_scale);
+    JointProblem::RawResiduals raw(p);
+    cov = ComputeMarginalCovariance(p->problem(), ids, CalibrationRequests(*p), mo);
+    res.considered = consider.lines();
+    for (const auto& l : res.considered) LOG(INFO) << "joint: " << l;
+  }
   res.covariance_method = cov.method;
   res.null_directions = cov.null_directions;
   WriteUncertainty(cov, *p, res, &res.calib);
@@ -880,6 +943,7 @@ JointResult RunJoint(const CalibrationInput& in, const StagedResult& init, const
   res.solve_seconds = Seconds(ts);
   RecordSolverSummary(&run);
   CollectResults(init, &run);
+  CheckOwnFrames(&run);
   if (o.covariance) ComputeUncertainty(&run);
   AppendTable1Row(in, &res);
   return res;

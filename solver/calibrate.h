@@ -43,6 +43,7 @@ struct JointResult {
   bool d_detail_kept = false;  // d_cell_px 1: the per-pixel detail was estimated (not below its noise)
   std::vector<std::string> noise;  // estimated noise per residual type (when estimate_noise)
   std::vector<std::string> held;   // parameters held because the data do not determine them, with the figures
+  std::vector<std::string> considered;  // held ones whose spread the sigmas carry (solver/uncertainty/consider.h)
   ModelCheck model_check;
   std::string covariance_method;
   std::vector<std::string> null_directions;  // what the data leave free, after the holds

@@ -100,6 +100,7 @@ std::string JointReport(const JointResult& j, const StagedResult& staged, const 
   if (!j.held.empty() || !j.null_directions.empty()) {
     s << "## What the data do not determine\n\n";
     for (const auto& h : j.held) s << "- held: " << h << "\n";
+    for (const auto& c : j.considered) s << "- " << c << " (docs/joint.md, \"Held is not known\")\n";
     for (const auto& d : j.null_directions) s << "- free direction after the solve: " << d << "\n";
     s << "\n";
   }

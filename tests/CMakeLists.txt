@@ -33,7 +33,8 @@ rigcal_test(residuals_test
   residuals/rigid_test.cc
   residuals/depth_model_test.cc
   residuals/depth_residual_test.cc
-  residuals/geometry_test.cc)
+  residuals/geometry_test.cc
+  residuals/cost_functions_test.cc)
 rigcal_test(io_test
   test_util.cc
   io/calibration_file_test.cc

@@ -25,8 +25,11 @@ constexpr double kFrontShareFloor = 0.03; // share more than 5 sigma in front of
 constexpr double kDepthShareFloor = 0.15; // share beyond 5 sigma either way
 constexpr double kDepthFactor = 4.0;
 // The depth median is judged against the corners-only pose, whose own error (0.3 px corners, a board
-// at 1.5 m) puts good frames' medians up to 3.2x the median over frames (default rig, seed 1): 6x.
-constexpr double kDepthMedianFactor = 6.0;
+// at 1.5 m) puts good frames' medians up to 3.2x the median over frames (default rig, seed 1): 5x. At
+// 6x, kinect-v1-real seed 12 kept both of its frames whose depth was from another moment (5.7x and
+// 5.4x the median, 8.1 and 7.5 pose sigmas; the good frames at most 2.4x and 3.4), and their depth
+// moved T_left_ir by 12 mm and the colour camera's k1 by 1.5 of its corners-only sigmas.
+constexpr double kDepthMedianFactor = 5.0;
 constexpr double kOutlierSigmas = 5.0;
 constexpr double kPoseSigmas = 6.0;       // board depth median against the corners-only pose's depth sigma
 constexpr int kMinCorners = 8, kMinDepth = 50;

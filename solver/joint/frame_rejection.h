@@ -8,7 +8,7 @@
 //  depth of a board frame at the pose its corners alone give (thousands of depth values would
 //    otherwise pull the pose onto a moved board and hide it): the median residual, in units of the
 //    depth that pose predicts at the board's centre, uncertain from the corners' noise (a board moved
-//    along its normal); out above 6 of those sigmas and above max(1.5, 6 x the median over frames) of
+//    along its normal); out above 6 of those sigmas and above max(1.5, 5 x the median over frames) of
 //    the depth noise. At the solution's pose: the share of residuals more than 5 sigma in front of the
 //    board (a foreground object) and the share beyond 5 sigma either way (a board moved in its plane,
 //    whose edges then show the background); out above max(3%, 4 x the median share) and max(15%,

@@ -56,6 +56,28 @@ struct JointOptions {
   // D's modes, in units of one measurement's noise at Z_ref (held where they are: no bias, but
   // reported as undetermined).
   double undetermined_d_mode = 1.0;
+  // Held is not known (docs/joint.md, "Held is not known"): in the covariance, what the data could
+  // not determine and was held (the shift, f(Z)'s shape, D's modes, D flat without walls, a
+  // depth-only camera's distortion) is given back the spread that sensors of the kind show, so its
+  // doubt reaches the sigmas of everything it trades with. Measured spreads (docs/joint.md): the
+  // first seed's sensor shifts by 3 px; the paper's W gives f(Z) a relative slope of 0.72 per m and
+  // a curvature of 0.22; the paper's D (default-no-walls' truth) has modes of 4.4 mm (mean) and
+  // 3.0 mm (saddle) at 2 m and 0.75 mm between points 16 px apart; the Kinect of kinect-v1-xw1120
+  // (its published dc_beta) modes up to 0.34 disparity units and 0.36 between points 16 px apart;
+  // a depth camera's distortion coefficients, each alone, move its worst image corner by 9.4 (k1),
+  // 10.6 (k2) and 3.3 px (k3) in kinect-v1, 5.6 and 5.3 px in kinect-v1-real.
+  // User holds (--hold) are taken as known. consider_held = false: held is exact, as before.
+  bool consider_held = true;
+  // rigcal check on the calibration's own board frames after the solve (docs/joint.md, "Checked on
+  // its own frames"): board depth beyond the check's limit widens the sigmas and fails the verdict.
+  bool check_own_frames = true;
+  double consider_shift_px = 3.0;
+  double consider_shape = 1.0;           // per metre, as undetermined_shape
+  double consider_d_mode_mm = 5.0;       // each mode of D at Z_ref, for depth in mm
+  double consider_d_mode_disparity = 0.5;
+  double consider_d_step_mm = 0.75;      // D between points 16 px apart (scaled with d_cell_px)
+  double consider_d_step_disparity = 0.4;
+  double consider_distortion_px = 12.0;  // each coefficient's displacement at the worst image corner
   // Before the whole problem: the cameras from their corners alone, then the staged depth steps again
   // on those cameras (a poor staged start, e.g. 12 boards at 0.3 px, otherwise leads the whole problem
   // into a local minimum with D absorbing the cameras' errors).
@@ -67,8 +89,8 @@ struct JointOptions {
   // data determine it (undetermined_distortion_px); this estimates it regardless.
   bool depth_only_distortion = false;
   // The staged release and its guard (docs/joint.md, "Staged release and the camera guard"): the
-  // cameras from their corners, the depth with those cameras held, then everything; a camera (fx fy
-  // cx cy) or transform between cameras with corners that the last solve moves by more than
+  // cameras from their corners, the depth with those cameras held, then everything; an intrinsic of a
+  // camera with corners, or a transform between such cameras, that the last solve moves by more than
   // guard_sigmas of its corners-only sigma is not handed out: the result is the depth stage's, with
   // the cameras from their corners, and the report says which parameters moved and where the depth
   // disagrees.

@@ -59,6 +59,9 @@ struct SecondDifference {
 
 // w (b - a) * scale: D's first difference between two neighbouring nodes, for D held flat (Holds::d_flat):
 // its null space is D's mean alone.
+// SetFlatD's first differences: this many times a typical node's information each.
+constexpr double kFlatStiffness = 1000.0;
+
 struct FirstDifference {
   FirstDifference(double w, const double* scale) : w(w), scale(scale) {}
   template <typename T>
@@ -401,7 +404,7 @@ void JointProblem::SetFlatD(bool flat) {
   if (!flat || !b_->has_depth || !b_->depth_model->HasPattern() || node_information_ <= 0) return;
   DepthMapBlocks& m = b_->dmap;
   // A thousand times a typical node's information per difference: the nodes move as one.
-  const double w = std::sqrt(1000.0 * node_information_);
+  const double w = std::sqrt(kFlatStiffness * node_information_);
   auto in = [&](int i, int j) { return i >= 0 && j >= 0 && i < m.nx && j < m.ny && problem_->HasParameterBlock(&m.nodes[j * m.nx + i]); };
   for (int j = 0; j < m.ny; ++j)
     for (int i = 0; i < m.nx; ++i) {
@@ -512,6 +515,17 @@ std::vector<ceres::ResidualBlockId> JointProblem::SmoothnessIds() const {
   std::vector<ceres::ResidualBlockId> ids = regularisers_;
   ids.insert(ids.end(), flat_priors_.begin(), flat_priors_.end());
   return ids;
+}
+
+JointProblem::DHoldPriors JointProblem::DPriors() const {
+  DHoldPriors d;
+  d.modes = mode_priors_, d.flat = flat_priors_;
+  // The weights SetModePriors and SetFlatD give them.
+  if (node_information_ > 0) {
+    d.mode_sigma = 1.0 / std::sqrt(node_information_ * static_cast<double>(data_nodes_.size()));
+    d.flat_sigma = 1.0 / (std::sqrt(kFlatStiffness * node_information_) * reg_inv_scale_);
+  }
+  return d;
 }
 
 std::vector<ceres::ResidualBlockId> JointProblem::RegulariserIds() const {

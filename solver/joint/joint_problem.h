@@ -102,6 +102,14 @@ class JointProblem {
   int NumDetailPixels() const { return detail_pixels_; }
   // The nodes of D touched by data, and each node's information from the data at the start.
   const std::vector<int>& DataNodes() const { return data_nodes_; }
+  // The priors that hold D's modes (Holds::d_modes) and D flat (Holds::d_flat), with the sigma each
+  // stands for in D's unit (one mode coefficient; one difference of neighbouring nodes):
+  // solver/uncertainty/consider.h widens them to a physical spread for the covariance.
+  struct DHoldPriors {
+    std::vector<ceres::ResidualBlockId> modes, flat;
+    double mode_sigma = 0, flat_sigma = 0;
+  };
+  DHoldPriors DPriors() const;
 
  private:
   class LossBank;

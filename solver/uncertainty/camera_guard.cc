@@ -13,15 +13,14 @@
 namespace rigcal {
 namespace {
 
-constexpr const char* kIntrinsics[4] = {"fx", "fy", "cx", "cy"};
-
+// Every intrinsic of a camera with corners (the distortion too: kinect-v1-real seed 12's held-wrong D
+// mean moved the colour camera's k1 by 5 of its joint sigmas while fx..cy stayed within 1.4 of
+// theirs), and the transforms between such cameras.
 bool IsGuarded(const std::string& name) {
   const size_t dot = name.find('.');
   if (dot == std::string::npos) return false;
-  const std::string what = name.substr(dot + 1), who = name.substr(0, dot);
-  if (who == "T_right_left" || who == "T_ir_left") return true;
-  return std::find(std::begin(kIntrinsics), std::end(kIntrinsics), what) != std::end(kIntrinsics) && who.rfind("depth", 0) != 0 &&
-         who != "D";
+  const std::string who = name.substr(0, dot);
+  return who.rfind("depth", 0) != 0 && who != "D";
 }
 
 // The guarded value of `name` in `b`: an intrinsic, a translation, or the rotation vector (deg) of the
@@ -49,7 +48,9 @@ std::string GuardMove::Describe() const {
   std::ostringstream s;
   const bool rotation = name.size() > 3 && name[name.size() - 2] == 'r' && name.rfind("T_", 0) == 0;
   const bool translation = name.rfind("T_", 0) == 0 && !rotation;
-  const char* unit = rotation ? " deg" : translation ? " mm" : " px";
+  const std::string what = name.substr(name.find('.') + 1);
+  const bool pixels = what == "fx" || what == "fy" || what == "cx" || what == "cy";
+  const char* unit = rotation ? " deg" : translation ? " mm" : pixels ? " px" : "";
   s << std::setprecision(4) << name << " " << to << unit << " against " << from << " +- " << std::setprecision(3) << sigma << unit
     << " from the corners alone: " << std::setprecision(3) << sigmas() << " sigmas";
   return s.str();

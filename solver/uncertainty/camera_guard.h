@@ -14,8 +14,8 @@
 
 namespace rigcal {
 
-// The corners-only solution and its marginal sigmas of every guarded parameter: fx, fy, cx, cy of
-// each camera with corners ("left.fx" ...), and T_right_left / T_ir_left (translation mm, rotation
+// The corners-only solution and its marginal sigmas of every guarded parameter: every intrinsic of
+// each camera with corners ("left.fx" ... "left.k3"), and T_right_left / T_ir_left (translation mm, rotation
 // deg as the left perturbation from the reference) where both cameras have corners.
 struct CameraReference {
   std::vector<std::string> names;

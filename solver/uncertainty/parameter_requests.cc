@@ -106,6 +106,19 @@ MarginalOptions CovarianceOptions(const JointProblem& p, int threads, const Mode
   return mo;
 }
 
+Eigen::Matrix<double, 8, 5> PinholeDistortionAtCorners(const std::vector<double>& k, int width, int height) {
+  Eigen::Matrix<double, 8, 5> out;
+  const double fx = k[0], fy = k[1], cx = k[2], cy = k[3];
+  int row = 0;
+  for (double fu : {0.05, 0.95})
+    for (double fv : {0.05, 0.95}) {
+      const double x = (fu * width - cx) / fx, y = (fv * height - cy) / fy, r2 = x * x + y * y;
+      out.row(row++) << fx * x * r2, fx * x * r2 * r2, fx * 2 * x * y, fx * (r2 + 2 * x * x), fx * x * r2 * r2 * r2;
+      out.row(row++) << fy * y * r2, fy * y * r2 * r2, fy * (r2 + 2 * y * y), fy * 2 * x * y, fy * y * r2 * r2 * r2;
+    }
+  return out;
+}
+
 // The low-order modes of D (mean, x, y, x y) as functionals of the data nodes.
 std::vector<MarginalRequest> DModeRequests(JointProblem& p) {
   const JointBlocks& b = p.blocks();

@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Core>
+
 #include "solver/joint/joint_problem.h"
 #include "solver/joint/model_check.h"
 #include "solver/uncertainty/marginal_covariance.h"
@@ -26,6 +28,10 @@ std::vector<MarginalRequest> CalibrationRequests(JointProblem& p);
 // divided by its residual kind's dispersion squared (ModelCheck::dispersion: residuals whose structure
 // the noise does not explain count as fewer independent ones).
 MarginalOptions CovarianceOptions(const JointProblem& p, int threads, const ModelCheck* check = nullptr);
+
+// d(u, v) / d(k1, k2, p1, p2, k3) of a pinhole camera (intrinsics k: fx fy cx cy, then those five) at
+// points 5% inside the four corners of a width x height image: 8 rows (u then v per corner).
+Eigen::Matrix<double, 8, 5> PinholeDistortionAtCorners(const std::vector<double>& k, int width, int height);
 
 // The low-order modes of D (mean, x, y, x y) as functionals of the data nodes.
 std::vector<MarginalRequest> DModeRequests(JointProblem& p);

@@ -1,5 +1,6 @@
 #include "io/calibration_file.h"
 
+#include <cmath>
 #include <filesystem>
 
 #include <gtest/gtest.h>
@@ -69,6 +70,32 @@ TEST(CalibrationFile, RoundTripKeepsEveryValue) {
   EXPECT_FALSE(r.uncertainty.at("depth").determined);
   EXPECT_DOUBLE_EQ(r.uncertainty.at("left").stddev[1], 0.06);
   EXPECT_EQ(r.provenance.at("tool"), "rigcal test");
+}
+
+// A joint run that holds nothing (--hold_undetermined=false) writes NaN rows and columns for what the
+// data leave free (docs/conventions.md); its own reader refused such a file ("has non-finite values").
+TEST(CalibrationFile, UndeterminedCovarianceRowsAreReadBack) {
+  test::TempDir dir;
+  RigCalibration c = FullRig();
+  c.covariance->matrix.row(2).setConstant(NAN);
+  c.covariance->matrix.col(2).setConstant(NAN);
+  WriteCalibration(dir / "calib.yaml", c);
+  const RigCalibration r = ReadCalibration(dir / "calib.yaml");
+  ASSERT_TRUE(r.covariance);
+  EXPECT_TRUE(std::isnan(r.covariance->matrix(2, 0)));
+  EXPECT_TRUE(std::isnan(r.covariance->matrix(1, 2)));
+  EXPECT_DOUBLE_EQ(r.covariance->matrix(1, 1), 0.0036);
+  // An infinity is still refused, and NaN where it has no meaning (a camera matrix).
+  c.covariance->matrix(0, 0) = INFINITY;
+  WriteCalibration(dir / "inf.yaml", c);
+  EXPECT_THROW(ReadCalibration(dir / "inf.yaml"), Error);
+  c = FullRig();
+  c.cameras.at("left").params[0] = NAN;
+  try {
+    WriteCalibration(dir / "nan.yaml", c);
+    EXPECT_THROW(ReadCalibration(dir / "nan.yaml"), Error);
+  } catch (const Error&) {  // refused already when written: as good
+  }
 }
 
 TEST(CalibrationFile, ReadableByPythonCv2FileStorageAlone) {
