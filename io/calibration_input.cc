@@ -122,6 +122,7 @@ CalibrationInput InputFromDataset(const Dataset& ds, const InputOptions& options
       }
     });
     in.problems.insert(in.problems.end(), det.problems.begin(), det.problems.end());
+    KeepCornersOfUnreadableCameras(cache, ds, &det);
     // Kept for CommitCornerCache: the cache is written only when the command has succeeded, and a
     // detection that found no board is never cached (it would keep the dataset failing after the
     // images are fixed).

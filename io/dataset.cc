@@ -269,6 +269,7 @@ Dataset LoadDataset(const std::string& root, const LoadOptions& options) {
       }
       if (!it.ok) {
         ds.problems.push_back(it.path + ": " + it.problem + "; frame skipped");
+        ++ds.skipped[sensor];
         continue;
       }
       frames.files[it.stem] = it.path;
@@ -289,7 +290,10 @@ Dataset LoadDataset(const std::string& root, const LoadOptions& options) {
   for (const auto& [name, cam] : ds.spec.cameras) {
     if (ds.ImageSize(name).width <= 0)
       throw Error((fs::path(root) / "dataset.yaml").string(),
-                  "camera '" + name + "' has no images, so dataset.yaml must give its width and height");
+                  "camera '" + name + "' has " +
+                      (ds.skipped.count(name) ? "no usable image (" + std::to_string(ds.skipped.at(name)) + " left out, named above)"
+                                              : std::string("no images")) +
+                      ", so dataset.yaml must give its width and height");
   }
 
   std::set<std::string> stems;

@@ -48,6 +48,8 @@ struct Dataset {
   DatasetSpec spec;
   // Keys: camera names, "depth" and "wall"; only sensors of the rig (wall needs depth).
   std::map<std::string, SensorFrames> sensors;
+  // Per sensor, files found but left out (unreadable, wrong size or type; `problems` names each).
+  std::map<std::string, int> skipped;
   bool has_corners_file = false;
   std::vector<CornerObservation> corners;
   std::vector<std::string> board_stems;  // every stem of a board sensor or of corners.yaml, sorted

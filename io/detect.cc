@@ -3,11 +3,13 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <filesystem>
 #include <map>
 
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "io/corners_file.h"
 #include "io/error.h"
 #include "io/parallel.h"
 
@@ -208,10 +210,18 @@ DatasetDetection DetectDataset(const Dataset& ds, const DetectOptions& options, 
     if (const SensorFrames* s = ds.Sensor(name))
       for (const auto& [stem, path] : s->files) jobs.push_back({name, stem, path});
   std::vector<Detection> results(jobs.size());
+  std::vector<char> unreadable(jobs.size(), 0);
   std::atomic<int> done{0};
   ParallelFor(static_cast<int>(jobs.size()), [&](int i) {
+    cv::Mat image;
     try {
-      results[i] = DetectChessboard(ReadGreyImage(jobs[i].path), ds.spec.board, options);
+      image = ReadGreyImage(jobs[i].path);
+    } catch (const Error& e) {
+      results[i].problem = e.what();
+      unreadable[i] = 1;
+    }
+    try {
+      if (!unreadable[i]) results[i] = DetectChessboard(image, ds.spec.board, options);
     } catch (const Error& e) {
       results[i].problem = e.what();
     }
@@ -224,6 +234,8 @@ DatasetDetection DetectDataset(const Dataset& ds, const DetectOptions& options, 
   for (const auto& j : jobs) cameras.push_back(j.camera);
   out.notes = DetectionNotes(cameras, results);
   for (size_t i = 0; i < jobs.size(); ++i) {
+    ++out.images_of[jobs[i].camera];
+    out.unreadable_of[jobs[i].camera] += unreadable[i];
     if (!results[i].found) {
       out.problems.push_back(jobs[i].path + ": " + results[i].problem + "; left out of the corner steps");
       continue;
@@ -234,6 +246,33 @@ DatasetDetection DetectDataset(const Dataset& ds, const DetectOptions& options, 
     out.corners.push_back(std::move(o));
   }
   return out;
+}
+
+void KeepCornersOfUnreadableCameras(const std::string& cache_path, const Dataset& ds, DatasetDetection* det) {
+  std::vector<std::string> lost;
+  // Unreadable at loading (LoadDataset leaves the file out) or at detection.
+  for (const auto& [name, cam] : ds.spec.cameras) {
+    const int tried = det->images_of[name] + (ds.skipped.count(name) ? ds.skipped.at(name) : 0);
+    if (tried > 0 && det->unreadable_of[name] == det->images_of[name]) lost.push_back(name);
+  }
+  if (lost.empty() || !std::filesystem::exists(cache_path)) return;
+  std::vector<std::string> cameras, problems;
+  for (const auto& [name, cam] : ds.spec.cameras) cameras.push_back(name);
+  std::vector<CornerObservation> cached;
+  try {
+    cached = ReadCorners(cache_path, ds.spec.board, cameras, &problems);
+  } catch (const Error&) {
+    return;  // an unreadable cache has nothing to keep
+  }
+  for (const std::string& cam : lost) {
+    int kept = 0;
+    for (const auto& o : cached)
+      if (o.camera == cam) det->corners.push_back(o), ++kept;
+    if (kept > 0)
+      det->notes.push_back(cam + ": none of its " + std::to_string(det->images_of[cam] + (ds.skipped.count(cam) ? ds.skipped.at(cam) : 0)) +
+                           " images could be read; its " +
+                           std::to_string(kept) + " boards from " + cache_path + " are kept");
+  }
 }
 
 }  // namespace rigcal

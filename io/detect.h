@@ -3,6 +3,7 @@
 // returned.
 #pragma once
 
+#include <map>
 #include <string>
 #include <vector>
 
@@ -70,11 +71,17 @@ struct DatasetDetection {
   // What detection did to the images, per camera ("ir: 40 of 40 16-bit images stretched ..."), for the
   // log and the report.
   std::vector<std::string> notes;
+  std::map<std::string, int> images_of, unreadable_of;  // per camera: images, and those that could not be read
 };
 
 // What detection did to the images, one line per camera and kind ("ir: 30 of 30 images: 16-bit values
 // stretched ..."): cameras[i] is the camera of detections[i].
 std::vector<std::string> DetectionNotes(const std::vector<std::string>& cameras, const std::vector<Detection>& detections);
+
+// A camera none of whose images could be read (zero-byte files, a copy that failed) has nothing new
+// to say about its corners: its observations in the cache at `cache_path`, if any, are added to
+// `det` and a note says so, so that writing the cache does not lose them.
+void KeepCornersOfUnreadableCameras(const std::string& cache_path, const Dataset& ds, DatasetDetection* det);
 
 // Detects the board in every image of every camera of the dataset, on all cores. A failing image is
 // reported and skipped; it never stops the run. `progress(done, total)` may be empty.

@@ -36,7 +36,9 @@ int RunCorrectDepth(const std::vector<std::string>& args) {
   std::mutex out_mutex;
   const int failed = ForEachInputFile("correct-depth", maps, [&](int i) {
     const std::string out = (std::filesystem::path(FLAGS_out) / std::filesystem::path(maps[i]).filename()).replace_extension(".png").string();
-    const CorrectedDepth c = CorrectDepthMap(*calib.depth, ReadDepthMap(maps[i]));
+    const cv::Mat1w raw = ReadDepthMap(maps[i]);
+    CheckDepthMapSize(calib, raw.size());
+    const CorrectedDepth c = CorrectDepthMap(*calib.depth, raw);
     WriteImageAtomically(out, c.depth);
     if (c.out_of_range > 0) {
       std::lock_guard<std::mutex> lock(out_mutex);

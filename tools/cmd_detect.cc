@@ -25,7 +25,7 @@ int RunDetect(const std::vector<std::string>& args) {
   const Dataset ds = LoadDataset(args[0]);
   for (const auto& p : ds.problems) LOG(WARNING) << p;
   int last = -1;
-  const DatasetDetection det = DetectDataset(ds, options, FLAGS_threads, [&](int done, int total) {
+  DatasetDetection det = DetectDataset(ds, options, FLAGS_threads, [&](int done, int total) {
     const int tenth = done * 10 / total;
     if (tenth > last) {
       last = tenth;
@@ -34,6 +34,8 @@ int RunDetect(const std::vector<std::string>& args) {
   });
   for (const auto& p : det.problems) LOG(WARNING) << p;
   const std::string path = (std::filesystem::path(args[0]) / "corners.yaml").string();
+  KeepCornersOfUnreadableCameras(path, ds, &det);
+  for (const auto& n : det.notes) std::cout << n << "\n";
   // No board in any image is a failed detection, not a result: an earlier corners.yaml stays.
   if (det.corners.empty())
     throw Error(args[0], "no complete " + std::to_string(ds.spec.board.cols) + "x" + std::to_string(ds.spec.board.rows) +

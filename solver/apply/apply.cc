@@ -66,6 +66,17 @@ cv::Mat1f CorrectedDepthMm(const DepthCalibration& model, const cv::Mat1w& raw) 
   return out;
 }
 
+void CheckDepthMapSize(const RigCalibration& calib, cv::Size size) {
+  auto text = [](cv::Size s) { return std::to_string(s.width) + "x" + std::to_string(s.height); };
+  if (calib.Has("ir")) {
+    const Camera& ir = calib.cameras.at("ir");
+    const cv::Size ir_size(ir.width, ir.height);
+    if (ir_size != size) throw Error("depth map is " + text(size) + " but the calibration's ir camera is " + text(ir_size));
+  }
+  if (calib.depth && !calib.depth->distortion_map.empty() && calib.depth->distortion_map.size() != size)
+    throw Error("depth map is " + text(size) + " but the calibration's D is " + text(calib.depth->distortion_map.size()));
+}
+
 CorrectedDepth CorrectDepthMap(const DepthCalibration& model, const cv::Mat1w& raw) {
   const cv::Mat1f mm = CorrectedDepthMm(model, raw);
   CorrectedDepth out;
@@ -99,7 +110,11 @@ DepthRegistration::DepthRegistration(const RigCalibration& calib, const Rectific
   model_ = *calib.depth;
   table_ = std::make_shared<DepthCorrectionTable>(model_);
   const Camera& ir = calib.cameras.at("ir");
-  depth_size_ = model_.distortion_map.empty() ? cv::Size(ir.width, ir.height) : model_.distortion_map.size();
+  depth_size_ = cv::Size(ir.width, ir.height);
+  if (!model_.distortion_map.empty() && model_.distortion_map.size() != depth_size_)
+    throw Error("the calibration's ir camera is " + std::to_string(ir.width) + "x" + std::to_string(ir.height) + " but its D is " +
+                std::to_string(model_.distortion_map.cols) + "x" + std::to_string(model_.distortion_map.rows) +
+                ": depth maps cannot be registered with both");
   const Eigen::Matrix4d T_rect_ir = rect.RectFromLeft() * *calib.T_left_ir;
   const Eigen::Matrix3d R = T_rect_ir.topLeftCorner<3, 3>();
   const cv::Mat3d rays = DepthRayMap(ir, depth_size_, model_.shift_u_px, model_.shift_v_px);

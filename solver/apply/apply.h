@@ -24,6 +24,10 @@ struct CorrectedDepth {
 CorrectedDepth CorrectDepthMap(const DepthCalibration& model, const cv::Mat1w& raw);
 // The same in mm, unrounded (0 = no measurement, -1 where the model has no positive correction).
 cv::Mat1f CorrectedDepthMm(const DepthCalibration& model, const cv::Mat1w& raw);
+// A depth map of `size` against the whole calibration: its ir camera's image size and its D map's
+// must both be that size. Throws rigcal::Error naming the sizes that contradict each other (an ir
+// camera calibrated at 320x240 cannot correct or register 640x480 maps, even with a 640x480 D).
+void CheckDepthMapSize(const RigCalibration& calib, cv::Size size);
 
 // Corrected depth per raw value and pattern value D. For models affine in D (checked numerically when
 // built) two tables over the 16-bit raw range serve every pixel; others call the model per pixel.

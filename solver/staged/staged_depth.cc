@@ -71,15 +71,15 @@ bool FitQuadratic(const std::vector<double>& x, const std::vector<double>& y, do
 // Eq. 8 on a grid: points from depth (Eq. 5, through the shift and the IR model), a plane fit, and
 // the std of Z_D - Z_p with Z_p where the pixel's ray meets the plane. With `depth` given, depth
 // values are corrected first.
-WallFit FitWall(const cv::Mat1w& raw, double unit_mm, const cv::Mat3d& rays, int grid, const DepthCalibration* depth) {
+WallFit FitWall(const cv::Mat1w& raw, const DepthMeasurement& m, const cv::Mat3d& rays, int grid, const DepthCalibration* depth) {
   std::optional<DepthCorrector> corrector;
   if (depth) corrector.emplace(depth->Corrector());
   std::vector<Eigen::Vector3d> pts;
   std::vector<std::pair<int, int>> where;
   for (int v = grid / 2; v < raw.rows; v += grid) {
     for (int u = grid / 2; u < raw.cols; u += grid) {
-      if (raw(v, u) == 0 || std::isnan(rays(v, u)[0])) continue;
-      double z = raw(v, u) * unit_mm;
+      if (!m.IsMeasurement(raw(v, u)) || std::isnan(rays(v, u)[0])) continue;
+      double z = raw(v, u) * m.unit_mm;
       if (corrector && !corrector->Corrected(depth->D(u, v), z, &z)) continue;
       pts.push_back(z * Ray(rays, u, v));
       where.emplace_back(u, v);
@@ -167,7 +167,7 @@ std::vector<ShiftFrame> ShiftFrames(const CalibrationInput& in, const Camera& ir
     for (int v = 0; v < f.roi.height; ++v) {
       for (int u = 0; u < f.roi.width; ++u) {
         const int U = u + f.roi.x, V = v + f.roi.y;
-        if (raw(V, U) == 0 || std::isnan(rays0(V, U)[0])) continue;
+        if (!in.spec.depth.IsMeasurement(raw(V, U)) || std::isnan(rays0(V, U)[0])) continue;
         const double z = raw(V, U) * unit, zp = plane.DepthAlongRay(Ray(rays0, U, V));
         f.cls(v, u) = std::abs(z - zp) < std::max(30.0, 0.05 * zp) ? 1 : 2;
       }
@@ -270,7 +270,7 @@ std::vector<WallFit> FitWalls(const CalibrationInput& in, const cv::Mat3d& rays,
       fits.emplace_back();
       continue;
     }
-    WallFit w = FitWall(raw, in.spec.depth.unit_mm, rays, o.wall_grid_px, nullptr);
+    WallFit w = FitWall(raw, in.spec.depth, rays, o.wall_grid_px, nullptr);
     fits.push_back(w);
     if (!w.ok) {
       log->push_back("wall " + stem + ": too few depth points for a plane; skipped");
@@ -289,14 +289,14 @@ std::vector<WallFit> FitWalls(const CalibrationInput& in, const cv::Mat3d& rays,
 namespace {
 
 // Eq. 11's sums of one wall, per pixel: num = Delta Z f(Z), den = f(Z)^2 with Delta Z = Z_p - Z_D.
-void WallSums(const cv::Mat1w& raw, double unit, const cv::Mat3d& rays, const WallFit& w, const std::vector<double>& W, cv::Mat1d* num,
+void WallSums(const cv::Mat1w& raw, const DepthMeasurement& m, const cv::Mat3d& rays, const WallFit& w, const std::vector<double>& W, cv::Mat1d* num,
               cv::Mat1d* den) {
   *num = cv::Mat1d(raw.size(), 0.0);
   *den = cv::Mat1d(raw.size(), 0.0);
   for (int v = 0; v < raw.rows; ++v) {
     for (int u = 0; u < raw.cols; ++u) {
-      if (raw(v, u) == 0 || std::isnan(rays(v, u)[0])) continue;
-      const double z = raw(v, u) * unit, zp = w.plane.DepthAlongRay(Ray(rays, u, v));
+      if (!m.IsMeasurement(raw(v, u)) || std::isnan(rays(v, u)[0])) continue;
+      const double z = raw(v, u) * m.unit_mm, zp = w.plane.DepthAlongRay(Ray(rays, u, v));
       const double dz = zp - z;
       if (std::abs(dz) > 6 * std::max(1.0, w.plane.rms_mm)) continue;
       const double f = W[0] + z * (W[1] + z * W[2]);  // Eq. 10
@@ -323,7 +323,6 @@ int SolveD(const cv::Mat1d& num, const cv::Mat1d& den, cv::Mat1f* D) {
 void EstimateDistortion(const CalibrationInput& in, const std::vector<WallFit>& fits, const cv::Mat3d& rays, const StagedOptions& o,
                         DepthCalibration* depth, StagedDepth* out, std::vector<std::string>* log) {
   const cv::Size size = rays.size();
-  const double unit = in.spec.depth.unit_mm;
   std::vector<double> dist, stds;
   for (const WallDepthStat& w : out->walls) dist.push_back(w.distance_mm), stds.push_back(w.std_before_mm);
   depth->distortion_map = cv::Mat1f::zeros(size);
@@ -343,7 +342,7 @@ void EstimateDistortion(const CalibrationInput& in, const std::vector<WallFit>& 
     const WallFit& w = fits[k++];
     if (!w.ok) continue;
     cv::Mat1d ni, di;
-    WallSums(raw, unit, rays, w, depth->params, &ni, &di);
+    WallSums(raw, in.spec.depth, rays, w, depth->params, &ni, &di);
     num += ni;
     den += di;
     num_i.push_back(ni);
@@ -358,7 +357,7 @@ void EstimateDistortion(const CalibrationInput& in, const std::vector<WallFit>& 
     size_t m = 0, seen = 0;
     for (const auto& [stem, raw] : in.wall_depth) {
       if (!fits[m++].ok) continue;
-      if (seen++ == j) out->walls[j].std_held_out_mm = FitWall(raw, unit, rays, o.wall_grid_px, &other).std_mm;
+      if (seen++ == j) out->walls[j].std_held_out_mm = FitWall(raw, in.spec.depth, rays, o.wall_grid_px, &other).std_mm;
     }
   }
   // rigcal's gauge: D has RMS 1 over the covered pixels and mean >= 0; W carries the magnitude.
@@ -375,7 +374,7 @@ void EstimateDistortion(const CalibrationInput& in, const std::vector<WallFit>& 
   k = 0;
   for (const auto& [stem, raw] : in.wall_depth) {
     if (!fits[k++].ok) continue;
-    out->walls[j++].std_after_mm = FitWall(raw, unit, rays, o.wall_grid_px, depth).std_mm;
+    out->walls[j++].std_after_mm = FitWall(raw, in.spec.depth, rays, o.wall_grid_px, depth).std_mm;
   }
 }
 
@@ -402,7 +401,7 @@ void CheckBoardDepth(const CalibrationInput& in, const Camera& ir, const Eigen::
       if (!ir.Project(ApplyTransform(T_ir_board, board.Corner(i)), &px)) continue;
       const int u = static_cast<int>(std::lround(px.x() - depth.shift_u_px));
       const int v = static_cast<int>(std::lround(px.y() - depth.shift_v_px));
-      if (u < 0 || v < 0 || u >= size.width || v >= size.height || raw(v, u) == 0 || std::isnan(rays(v, u)[0])) continue;
+      if (u < 0 || v < 0 || u >= size.width || v >= size.height || !in.spec.depth.IsMeasurement(raw(v, u)) || std::isnan(rays(v, u)[0])) continue;
       const double z = raw(v, u) * unit;
       double zc;
       if (!corrector.Corrected(depth.D(u, v), z, &zc)) continue;

@@ -61,6 +61,38 @@ class BadInput : public ::testing::Test {
 };
 test::TempDir* BadInput::base_ = nullptr;
 
+// `detect` on a dataset whose left images have all become zero-byte files had replaced a good
+// corners.yaml and lost every left corner: a camera none of whose images can be read keeps its
+// cached boards, and the command says so.
+TEST_F(BadInput, DetectKeepsTheCornersOfACameraWhoseImagesAreAllUnreadable) {
+  test::TempDir dir;
+  fs::copy(*base_ / "img", dir / "img", fs::copy_options::recursive);
+  auto r = test::Run(test::RigcalBinary() + " detect " + (dir / "img"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  auto left_boards = [&] {
+    const std::string t = test::ReadText(dir / "img/corners.yaml");
+    int n = 0;
+    for (size_t at = t.find("camera: left"); at != std::string::npos; at = t.find("camera: left", at + 1)) ++n;
+    return n;
+  };
+  const int before = left_boards();
+  ASSERT_GE(before, 5);  // of 6
+  for (const auto& e : fs::directory_iterator(dir / "img/left")) test::WriteText(e.path().string(), "");
+  // Without a size in dataset.yaml the camera has nothing to take it from: refused, saying why.
+  r = test::Run(test::RigcalBinary() + " detect " + (dir / "img"));
+  EXPECT_EQ(r.exit_code, 1) << r.output;
+  EXPECT_NE(r.output.find("camera 'left' has no usable image (6 left out, named above)"), std::string::npos) << r.output;
+  EXPECT_EQ(left_boards(), before);
+  test::WriteText(dir / "img/dataset.yaml",
+                  "%YAML:1.0\n---\nboard: { type: chessboard, cols: 9, rows: 6, square_mm: 25. }\n"
+                  "cameras:\n   left: { model: pinhole, width: 640, height: 480 }\n   right: { model: pinhole }\n");
+  r = test::Run(test::RigcalBinary() + " detect " + (dir / "img"));
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("left: none of its 6 images could be read; its " + std::to_string(before) + " boards"), std::string::npos)
+      << r.output;
+  EXPECT_EQ(left_boards(), before);
+}
+
 // Text edits of the copy's files.
 void Replace(const std::string& path, const std::string& from, const std::string& to) {
   std::string t = test::ReadText(path);

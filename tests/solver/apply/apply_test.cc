@@ -3,6 +3,7 @@
 #include <glog/logging.h>
 #include <gtest/gtest.h>
 #include <filesystem>
+#include <functional>
 
 #include <opencv2/imgcodecs.hpp>
 
@@ -63,7 +64,7 @@ TEST(Apply, CorrectDepthCommandSkipsBadMapsAndGoesOn) {
   const auto r = test::Run(test::RigcalBinary() + " correct-depth " + (dir / "c.yaml") + " " + (dir / "a.png") + " " +
                            (dir / "small.png") + " " + (dir / "missing.png") + " --out " + (dir / "out"));
   EXPECT_EQ(r.exit_code, 1) << r.output;
-  EXPECT_NE(r.output.find("small.png: depth map is 64x48 but the calibration's D is 640x480"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("small.png: depth map is 64x48 but the calibration's ir camera is 640x480"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("missing.png"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("corrected 1 of 3"), std::string::npos) << r.output;
   const cv::Mat out = cv::imread(dir / "out/a.png", cv::IMREAD_UNCHANGED);
@@ -335,6 +336,34 @@ TEST(Register, MissingDepthStaysMissing) {
   cv::minMaxLoc(out, &lo, &hi, nullptr, nullptr, out > 0);
   EXPECT_GT(lo, 1400.0);  // everything near 1.5 m (f D a few mm plus W0 D), nothing near the camera
   EXPECT_LT(hi, 1700.0);
+}
+
+// An ir camera calibrated at 320x240 with a 640x480 D (an outside corpus's file) corrected and
+// registered 640x480 maps in silence: both refuse now, naming both sizes; a map of the right size
+// passes the check.
+TEST(Apply, IrSizeThatContradictsTheDepthMapsIsRefused) {
+  RigCalibration calib = ReadScenario(test::ScenarioPath("default")).rig;
+  CheckDepthMapSize(calib, cv::Size(640, 480));  // consistent: no throw
+  Camera& ir = calib.cameras.at("ir");
+  ir = Camera::Make(CameraModelType::kPinhole, 320, 240, ir.fx() / 2, ir.fy() / 2, ir.cx() / 2, ir.cy() / 2, {0, 0, 0, 0, 0});
+  auto message = [&](const std::function<void()>& f) {
+    try {
+      f();
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  const std::string correct = message([&] { CheckDepthMapSize(calib, cv::Size(640, 480)); });
+  EXPECT_NE(correct.find("640x480"), std::string::npos) << correct;
+  EXPECT_NE(correct.find("ir camera is 320x240"), std::string::npos) << correct;
+  const std::string reg = message([&] { DepthRegistration r(calib, ComputeRectification(calib)); });
+  EXPECT_NE(reg.find("320x240"), std::string::npos) << reg;
+  EXPECT_NE(reg.find("640x480"), std::string::npos) << reg;
+  // The D alone of another size is named as D.
+  calib = ReadScenario(test::ScenarioPath("default")).rig;
+  const std::string d = message([&] { CheckDepthMapSize(calib, cv::Size(320, 240)); });
+  EXPECT_NE(d.find("ir camera is 640x480"), std::string::npos) << d;
 }
 
 // A tilted plane, seen without noise: 1/Z is affine in the image on a plane, so the registered 1/Z

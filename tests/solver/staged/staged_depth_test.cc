@@ -4,6 +4,7 @@
 // f D = g P (the product is what the data determine, docs/conventions.md).
 #include "solver/staged/staged_depth.h"
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 #include <vector>
@@ -88,6 +89,39 @@ TEST(StagedDepth, DistortionFromWallsGivesThePatternBack) {
     EXPECT_LT(w.std_after_mm, 0.05) << w.stem;
     EXPECT_GT(w.std_before_mm, 0.4) << w.stem;
   }
+}
+
+// depth.invalid (docs/conventions.md): a millimetre sensor that writes 65535 for "no return". The
+// staged steps had tested raw == 0 and took 65535 for a point 3.3 m away: a 10x10 block of it moved
+// the 1 m wall's plane and std and counted as points. Now the block is left out and the figures are
+// those of the rest of the wall.
+TEST(StagedDepth, TheDatasetsInvalidValueIsNoMeasurement) {
+  const Camera ir = Camera::Make(CameraModelType::kPinhole, 96, 72, 80, 80, 47.5, 35.5, {0, 0, 0, 0, 0});
+  CalibrationInput in = WallsInput(ir, {1000, 2000, 3000});
+  in.spec.depth.invalid = 65535;
+  for (auto& [stem, raw] : in.wall_depth) raw(cv::Rect(0, 0, 10, 10)).setTo(65535);
+  const cv::Mat3d rays = DepthRayMap(ir, cv::Size(ir.width, ir.height), 0.0, 0.0);
+  StagedOptions o;
+  o.wall_grid_px = 1;
+  StagedDepth out;
+  std::vector<std::string> log;
+  const std::vector<WallFit> fits = FitWalls(in, rays, o, &out, &log);
+  ASSERT_EQ(out.walls.size(), 3u);
+  for (size_t k = 0; k < 3; ++k) {
+    const double z = 1000.0 * (k + 1);
+    EXPECT_EQ(out.walls[k].points, ir.width * ir.height - 100) << k;
+    EXPECT_NEAR(out.walls[k].distance_mm, z, 0.05) << k;
+    EXPECT_NEAR(out.walls[k].std_before_mm, G(z), 0.02) << k;
+  }
+  DepthCalibration depth;
+  EstimateDistortion(in, fits, rays, o, &depth, &out, &log);
+  ASSERT_TRUE(out.distortion_estimated);
+  // f D gives the pattern back outside the block, as without it (StagedDepth.DistortionFromWalls...).
+  const double z = 2000.0, f = depth.params[0] + depth.params[1] * z + depth.params[2] * z * z;
+  double worst = 0;
+  for (int v = 10; v < ir.height; ++v)
+    for (int u = 10; u < ir.width; ++u) worst = std::max(worst, std::abs(f * depth.D(u, v) - G(z) * Pattern(u, v)));
+  EXPECT_LT(worst, 0.05);
 }
 
 TEST(StagedDepth, FewerThanThreeWallsEstimateNoCorrection) {
