@@ -719,10 +719,34 @@ void GuardCameras(JointRun* r) {
   JointResult& res = *r->res;
   if (r->reference.empty()) return;
   bool tripped = false;
-  for (const GuardMove& m : GuardMoves(r->b, r->reference)) {
+  double sum2 = 0;
+  const std::vector<GuardMove> moves = GuardMoves(r->b, r->reference);
+  for (const GuardMove& m : moves) {
     res.guard_moves.push_back(m.Describe());
     tripped = tripped || m.sigmas() > r->o.guard_sigmas;
+    sum2 += m.sigmas() * m.sigmas();
   }
+  // All moves together: each is smaller than its corners-only sigma when the depth is explained
+  // (a move's variance is the corners-only one less the joint's), so their sum of squares stays below
+  // chi-square's 0.999 quantile with as many degrees of freedom (Wilson-Hilferty). Measured RMS over
+  // the 37 guarded parameters: default 0.61, vertical-shift 0.56, kinect-v1 (9) 0.58; default-no-walls
+  // 1.42 / 1.64 / 1.50 (seeds 1, 3, 4), whose largest single moves stayed at 3.2 / 2.9 / 3.7 while ir
+  // k1 was 8.7 of its joint sigmas off (seed 3). The limit is 1.37 for 37 parameters, 1.76 for 9.
+  const double n = static_cast<double>(moves.size());
+  const double wh = 2.0 / (9.0 * std::max(1.0, n));
+  const double chi2 = n * std::pow(1.0 - wh + 3.09 * std::sqrt(wh), 3);
+  const double rms = moves.empty() ? 0.0 : std::sqrt(sum2 / n), limit = moves.empty() ? 0.0 : std::sqrt(chi2 / n);
+  LOG(INFO) << "joint: the guard's moves: largest " << (moves.empty() ? 0.0 : moves.front().sigmas()) << ", RMS " << rms << " over "
+            << moves.size() << " parameters (corners-only sigmas; limit " << limit << ")";
+  const bool together = !moves.empty() && sum2 > chi2;
+  if (together && !tripped)
+    res.guard_moves.insert(res.guard_moves.begin(), [&] {
+      std::ostringstream s;
+      s << std::setprecision(3) << "all " << moves.size() << " guarded parameters together: RMS " << rms
+        << " of their corners-only sigmas, above the chi-square limit " << limit;
+      return s.str();
+    }());
+  tripped = tripped || together;
   if (!tripped || !r->depth_stage) return;
   res.guard_tripped = true;
   std::ostringstream w;
@@ -868,6 +892,21 @@ void CheckOwnFrames(JointRun* r) {
   res.calib.provenance["verdict"] = Verdict(res);
 }
 
+// After the guard tripped the cameras are where their corners alone put them, and so is what is known
+// of them: each guarded parameter's row and column of the covariance scaled to its corners-only sigma
+// (correlations kept, so the matrix stays positive semi-definite). Before, default-no-walls seed 3
+// kept the corners' ir cy 3.1 px from the truth with the whole problem's sigma of 0.29 px (10.5 sigmas).
+void SigmasFromTheCorners(const CameraReference& ref, MarginalCovariance* cov) {
+  for (size_t k = 0; k < ref.names.size(); ++k) {
+    const int i = cov->Find(ref.names[k]);
+    const double now = cov->Sigma(i);
+    if (i < 0 || !(now > 0) || !(ref.sigmas[k] > 0)) continue;
+    const double f = ref.sigmas[k] / now;
+    cov->covariance.row(i) *= f;
+    cov->covariance.col(i) *= f;
+  }
+}
+
 // 8. The uncertainty: from the data and D's smoothness, without the priors that keep D's weak modes
 // in place: those sit at the first solve's own estimate, which has the data's uncertainty, not
 // theirs. Counted as information they put the IR focal lengths' sigma at 0.35-0.48 px where the
@@ -893,6 +932,7 @@ void ComputeUncertainty(JointRun* r) {
     res.considered = consider.lines();
     for (const auto& l : res.considered) LOG(INFO) << "joint: " << l;
   }
+  if (res.guard_tripped) SigmasFromTheCorners(r->reference, &cov);
   res.covariance_method = cov.method;
   res.null_directions = cov.null_directions;
   WriteUncertainty(cov, *p, res, &res.calib);

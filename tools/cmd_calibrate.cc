@@ -41,6 +41,7 @@ DEFINE_string(start, "fast", "where the joint starts: fast (a closed-form guess 
 DEFINE_string(initial, "", "start the joint from this calibration (e.g. from rigcal import) instead of --start; what it lacks comes from the fast start");
 DEFINE_bool(d_without_walls, false, "estimate D even without wall frames (by default it is held at the start: board depth alone lets D trade with the IR camera)");
 DEFINE_bool(strict, false, "exit 5 (after writing everything) when the result's verdict is not clean: no convergence, the camera guard tripped, or the model check failed");
+DEFINE_bool(consider_held, true, "give what is held for lack of data its plausible spread in the sigmas (docs/joint.md, \"Held is not known\"); false: held is exact");
 DEFINE_bool(depth_only_distortion, false, "estimate the distortion of a depth camera without IR images (by default held at zero: planes do not tell it from D)");
 DEFINE_bool(reject_frames, true, "leave out whole frames whose corners of a camera or whose depth contradict the rest (docs/joint.md, \"Frames left out\")");
 DEFINE_string(keep, "", "comma-separated frame stems never left out by --reject_frames");
@@ -74,6 +75,7 @@ int RunCalibrate(const std::vector<std::string>& args) {
   jo.reject_frames = FLAGS_reject_frames;
   jo.estimate_d_without_walls = FLAGS_d_without_walls;
   jo.depth_only_distortion = FLAGS_depth_only_distortion;
+  jo.consider_held = FLAGS_consider_held;
   for (std::stringstream ks(FLAGS_keep); ks.good();) {
     std::string stem;
     std::getline(ks, stem, ',');
@@ -216,7 +218,7 @@ const CommandRegistrar kRegister({"calibrate", "detect, start (fast or staged), 
                                   "--compare_staged puts the staged result beside the joint's in the report.",
                                   {"corner_loss", "corner_loss_scale_px", "depth_loss", "depth_loss_scale_mm", "corner_sigma_px",
                                    "depth_sigma_mm", "depth_sigma_mm_at_1m", "depth_step_px", "d_cell_px", "hold", "estimate_noise", "d_regularisation", "hold_undetermined", "max_iterations",
-                                   "covariance", "start", "initial", "compare_staged", "reject_frames", "keep", "d_without_walls", "strict", "depth_only_distortion", "table1_models", "full_report", "depth_model", "out", "report", "detector", "redetect", "threads"},
+                                   "covariance", "start", "initial", "compare_staged", "reject_frames", "keep", "d_without_walls", "strict", "consider_held", "depth_only_distortion", "table1_models", "full_report", "depth_model", "out", "report", "detector", "redetect", "threads"},
                                   RunCalibrate});
 
 }  // namespace

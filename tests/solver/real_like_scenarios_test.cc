@@ -49,26 +49,33 @@ void ExpectGuardHonest(const JointResult& r, const std::string& what) {
   }
 }
 
-void FiveSeeds(const std::string& scenario) {
+void Seeds(const std::string& scenario, uint64_t first, uint64_t last, double k) {
   Scenario sc = ReadScenario(test::ScenarioPath(scenario));
   sc.level = SimulationLevel::kObservations;
   double worst = 0;
-  for (uint64_t seed = 11; seed <= 15; ++seed) {
+  for (uint64_t seed = first; seed <= last; ++seed) {
     const SimulatedDataset sim = Simulate(sc, seed);
     const CalibrationInput in = InputFromSimulation(sim);
     JointOptions o;
     o.depth_step_px = 4;
     const JointResult r = RunJoint(in, FastStart(in), o);
     const std::string what = scenario + " seed " + std::to_string(seed);
-    worst = std::max(worst, WorstIntrinsic(sim.truth, r.calib, 3.0, what));
+    worst = std::max(worst, WorstIntrinsic(sim.truth, r.calib, k, what));
     ExpectGuardHonest(r, what);
     std::cout << what << ": largest intrinsic error " << worst << " sigmas, guard " << r.guard_moves.front()
               << (r.guard_tripped ? " (tripped)" : "") << "\n";
   }
 }
 
-TEST(RealLikeScenarios, KinectV1RealFiveSeeds) { FiveSeeds("kinect-v1-real"); }
-TEST(RealLikeScenarios, KinectV2FiveSeeds) { FiveSeeds("kinect-v2"); }
+TEST(RealLikeScenarios, KinectV1RealFiveSeeds) { Seeds("kinect-v1-real", 11, 15, 3.0); }
+TEST(RealLikeScenarios, KinectV2FiveSeeds) { Seeds("kinect-v2", 11, 15, 3.0); }
+
+// A rig like the paper's without walls (issue 31: held-out rigs of this kind must have every intrinsic
+// within 3.5 of its sigmas). D's shape held flat where the truth's is not lets the board depth pull the
+// cameras; where the guard trips the cameras are the corners' and so are their sigmas. Seeds 2 and 3
+// were 22.5 and 10.5 sigmas off with the holds taken as exact, 8.5 and 6.8 with their spread
+// considered, 1.2 and 2.5 with the corners' sigmas after the guard (seeds 1-8: at most 2.98).
+TEST(RealLikeScenarios, DefaultNoWallsThreeSeeds) { Seeds("default-no-walls", 1, 3, 3.5); }
 
 // Image level, seed 1: the 16-bit IR images are stretched and said to be; the symmetric, white-cornered
 // board is found in every camera; the depth offset by distance (24 mm at 1 m) is taken by D's free
