@@ -20,4 +20,9 @@ struct DistortionRefit {
 // depth camera). Every 4th pixel in both directions; the fit is linear in the coefficients.
 DistortionRefit RefitInverseDistortion(const Camera& camera, const std::vector<double>& inverse);
 
+// The same camera's projection with k3 = 0 (a format whose model has k1 k2 p1 p2 only, Kalibr's
+// radtan): k1 k2 p1 p2, and fx fy cx cy with them, refitted to the 5-coefficient camera's own rays
+// over its image.
+DistortionRefit RefitWithoutK3(const Camera& camera);
+
 }  // namespace rigcal

@@ -2,9 +2,13 @@
 // there is no right camera); `camera_model: pinhole` with `distortion_model: equidistant` (fisheye,
 // k1..k4) or `radtan` (k1 k2 p1 p2); `T_cn_cnm1` maps points of the previous camera into this one
 // (p_cn = T p_cn-1), translation in METRES; `intrinsics: [fu, fv, pu, pv]`; `resolution: [w, h]`.
-// radtan has no k3: a non-zero k3 is dropped and said so.
+// radtan has no k3: a non-zero k3 is refitted into k1 k2 p1 p2 over the image (io/distortion_refit.h)
+// and the projection difference left is said.
+#include <iomanip>
+#include <optional>
 #include <sstream>
 
+#include "io/distortion_refit.h"
 #include "io/error.h"
 #include "io/export_format.h"
 #include "residuals/rigid.h"
@@ -26,8 +30,20 @@ class KalibrExport : public ExportFormat {
       const Camera& cam = c.cameras.at(order[i]);
       std::vector<double> d = cam.Distortion();
       const bool fisheye = cam.model == CameraModelType::kFisheye;
+      std::optional<DistortionRefit> refit;
       if (!fisheye && d.size() == 5) {
-        if (d[4] != 0 && notes) notes->push_back(order[i] + ": k3 = " + Num(d[4]) + " dropped (Kalibr's radtan has k1 k2 p1 p2)");
+        if (d[4] != 0) {
+          // Dropping k3 moved the default rig's IR projection by 0.15 px RMS; refitted, what is left is printed.
+          refit = RefitWithoutK3(cam);
+          d = refit->camera.Distortion();
+          if (notes) {
+            std::ostringstream m;
+            m << std::setprecision(3) << order[i] << ": k3 = " << cam.Distortion()[4]
+              << " refitted into radtan's k1 k2 p1 p2 (and fx fy cx cy) over the image (Kalibr has no k3): projection difference RMS "
+              << refit->rms_px << " px, max " << refit->max_px << " px";
+            notes->push_back(m.str());
+          }
+        }
         d.resize(4);
       }
       s << "cam" << i << ":\n";
@@ -38,7 +54,8 @@ class KalibrExport : public ExportFormat {
           s << "  - [" << Num(T(r, 0)) << ", " << Num(T(r, 1)) << ", " << Num(T(r, 2)) << ", " << Num(r < 3 ? T(r, 3) * 1e-3 : 1.0) << "]\n";
       }
       s << "  camera_model: pinhole\n"
-        << "  intrinsics: [" << NumList({cam.fx(), cam.fy(), cam.cx(), cam.cy()}) << "]\n"
+        << "  intrinsics: [" << NumList(refit ? std::vector<double>{refit->camera.fx(), refit->camera.fy(), refit->camera.cx(), refit->camera.cy()}
+                                              : std::vector<double>{cam.fx(), cam.fy(), cam.cx(), cam.cy()}) << "]\n"
         << "  distortion_model: " << (fisheye ? "equidistant" : "radtan") << "\n"
         << "  distortion_coeffs: [" << NumList(d) << "]\n"
         << "  resolution: [" << cam.width << ", " << cam.height << "]\n"

@@ -12,6 +12,7 @@
 
 #include "io/calibration_file.h"
 #include "io/error.h"
+#include "io/import_format.h"
 #include "io/rectification.h"
 #include "io/scenario.h"
 #include "residuals/rigid.h"
@@ -158,14 +159,40 @@ TEST(Export, KalibrCamchainReprojectsAsRigcal) {
   }
 }
 
-// A pinhole k3 Kalibr cannot carry is dropped and said so.
-TEST(Export, KalibrSaysWhatItDrops) {
+// A pinhole k3 Kalibr cannot carry is refitted into k1 k2 p1 p2, and said so with what is left. The
+// round trip (export, then import --format kalibr) keeps the IR projection within 0.02 px RMS over
+// the image; dropping k3 as before moved it by 0.15 px (computed here too, so the test shows what
+// it would catch).
+TEST(Export, KalibrRefitsWhatItCannotCarry) {
+  test::TempDir dir;
   RigCalibration c = ReadScenario(test::ScenarioPath("default")).rig;
-  ASSERT_NE(c.cameras.at("ir").Distortion()[4], 0.0);
+  const Camera ir = c.cameras.at("ir");
+  ASSERT_NE(ir.Distortion()[4], 0.0);
   std::vector<std::string> notes;
-  FindExportFormat("kalibr")->Files(c, &notes);
+  const auto files = FindExportFormat("kalibr")->Files(c, &notes);
   ASSERT_EQ(notes.size(), 1u);
-  EXPECT_NE(notes[0].find("ir: k3"), std::string::npos) << notes[0];
+  EXPECT_NE(notes[0].find("ir: k3 = "), std::string::npos) << notes[0];
+  EXPECT_NE(notes[0].find("refitted"), std::string::npos) << notes[0];
+  test::WriteText(dir / "camchain.yaml", files.at("camchain.yaml"));
+  std::vector<std::string> import_notes;
+  const RigCalibration back = ImportCalibration(*FindImportFormat("kalibr"), dir / "camchain.yaml", {}, &import_notes);
+  const Camera& ir_back = back.cameras.at("ir");
+  std::vector<double> dropped = ir.Distortion();
+  dropped[4] = 0.0;
+  const Camera ir_dropped = Camera::Make(CameraModelType::kPinhole, ir.width, ir.height, ir.fx(), ir.fy(), ir.cx(), ir.cy(), dropped);
+  double sq = 0, sq_dropped = 0;
+  int n = 0;
+  for (int v = 0; v < ir.height; v += 8)
+    for (int u = 0; u < ir.width; u += 8) {
+      Eigen::Vector3d ray;
+      ASSERT_TRUE(ir.Unproject(Eigen::Vector2d(u, v), &ray));
+      Eigen::Vector2d p, q;
+      ASSERT_TRUE(ir_back.Project(ray, &p));
+      ASSERT_TRUE(ir_dropped.Project(ray, &q));
+      sq += (p - Eigen::Vector2d(u, v)).squaredNorm(), sq_dropped += (q - Eigen::Vector2d(u, v)).squaredNorm(), ++n;
+    }
+  EXPECT_LT(std::sqrt(sq / n), 0.02);
+  EXPECT_GT(std::sqrt(sq_dropped / n), 0.1);
 }
 
 // json: every number as in the calibration file (17 digits), transforms in rigcal's direction.
