@@ -11,6 +11,7 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include "io/error.h"
 #include "solver/joint/depth_samples.h"
 
 namespace rigcal::test {
@@ -55,6 +56,15 @@ std::string RigcalBinary() { return RIGCAL_BINARY; }
 
 std::string ScenarioPath(const std::string& name) {
   return std::string(RIGCAL_SOURCE_DIR) + "/datasets/scenarios/" + name + ".yaml";
+}
+
+std::string ErrorOf(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
 }
 
 std::string SharedDataPath(const std::string& name) {

@@ -1,6 +1,7 @@
 // Shared test helpers: temporary folders, small files, running the rigcal binary.
 #pragma once
 
+#include <functional>
 #include <memory>
 #include <string>
 
@@ -28,6 +29,8 @@ class TempDir {
 
 void WriteText(const std::string& path, const std::string& text);
 std::string ReadText(const std::string& path);
+// The message of the rigcal::Error that `f` throws, "" when it throws none.
+std::string ErrorOf(const std::function<void()>& f);
 
 struct CommandResult {
   int exit_code = -1;

@@ -33,15 +33,6 @@ void WritePgm(const std::string& path, int w, int h, int maxval, const std::vect
   }
 }
 
-std::string ErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
-
 TEST(Pgm, SixteenBitBigEndianAndItsBadCousins) {
   test::TempDir dir;
   WritePgm(dir / "ok.pgm", 3, 2, 2047, {0, 700, 2047, 1, 256, 1024}, false);
@@ -51,17 +42,17 @@ TEST(Pgm, SixteenBitBigEndianAndItsBadCousins) {
   EXPECT_EQ(m(0, 2), 2047);
   EXPECT_EQ(m(1, 1), 256);
   WritePgm(dir / "le.pgm", 3, 2, 2047, {0, 700, 2047, 1, 256, 1024}, true);
-  std::string e = ErrorOf([&] { ReadPgm16(dir / "le.pgm"); });
+  std::string e = test::ErrorOf([&] { ReadPgm16(dir / "le.pgm"); });
   EXPECT_NE(e.find("le.pgm"), std::string::npos) << e;
   EXPECT_NE(e.find("little-endian"), std::string::npos) << e;
   WritePgm(dir / "eight.pgm", 3, 2, 255, {0, 7, 200, 1, 25, 100}, false);
-  e = ErrorOf([&] { ReadPgm16(dir / "eight.pgm"); });
+  e = test::ErrorOf([&] { ReadPgm16(dir / "eight.pgm"); });
   EXPECT_NE(e.find("8-bit PGM"), std::string::npos) << e;
   test::WriteText(dir / "short.pgm", "P5\n3 2\n2047\n\x01\x02");
-  e = ErrorOf([&] { ReadPgm16(dir / "short.pgm"); });
+  e = test::ErrorOf([&] { ReadPgm16(dir / "short.pgm"); });
   EXPECT_NE(e.find("truncated"), std::string::npos) << e;
   test::WriteText(dir / "p2.pgm", "P2\n3 2\n2047\n1 2 3 4 5 6\n");
-  e = ErrorOf([&] { ReadPgm16(dir / "p2.pgm"); });
+  e = test::ErrorOf([&] { ReadPgm16(dir / "p2.pgm"); });
   EXPECT_NE(e.find("P5"), std::string::npos) << e;
 }
 
@@ -102,15 +93,15 @@ TEST(Capture, HerreraBadFoldersAreNamed) {
   o.board.cols = 9, o.board.rows = 6, o.board.square_mm = 40;  // the capture's board is 10x7
   o.stems = {"0000", "0002"};
   std::vector<std::string> notes;
-  std::string e = ErrorOf([&] { FindCaptureFormat("herrera")->Convert(capture, dir / "ds", o, &notes); });
+  std::string e = test::ErrorOf([&] { FindCaptureFormat("herrera")->Convert(capture, dir / "ds", o, &notes); });
   EXPECT_NE(e.find("no colour image shows a 9x6 chessboard"), std::string::npos) << e;
   EXPECT_FALSE(fs::exists(dir / "ds"));  // nothing half-written
   fs::create_directory(dir / "colour_only");
   fs::copy_file(capture + "/0000-c1.jpg", dir / "colour_only/0000-c1.jpg");
   o.board.cols = 10, o.board.rows = 7;
-  e = ErrorOf([&] { FindCaptureFormat("herrera")->Convert(dir / "colour_only", dir / "ds2", o, &notes); });
+  e = test::ErrorOf([&] { FindCaptureFormat("herrera")->Convert(dir / "colour_only", dir / "ds2", o, &notes); });
   EXPECT_NE(e.find("no disparity map"), std::string::npos) << e;
-  e = ErrorOf([&] { FindCaptureFormat("herrera")->Convert(capture, capture, o, &notes); });
+  e = test::ErrorOf([&] { FindCaptureFormat("herrera")->Convert(capture, capture, o, &notes); });
   EXPECT_NE(e.find("exists already"), std::string::npos) << e;
 }
 

@@ -346,23 +346,15 @@ TEST(Apply, IrSizeThatContradictsTheDepthMapsIsRefused) {
   CheckDepthMapSize(calib, cv::Size(640, 480));  // consistent: no throw
   Camera& ir = calib.cameras.at("ir");
   ir = Camera::Make(CameraModelType::kPinhole, 320, 240, ir.fx() / 2, ir.fy() / 2, ir.cx() / 2, ir.cy() / 2, {0, 0, 0, 0, 0});
-  auto message = [&](const std::function<void()>& f) {
-    try {
-      f();
-    } catch (const Error& e) {
-      return std::string(e.what());
-    }
-    return std::string("no error");
-  };
-  const std::string correct = message([&] { CheckDepthMapSize(calib, cv::Size(640, 480)); });
+  const std::string correct = test::ErrorOf([&] { CheckDepthMapSize(calib, cv::Size(640, 480)); });
   EXPECT_NE(correct.find("640x480"), std::string::npos) << correct;
   EXPECT_NE(correct.find("ir camera is 320x240"), std::string::npos) << correct;
-  const std::string reg = message([&] { DepthRegistration r(calib, ComputeRectification(calib)); });
+  const std::string reg = test::ErrorOf([&] { DepthRegistration r(calib, ComputeRectification(calib)); });
   EXPECT_NE(reg.find("320x240"), std::string::npos) << reg;
   EXPECT_NE(reg.find("640x480"), std::string::npos) << reg;
   // The D alone of another size is named as D.
   calib = ReadScenario(test::ScenarioPath("default")).rig;
-  const std::string d = message([&] { CheckDepthMapSize(calib, cv::Size(320, 240)); });
+  const std::string d = test::ErrorOf([&] { CheckDepthMapSize(calib, cv::Size(320, 240)); });
   EXPECT_NE(d.find("ir camera is 640x480"), std::string::npos) << d;
 }
 

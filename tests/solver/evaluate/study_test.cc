@@ -18,15 +18,6 @@
 namespace rigcal {
 namespace {
 
-std::string ErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
-
 TEST(Study, SettingsAreCheckedByName) {
   StudyRunConfig c;
   c.scenario = ReadScenario(test::ScenarioPath("default"));
@@ -39,13 +30,13 @@ TEST(Study, SettingsAreCheckedByName) {
   EXPECT_EQ(c.joint.wall_depth_loss.type, LossType::kHuber);
   ApplyStudySetting("d_cell_px", "8", &c);
   EXPECT_EQ(c.joint.d_cell_px, 8);
-  EXPECT_NE(ErrorOf([&] { ApplyStudySetting("pixel_noize_px", "1", &c); }).find("unknown setting 'pixel_noize_px'"), std::string::npos);
-  EXPECT_NE(ErrorOf([&] { ApplyStudySetting("pixel_noise_px", "-1", &c); }).find("pixel_noise_px: -1 is outside"), std::string::npos);
-  EXPECT_NE(ErrorOf([&] { ApplyStudySetting("pixel_noise_px", "lots", &c); }).find("is not a number"), std::string::npos);
-  EXPECT_NE(ErrorOf([&] { ApplyStudySetting("method", "both", &c); }).find("not staged or joint"), std::string::npos);
-  EXPECT_NE(ErrorOf([&] { ApplyStudySetting("board_frames", "12.5", &c); }).find("not a whole number"), std::string::npos);
-  EXPECT_NE(ErrorOf([&] { ApplyStudySetting("hold", "nonsense", &c); }).find("unknown block to hold"), std::string::npos);
-  EXPECT_NE(ErrorOf([&] { ApplyStudySetting("hemisphere_planes", "5", &c); }).find("not on a hemisphere"), std::string::npos);
+  EXPECT_NE(test::ErrorOf([&] { ApplyStudySetting("pixel_noize_px", "1", &c); }).find("unknown setting 'pixel_noize_px'"), std::string::npos);
+  EXPECT_NE(test::ErrorOf([&] { ApplyStudySetting("pixel_noise_px", "-1", &c); }).find("pixel_noise_px: -1 is outside"), std::string::npos);
+  EXPECT_NE(test::ErrorOf([&] { ApplyStudySetting("pixel_noise_px", "lots", &c); }).find("is not a number"), std::string::npos);
+  EXPECT_NE(test::ErrorOf([&] { ApplyStudySetting("method", "both", &c); }).find("not staged or joint"), std::string::npos);
+  EXPECT_NE(test::ErrorOf([&] { ApplyStudySetting("board_frames", "12.5", &c); }).find("not a whole number"), std::string::npos);
+  EXPECT_NE(test::ErrorOf([&] { ApplyStudySetting("hold", "nonsense", &c); }).find("unknown block to hold"), std::string::npos);
+  EXPECT_NE(test::ErrorOf([&] { ApplyStudySetting("hemisphere_planes", "5", &c); }).find("not on a hemisphere"), std::string::npos);
 }
 
 TEST(Study, SpecErrorsNameTheFileAndKey) {
@@ -53,7 +44,7 @@ TEST(Study, SpecErrorsNameTheFileAndKey) {
   const std::string sc = test::ScenarioPath("kinect-comparison");
   auto spec = [&](const std::string& body) {
     test::WriteText(dir / "s.yaml", "%YAML:1.0\n---\n" + body);
-    return ErrorOf([&] { StudyCombinations(ReadStudySpec(dir / "s.yaml")); });
+    return test::ErrorOf([&] { StudyCombinations(ReadStudySpec(dir / "s.yaml")); });
   };
   EXPECT_NE(spec("scenario: " + sc + "\nsweeep: { method: [ staged ] }\n").find("sweeep"), std::string::npos);
   EXPECT_NE(spec("realizations: 3\n").find("scenario (the base scenario file) is required"), std::string::npos);
