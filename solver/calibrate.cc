@@ -857,11 +857,13 @@ void CheckOwnFrames(JointRun* r) {
     if (f.type == ResidualKindName(ResidualKind::kBoardDepth))
       own.board_depth.erase(std::remove_if(own.board_depth.begin(), own.board_depth.end(), [&](const auto& d) { return d.first == f.stem; }),
                             own.board_depth.end());
-    for (const auto& [cam, v] : r->b.intr)
+    for (const auto& entry : r->b.intr) {
+      const std::string& cam = entry.first;  // a named variable: clang's C++17 cannot capture a structured binding
       if (f.type == cam + " corners")
         own.corners.erase(std::remove_if(own.corners.begin(), own.corners.end(),
                                          [&](const CornerObservation& o) { return o.camera == cam && o.stem == f.stem; }),
                           own.corners.end());
+    }
   }
   if (own.board_depth.empty()) return;
   CheckResult c;

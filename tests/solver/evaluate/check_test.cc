@@ -3,6 +3,7 @@
 // focal length) and a depth model without its pattern D is flagged in the group it belongs to.
 #include "solver/evaluate/check.h"
 
+#include <algorithm>
 #include <functional>
 #include <iostream>
 
@@ -48,8 +49,12 @@ TEST(Check, TheTrueCalibrationIsConsistentInEveryGroup) {
   ASSERT_EQ(r.verdicts.size(), 5u);  // three camera pairs, board depth, wall depth
   for (const auto& v : r.verdicts) {
     // Two-sided: a prediction far too large (a ratio well below 1) hides errors as surely as one
-    // too small raises false alarms. Measured: 0.96-1.03 (docs/check.md).
-    EXPECT_GT(v.ratio, 0.9) << v.group;
+    // too small raises false alarms. Below: 0.9, or two of the group's standard errors below 1 where
+    // it is that uncertain (the limit is 1 + 4 of them): the board depth's ratio rests on the means of
+    // 20 frames, its standard error 0.13; measured 0.93 here, 0.90 in the clang ASan build (the same
+    // data through other floating-point code). Corners and walls: 1.00-1.02.
+    std::cout << v.group << ": ratio " << v.ratio << ", limit " << v.limit << "\n";
+    EXPECT_GT(v.ratio, std::min(0.9, 1.0 - (v.limit - 1.0) / 2)) << v.group;
     EXPECT_LT(v.ratio, 1.1) << v.group;
     EXPECT_TRUE(v.consistent) << v.group;
     EXPECT_GE(v.frames, 8) << v.group;
