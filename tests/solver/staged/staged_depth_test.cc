@@ -24,6 +24,9 @@ double G(double z_mm) { return -0.5 + 1.0 * (z_mm / 1000.0); }
 
 constexpr double kUnitMm = 0.05;  // raw units, fine enough that rounding stays below 0.03 mm
 
+// A distortion-free 96x72 IR camera, small enough for every pixel of every wall to be fitted.
+Camera SmallIr() { return Camera::Make(CameraModelType::kPinhole, 96, 72, 80, 80, 47.5, 35.5, {0, 0, 0, 0, 0}); }
+
 CalibrationInput WallsInput(const Camera& ir, const std::vector<double>& distances_mm) {
   CalibrationInput in;
   in.spec.has_depth = true;
@@ -41,7 +44,7 @@ CalibrationInput WallsInput(const Camera& ir, const std::vector<double>& distanc
 }
 
 TEST(StagedDepth, WallsGiveTheirPlaneAndStd) {
-  const Camera ir = Camera::Make(CameraModelType::kPinhole, 96, 72, 80, 80, 47.5, 35.5, {0, 0, 0, 0, 0});
+  const Camera ir = SmallIr();
   const CalibrationInput in = WallsInput(ir, {1000, 2000, 3000});
   const cv::Mat3d rays = DepthRayMap(ir, cv::Size(ir.width, ir.height), 0.0, 0.0);
   StagedOptions o;
@@ -62,7 +65,7 @@ TEST(StagedDepth, WallsGiveTheirPlaneAndStd) {
 }
 
 TEST(StagedDepth, DistortionFromWallsGivesThePatternBack) {
-  const Camera ir = Camera::Make(CameraModelType::kPinhole, 96, 72, 80, 80, 47.5, 35.5, {0, 0, 0, 0, 0});
+  const Camera ir = SmallIr();
   const CalibrationInput in = WallsInput(ir, {1000, 2000, 3000});
   const cv::Mat3d rays = DepthRayMap(ir, cv::Size(ir.width, ir.height), 0.0, 0.0);
   StagedOptions o;
@@ -96,7 +99,7 @@ TEST(StagedDepth, DistortionFromWallsGivesThePatternBack) {
 // the 1 m wall's plane and std and counted as points. Now the block is left out and the figures are
 // those of the rest of the wall.
 TEST(StagedDepth, TheDatasetsInvalidValueIsNoMeasurement) {
-  const Camera ir = Camera::Make(CameraModelType::kPinhole, 96, 72, 80, 80, 47.5, 35.5, {0, 0, 0, 0, 0});
+  const Camera ir = SmallIr();
   CalibrationInput in = WallsInput(ir, {1000, 2000, 3000});
   in.spec.depth.invalid = 65535;
   for (auto& [stem, raw] : in.wall_depth) raw(cv::Rect(0, 0, 10, 10)).setTo(65535);
@@ -125,7 +128,7 @@ TEST(StagedDepth, TheDatasetsInvalidValueIsNoMeasurement) {
 }
 
 TEST(StagedDepth, FewerThanThreeWallsEstimateNoCorrection) {
-  const Camera ir = Camera::Make(CameraModelType::kPinhole, 96, 72, 80, 80, 47.5, 35.5, {0, 0, 0, 0, 0});
+  const Camera ir = SmallIr();
   const CalibrationInput in = WallsInput(ir, {1000, 2000});
   const cv::Mat3d rays = DepthRayMap(ir, cv::Size(ir.width, ir.height), 0.0, 0.0);
   StagedOptions o;
