@@ -103,5 +103,34 @@ TEST(RealCaptures, KinectV1Xw1120EvenFramesJudgedOnTheOdd) {
   EXPECT_GT(m, 0.5);
 }
 
+// The same frames as the published calibration (all 15 boards and the 5 walls): the odd frames hold the
+// tilted boards that the even ones lack, and T_left_ir's reported tx sigma falls from 11.6 mm to 1.87 mm.
+// Then rigcal and Herrera's toolbox agree (measured 3.65 mm and 0.28 deg apart, depth camera fx 0.10%
+// and fy 0.63%), which the even frames alone cannot show.
+TEST(RealCaptures, KinectV1Xw1120AllFramesAgreeWithThePublished) {
+  const std::string capture = test::SharedDataPath("kinect-v1-xw1120");
+  test::TempDir dir;
+  CaptureOptions o;
+  o.board.cols = 10, o.board.rows = 7, o.board.square_mm = 40;
+  std::vector<std::string> notes;
+  FindCaptureFormat("herrera")->Convert(capture, dir / "all", o, &notes);
+  InputOptions io;
+  io.write_corner_cache = false;
+  const CalibrationInput all = InputFromDataset(LoadDataset(dir / "all"), io);
+  const JointResult r = RunJoint(all, FastStart(all));
+  std::vector<std::string> import_notes;
+  const RigCalibration pub = ImportCalibration(*FindImportFormat("herrera"), capture, {}, &import_notes);
+  EXPECT_FALSE(r.guard_tripped);
+  const Camera &ir = r.calib.cameras.at("ir"), &pir = pub.cameras.at("ir");
+  EXPECT_LT(std::abs(ir.fx() / pir.fx() - 1.0), 0.01);
+  EXPECT_LT(std::abs(ir.fy() / pir.fy() - 1.0), 0.01);
+  const TransformError e = CompareTransform(*r.calib.T_left_ir, *pub.T_left_ir);
+  std::cout << "all frames: T_left_ir " << e.translation_mm << " mm, " << e.rotation_deg << " deg from the published\n";
+  EXPECT_LT(e.translation_mm, 5.0);
+  EXPECT_LT(e.rotation_deg, 0.4);
+  const Uncertainty& ut = r.calib.uncertainty.at("T_left_ir");
+  EXPECT_LT(ut.stddev[0], 4.0) << "tx sigma";
+}
+
 }  // namespace
 }  // namespace rigcal
