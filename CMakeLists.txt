@@ -100,6 +100,7 @@ add_library(rigcal_core
   io/study_spec.cc
   io/csv.cc
   io/plot.cc
+  io/progress.cc
   solver/evaluate/study.cc
 )
 target_include_directories(rigcal_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
@@ -114,6 +115,7 @@ set_source_files_properties(solver/apply/apply.cc PROPERTIES COMPILE_OPTIONS -fn
 add_executable(rigcal
   tools/main.cc
   tools/command.cc
+  tools/log_routing.cc
   tools/cmd_info.cc
   tools/cmd_show.cc
   tools/cmd_export.cc
@@ -133,8 +135,12 @@ add_executable(rigcal
 target_link_libraries(rigcal PRIVATE rigcal_core gflags)
 target_compile_options(rigcal PRIVATE ${RIGCAL_WARNINGS})
 
-enable_testing()
-add_subdirectory(tests)
+# The tests need googletest, which the main job does not install (scripts/setup.sh --tests does).
+option(RIGCAL_TESTS "build the tests (needs googletest)" ON)
+if(RIGCAL_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
 
 # Benchmarks: print figures, never run as tests.
 add_executable(bench_detect tools/bench_detect.cc)

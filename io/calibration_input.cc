@@ -1,5 +1,7 @@
 #include "io/calibration_input.h"
 
+#include "io/progress.h"
+
 #include <algorithm>
 #include <sstream>
 #include <atomic>
@@ -11,6 +13,7 @@
 #include "io/board_numbering.h"
 #include "io/error.h"
 #include "io/parallel.h"
+#include "io/progress.h"
 #include "io/simulate.h"
 
 namespace rigcal {
@@ -118,7 +121,7 @@ CalibrationInput InputFromDataset(const Dataset& ds, const InputOptions& options
     DatasetDetection det = DetectDataset(ds, options.detect, options.threads, [&](int done, int total) {
       if (done * 10 / total > last) {
         last = done * 10 / total;
-        LOG(INFO) << "detect: " << done << "/" << total << " images";
+        Progress("detect: " + std::to_string(done) + "/" + std::to_string(total) + " images");
       }
     });
     in.problems.insert(in.problems.end(), det.problems.begin(), det.problems.end());
@@ -130,7 +133,7 @@ CalibrationInput InputFromDataset(const Dataset& ds, const InputOptions& options
       in.pending_cache_path = cache;
       in.pending_cache = det.corners;
     }
-    LOG(INFO) << "corners: detected " << det.corners.size() << " boards in " << det.images << " images";
+    Progress("corners: detected " + std::to_string(det.corners.size()) + " boards in " + std::to_string(det.images) + " images");
     in.notes = det.notes;
     KeepCompleteBoards(&in, det.corners, cache);
   }

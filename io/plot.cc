@@ -37,11 +37,13 @@ std::string WritePlots(const std::string& dir, const std::vector<Plot>& plots) {
     data << std::setprecision(10);
     for (const auto& s : p.series) {
       data << "# " << s.label << "\n";
-      for (size_t i = 0; i < s.x.size(); ++i) data << s.x[i] << " " << s.mean[i] << " " << s.three_sigma[i] << "\n";
+      for (size_t i = 0; i < s.x.size(); ++i)
+        data << s.x[i] << " " << s.mean[i] << " " << (i < s.three_sigma.size() ? s.three_sigma[i] : 0.0) << "\n";
       data << "\n\n";
     }
-    const std::string png = base.string() + ".png", tmp = base.string() + ".tmp.png";
-    script << "set terminal pngcairo size 900,600 noenhanced\n"
+    const std::string ext = p.svg ? ".svg" : ".png";
+    const std::string png = base.string() + ext, tmp = base.string() + ".tmp" + ext;
+    script << (p.svg ? "set terminal svg size 900,600 dynamic noenhanced font 'sans,13'\n" : "set terminal pngcairo size 900,600 noenhanced\n")
            << "set output " << Quoted(tmp) << "\n"
            << "set title " << Quoted(p.title) << "\nset xlabel " << Quoted(p.xlabel) << "\nset ylabel " << Quoted(p.ylabel) << "\n"
            << "set key top left\nset grid\nset offsets graph 0.05, graph 0.05, graph 0.05, 0\nset yrange [0:*]\n";
@@ -52,10 +54,10 @@ std::string WritePlots(const std::string& dir, const std::vector<Plot>& plots) {
       if (p.series.size() == 1) script << "unset key\n";
     }
     script << "plot ";
-    const char* style = p.xticks.empty() ? "yerrorlines" : "yerrorbars pt 7 ps 1.5";
+    const char* style = p.points ? "points pt 7 ps 1.2" : p.xticks.empty() ? "yerrorlines" : "yerrorbars pt 7 ps 1.5";
     for (size_t i = 0; i < p.series.size(); ++i)
-      script << (i ? ", " : "") << Quoted(base.string() + ".dat") << " index " << i << " using 1:2:3 with " << style << " title "
-             << Quoted(p.series[i].label);
+      script << (i ? ", " : "") << Quoted(base.string() + ".dat") << " index " << i << (p.points ? " using 1:2" : " using 1:2:3")
+             << " with " << style << " title " << Quoted(p.series[i].label);
     script << "\n";
     WriteFileAtomically(base.string() + ".dat", data.str());
     WriteFileAtomically(base.string() + ".gp", script.str());

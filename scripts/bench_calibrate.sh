@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Benchmark (prints figures; not a test). Run scripts/setup.sh first. In one run:
+# Benchmark (prints figures; not a test). Run scripts/setup.sh --tests first (it builds the benchmarks). In one run:
 #  1. `rigcal calibrate` on the default scenario (seed 1, corners cached): the whole command's wall
 #     time and peak memory, and its parts from the report (setup, solve, covariance);
 #  2. the joint at three sizes of depth data (depth step 4, 2, 1, D grid 16 px) and with a per-pixel D
@@ -72,7 +72,7 @@ if [ -f "$data/left01.jpg" ]; then
   build/rigcal detect "$work/pairs" >/dev/null 2>&1
   build/bench_stereo "$work/pairs" 5 2>/dev/null
 else
-  echo "opencv-doc is not installed ($data/left01.jpg missing): scripts/setup.sh installs it"
+  echo "opencv-doc is not installed ($data/left01.jpg missing): scripts/setup.sh --tests installs it"
 fi
 echo
 build/rigcal simulate --scenario datasets/scenarios/fisheye-stereo-corners.yaml --seed 1 --out "$work/fsc" >/dev/null 2>&1

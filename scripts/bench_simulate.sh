@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Benchmark: time, peak memory and size on disk of generating the default dataset (image level).
-# Usage: scripts/bench_simulate.sh [SCENARIO]   (run scripts/setup.sh first)
+# Usage: scripts/bench_simulate.sh [SCENARIO]   (run scripts/setup.sh --tests first)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scenario=${1:-datasets/scenarios/default.yaml}

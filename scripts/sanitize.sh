@@ -8,7 +8,7 @@
 #   FUZZ_SECONDS=600 scripts/sanitize.sh --fuzz-only   # the longer run docs/robustness.md reports
 set -euo pipefail
 cd "$(dirname "$0")/.."
-scripts/setup.sh >/dev/null   # packages (clang and its sanitizer runtimes among them)
+scripts/setup.sh --tests >/dev/null   # packages (clang and its sanitizer runtimes among them)
 BUILD=${ASAN_BUILD_DIR:-build-asan}
 FUZZ_SECONDS=${FUZZ_SECONDS:-20}
 export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1:strict_string_checks=1}

@@ -1,5 +1,9 @@
 #!/usr/bin/env bash
-# One place that installs what rigcal needs and builds it (Release). README and .ci/run both call it.
+# One place that installs what rigcal needs and builds it (Release). README's two commands and
+# .ci/run all call it.
+#   scripts/setup.sh           # the main job: its packages, and only the rigcal program built
+#   scripts/setup.sh --tests   # also what only the tests need (googletest, Python's OpenCV, clang for
+#                              # the sanitizers, a one-node Slurm, GNU parallel), and every target
 # Idempotent: packages already present are not reinstalled; the build directory is reused.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -7,15 +11,22 @@ cd "$(dirname "$0")/.."
 PACKAGES=(
   build-essential cmake pkg-config
   libceres-dev libeigen3-dev libsuitesparse-dev
-  libopencv-dev libopencv-contrib-dev opencv-doc
+  libopencv-dev
   libgoogle-glog-dev libgflags-dev
   libyaml-cpp-dev  # rigcal import: Kalibr's and ROS's YAML
+  gnuplot-nox      # the report's and the studies' plots
+)
+TEST_PACKAGES=(
   libgtest-dev googletest
+  libopencv-contrib-dev  # bench_register against cv::rgbd::registerDepth
+  opencv-doc             # OpenCV's own sample chessboards, read by the detection tests
   python3-opencv python3-yaml python3-camera-calibration-parsers bc time parallel
-  gnuplot-nox
   clang libclang-rt-14-dev  # scripts/sanitize.sh: ASan/UBSan build and libFuzzer harnesses
   slurm-wlm munge  # a single-node Slurm for the study-shard test (scripts/slurm_local.sh)
 )
+tests=0
+[ "${1:-}" = --tests ] && tests=1
+[ $tests = 1 ] && PACKAGES+=("${TEST_PACKAGES[@]}")
 
 missing=()
 for p in "${PACKAGES[@]}"; do
@@ -30,5 +41,13 @@ if [ ${#missing[@]} -gt 0 ]; then
 fi
 
 BUILD_DIR=${BUILD_DIR:-build}
-cmake -S . -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release >/dev/null
-cmake --build "$BUILD_DIR" -j "$(nproc)"
+if [ $tests = 1 ]; then
+  cmake -S . -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release -DRIGCAL_TESTS=ON >/dev/null
+  cmake --build "$BUILD_DIR" -j "$(nproc)"
+else
+  # A build configured for the tests before keeps them (turning them off would only reconfigure).
+  tests_on=$(grep -s '^RIGCAL_TESTS:BOOL=' "$BUILD_DIR/CMakeCache.txt" | cut -d= -f2 || true)
+  cmake -S . -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release -DRIGCAL_TESTS="${tests_on:-OFF}" >/dev/null
+  echo "setup: building rigcal ($(nproc) jobs)"
+  cmake --build "$BUILD_DIR" -j "$(nproc)" --target rigcal
+fi

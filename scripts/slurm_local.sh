@@ -47,7 +47,7 @@ if [ "$cmd" = stop ]; then stop; exit 0; fi
 [ "$cmd" = start ] || { echo "usage: slurm_local.sh start|stop DIR" >&2; exit 1; }
 for exe in munged slurmctld slurmd sbatch sinfo; do
   command -v "$exe" >/dev/null || PATH=$PATH:/usr/sbin command -v "$exe" >/dev/null ||
-    fail 2 "$exe is not installed (scripts/setup.sh installs slurm-wlm and munge)"
+    fail 2 "$exe is not installed (scripts/setup.sh --tests installs slurm-wlm and munge)"
 done
 export PATH=$PATH:/usr/sbin
 mkdir -p "$dir"/{state,spool,log} || fail 3 "cannot create $dir"

@@ -13,6 +13,7 @@
 #include <glog/logging.h>
 
 #include "io/error.h"
+#include "io/progress.h"
 #include "solver/joint/depth_samples.h"
 #include "solver/joint/frame_rejection.h"
 #include "solver/joint/joint_blocks.h"
@@ -34,8 +35,8 @@ double Seconds(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-struct Progress : ceres::IterationCallback {
-  explicit Progress(std::string label) : label(std::move(label)) {}
+struct IterationLog : ceres::IterationCallback {
+  explicit IterationLog(std::string label) : label(std::move(label)) {}
   ceres::CallbackReturnType operator()(const ceres::IterationSummary& s) override {
     LOG(INFO) << "joint (" << label << "): iteration " << s.iteration << " cost " << s.cost << " (change " << s.cost_change
               << ") step " << (s.step_is_successful ? "ok" : "rejected") << " (" << std::fixed << std::setprecision(2)
@@ -51,11 +52,11 @@ ceres::Solver::Summary SolveStep(JointProblem* p, const std::string& label, doub
   ceres::Solver::Options so = p->SolverOptions();
   so.function_tolerance = function_tolerance;
   if (trust_region > 0) so.initial_trust_region_radius = std::min(trust_region, so.max_trust_region_radius);
-  Progress progress(label);
+  IterationLog progress(label);
   so.callbacks.push_back(&progress);
   ceres::Solver::Summary summary;
   ceres::Solve(so, &p->problem(), &summary);
-  LOG(INFO) << "joint (" << label << "): " << summary.BriefReport();
+  Progress("joint (" + label + "): " + summary.BriefReport());
   if (summary.termination_type == ceres::FAILURE || summary.termination_type == ceres::USER_FAILURE)
     throw Error("joint refinement failed (" + label + "): " + summary.message);
   return summary;
@@ -986,7 +987,10 @@ JointResult RunJoint(const CalibrationInput& in, const StagedResult& init, const
   RecordSolverSummary(&run);
   CollectResults(init, &run);
   CheckOwnFrames(&run);
-  if (o.covariance) ComputeUncertainty(&run);
+  if (o.covariance) {
+    Progress("joint: uncertainty (the covariance of every estimated block)");
+    ComputeUncertainty(&run);
+  }
   AppendTable1Row(in, &res);
   return res;
 }

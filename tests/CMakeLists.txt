@@ -44,6 +44,7 @@ rigcal_test(io_test
   io/import_test.cc
   io/fuzz_findings_test.cc
   io/yaml_util_test.cc
+  io/plot_test.cc
   io/capture_test.cc
   io/detect_test.cc
   io/rectification_test.cc)
@@ -75,7 +76,9 @@ rigcal_fixture_tests(solver_test StagedDefault JointDefault VerticalShift)
 rigcal_test(tools_test
   test_util.cc
   tools/cli_test.cc
-  tools/bad_input_test.cc)
+  tools/bad_input_test.cc
+  tools/log_routing_test.cc
+  ${CMAKE_SOURCE_DIR}/tools/log_routing.cc)
 add_dependencies(tools_test rigcal)
 
 # libFuzzer harnesses, one per file reader (scripts/sanitize.sh runs them on tests/fuzz/corpus/<name>).

@@ -21,6 +21,7 @@
 #include "solver/start/fast_start.h"
 #include "solver/start/initial_start.h"
 #include "tools/command.h"
+#include "tools/log_routing.h"
 
 DEFINE_string(corner_loss, "cauchy", "robust loss of corner residuals: none, huber or cauchy");
 DEFINE_double(corner_loss_scale_px, 1.0, "corner loss scale, px");
@@ -48,6 +49,7 @@ DEFINE_string(keep, "", "comma-separated frame stems never left out by --reject_
 DEFINE_bool(compare_staged, false, "also run the staged procedure for the report's staged-against-joint comparison (always with --start staged)");
 DEFINE_bool(table1_models, false, "also run the staged procedure with the other stereo model for the paper's Table 1 comparison (rigcal staged does by default; about 5 s on the default scenario)");
 DEFINE_bool(full_report, false, "log Ceres' full report");
+DEFINE_bool(detail, false, "every log line on the console (by default the console shows progress, warnings and a summary, and the whole log goes to CALIB.log)");
 DEFINE_string(depth_model, "", "depth model: polynomial (the paper's), herrera (Kinect disparity only) or linear (Zhang & Zhang); default herrera for kinect_disparity depth, polynomial for depth in mm");
 DECLARE_string(out);
 DECLARE_string(report);
@@ -101,10 +103,12 @@ int RunCalibrate(const std::vector<std::string>& args) {
     const std::string report = FLAGS_report.empty() ? FLAGS_out + ".report.md" : FLAGS_report;
     std::vector<std::string> inputs = DatasetFiles(ds);
     if (!FLAGS_initial.empty()) inputs.push_back(FLAGS_initial);
-    for (const std::string& out : {FLAGS_out, report}) RefuseToOverwrite(out, inputs);
+    for (const std::string& out : {FLAGS_out, report, FLAGS_out + ".log"}) RefuseToOverwrite(out, inputs);
     RefuseToOverwrite(report, {FLAGS_out});
-    for (const std::string& out : {FLAGS_out, report}) CheckOutputFile(out);
+    for (const std::string& out : {FLAGS_out, report, FLAGS_out + ".log"}) CheckOutputFile(out);
   }
+  std::optional<LogRouting> routing;
+  if (!FLAGS_detail) routing.emplace(FLAGS_out + ".log");
   const CalibrationInput in = InputFromDataset(ds, io);
   for (const auto& p : in.problems) LOG(WARNING) << p;
   for (const auto& n : in.notes) LOG(INFO) << n;
@@ -195,9 +199,13 @@ int RunCalibrate(const std::vector<std::string>& args) {
               : "The staged OpenCV procedure was not run (the joint started from the fast start); `--compare_staged` or\n"
                 "`rigcal staged` gives it.\n");
   WriteFileAtomically(report_path, report);
-  std::cout << joint_report << "\nwrote " << FLAGS_out << ", " << report_path;
+  std::cout << "\n" << DescribeCalibration(joint.calib) << "\nwrote " << FLAGS_out << ", " << report_path;
   for (const auto& i : images) std::cout << ", " << i;
   std::cout << "\n";
+  if (routing) {
+    routing->Commit();
+    std::cout << "the whole log: " << FLAGS_out << ".log\n";
+  }
   CommitCornerCache(in);  // the detection is cached only now that the command has succeeded
   const std::string verdict = joint.calib.provenance.count("verdict") ? joint.calib.provenance.at("verdict") : "";
   if (FLAGS_strict && verdict.rfind("passed", 0) != 0) {
@@ -218,7 +226,7 @@ const CommandRegistrar kRegister({"calibrate", "detect, start (fast or staged), 
                                   "--compare_staged puts the staged result beside the joint's in the report.",
                                   {"corner_loss", "corner_loss_scale_px", "depth_loss", "depth_loss_scale_mm", "corner_sigma_px",
                                    "depth_sigma_mm", "depth_sigma_mm_at_1m", "depth_step_px", "d_cell_px", "hold", "estimate_noise", "d_regularisation", "hold_undetermined", "max_iterations",
-                                   "covariance", "start", "initial", "compare_staged", "reject_frames", "keep", "d_without_walls", "strict", "consider_held", "depth_only_distortion", "table1_models", "full_report", "depth_model", "out", "report", "detector", "redetect", "threads"},
+                                   "covariance", "start", "initial", "compare_staged", "detail", "reject_frames", "keep", "d_without_walls", "strict", "consider_held", "depth_only_distortion", "table1_models", "full_report", "depth_model", "out", "report", "detector", "redetect", "threads"},
                                   RunCalibrate});
 
 }  // namespace

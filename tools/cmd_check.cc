@@ -1,9 +1,11 @@
 // rigcal check CALIB DATASET: a calibration judged on captures it was not made from, without refitting
 // it (solver/evaluate/check.h, docs/check.md). Exit status 0 consistent, 4 inconsistent, 1 error.
 #include <filesystem>
+#include <iomanip>
 #include <iostream>
 #include <map>
 #include <set>
+#include <sstream>
 
 #include <gflags/gflags.h>
 #include <opencv2/imgcodecs.hpp>
@@ -14,7 +16,9 @@
 #include "io/calibration_file.h"
 #include "io/calibration_input.h"
 #include "io/dataset.h"
+#include "io/csv.h"
 #include "io/error.h"
+#include "io/plot.h"
 #include "io/rectification.h"
 #include "io/report_images.h"
 #include "solver/apply/apply.h"
@@ -49,6 +53,43 @@ void WritePlot(const std::string& path, const CheckResult& r) {
     if (v > 3) flagged[type].insert(d.stem);
   }
   WriteFrameBars(path, ratios, flagged);
+}
+
+// Every depth frame's figures, one row each (DIR/depth_frames.csv: what the picture below draws, for
+// plotting several calibrations together, as scripts/real_data_figures.sh does).
+void WriteDepthTable(const std::string& path, const CheckResult& r) {
+  std::string text = CsvLine({"stem", "kind", "points", "z_mm", "raw_mean_mm", "raw_rms_mm", "mean_mm", "rms_mm", "noise_mm", "predicted_mm"});
+  auto num = [](double v) {
+    std::ostringstream o;
+    o << std::setprecision(7) << v;
+    return o.str();
+  };
+  for (const auto& d : r.depth)
+    text += CsvLine({d.stem, d.kind, std::to_string(d.points), num(d.z_mm), num(d.raw_mean_mm), num(d.raw_rms_mm), num(d.mean_mm),
+                     num(d.rms_mm), num(d.noise_mm), num(d.predicted_mm)});
+  WriteFileAtomically(path, text);
+}
+
+// Depth error against distance, one point per frame, raw and corrected, boards and walls apart
+// (DIR/depth_vs_distance.svg): the picture a depth sensor's user asks for first.
+std::string WriteDepthPlot(const std::string& dir, const CheckResult& r) {
+  Plot p;
+  p.file_stem = "depth_vs_distance";
+  p.title = "depth error per frame against distance (boards: against the colour corners' plane; walls: about their plane)";
+  p.xlabel = "mean depth of the frame [mm]";
+  p.ylabel = "RMS [mm]";
+  p.points = p.svg = true;
+  std::map<std::string, Plot::Series> series;
+  for (const auto& d : r.depth)
+    for (const bool raw : {true, false}) {
+      Plot::Series& s = series[d.kind + (raw ? " 0" : " 1")];
+      s.label = d.kind + (raw ? "s, raw (no D)" : "s, corrected");
+      s.x.push_back(d.z_mm);
+      s.mean.push_back(raw ? d.raw_rms_mm : d.rms_mm);
+    }
+  for (auto& [key, s] : series) p.series.push_back(s);
+  if (p.series.empty()) return "";
+  return WritePlots(dir, {p});
 }
 
 // Edges of the corrected depth registered into the rectified left view, drawn red over that view:
@@ -126,7 +167,13 @@ int RunCheck(const std::vector<std::string>& args) {
   if (!FLAGS_out.empty()) {
     std::filesystem::create_directories(FLAGS_out);
     WritePlot(FLAGS_out + "/check_frames.png", r);
-    std::cout << "\nwrote " << FLAGS_out << "/check_frames.png; " << WriteOverlays(ds, calib, FLAGS_out);
+    std::cout << "\nwrote " << FLAGS_out << "/check_frames.png";
+    if (!r.depth.empty()) {
+      WriteDepthTable(FLAGS_out + "/depth_frames.csv", r);
+      const std::string problem = WriteDepthPlot(FLAGS_out, r);
+      std::cout << ", " << FLAGS_out << "/depth_frames.csv" << (problem.empty() ? ", " + FLAGS_out + "/depth_vs_distance.svg" : " (" + problem + ")");
+    }
+    std::cout << "; " << WriteOverlays(ds, calib, FLAGS_out);
   }
   if (!report.empty()) {
     WriteFileAtomically(report, text);
@@ -142,8 +189,9 @@ const CommandRegistrar kRegister({"check", "judge a calibration on captures it w
                                   "Without refitting anything: each board pose from one camera alone, its corners predicted in\n"
                                   "the other cameras through the calibration; depth against the board planes and about wall\n"
                                   "planes, raw and corrected; each against what the data say the noise is. A verdict per group;\n"
-                                  "exit status 0 consistent, 4 inconsistent, 1 error. --out DIR writes check.md and a plot of\n"
-                                  "the per-frame ratios (check_frames.png). docs/check.md.",
+                                  "exit status 0 consistent, 4 inconsistent, 1 error. --out DIR writes check.md, a plot of\n"
+                                  "the per-frame ratios (check_frames.png), and the depth frames' figures (depth_frames.csv)\n"
+                                  "with depth error against distance (depth_vs_distance.svg). docs/check.md.",
                                   {"tolerance", "out", "report", "detector", "redetect", "threads", "depth_step_px"}, RunCheck});
 
 }  // namespace

@@ -100,8 +100,8 @@ TEST(CalibrationFile, UndeterminedCovarianceRowsAreReadBack) {
 
 TEST(CalibrationFile, ReadableByPythonCv2FileStorageAlone) {
   const std::string python = "/usr/bin/python3";
-  // scripts/setup.sh installs python3-opencv: without it the machine is broken, and this test fails.
-  ASSERT_EQ(test::Run(python + " -c 'import cv2'").exit_code, 0) << "python3-opencv is missing (scripts/setup.sh installs it)";
+  // scripts/setup.sh --tests installs python3-opencv: without it the machine is broken, and this test fails.
+  ASSERT_EQ(test::Run(python + " -c 'import cv2'").exit_code, 0) << "python3-opencv is missing (scripts/setup.sh --tests installs it)";
   test::TempDir dir;
   WriteCalibration(dir / "calib.yaml", FullRig());
   const std::string script =

@@ -39,7 +39,7 @@ class BadInput : public ::testing::Test {
                              " --level observations --seed 3 --out " + (*base_ / "ds"));
     ASSERT_EQ(r.exit_code, 0) << r.output;
     const std::string data = "/usr/share/doc/opencv-doc/examples/data";
-    ASSERT_TRUE(fs::exists(data + "/left01.jpg")) << "opencv-doc is not installed (scripts/setup.sh installs it)";
+    ASSERT_TRUE(fs::exists(data + "/left01.jpg")) << "opencv-doc is not installed (scripts/setup.sh --tests installs it)";
     fs::create_directories(*base_ / "img/left");
     fs::create_directories(*base_ / "img/right");
     for (int i = 1; i <= 6; ++i) {

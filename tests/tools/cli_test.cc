@@ -6,6 +6,8 @@
 
 #include <unistd.h>
 
+#include <sstream>
+
 #include <gtest/gtest.h>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -55,6 +57,11 @@ TEST(Cli, CalibrateWritesCalibrationReportAndPictures) {
   const std::string calib = dir / "c.yaml";
   r = test::Run(Bin() + " calibrate " + (dir / "ds") + " --out " + calib + " --depth_step_px 4");
   ASSERT_EQ(r.exit_code, 0) << r.output;
+  // The console has the stages and the summary; Ceres' iterations are in the log beside the file.
+  EXPECT_NE(r.output.find("joint (second solve): Ceres Solver Report"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("the whole log: " + calib + ".log"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("iteration 0"), std::string::npos) << r.output;
+  EXPECT_NE(test::ReadText(calib + ".log").find("(second solve): iteration 0"), std::string::npos);
   // Every picture is an image with something in it (a blank or constant one is a broken plot).
   for (const char* suffix : {".D.png", ".residuals_left.png", ".residuals_right.png", ".residuals_ir.png", ".frames.png"}) {
     const cv::Mat img = cv::imread(calib + suffix, cv::IMREAD_GRAYSCALE);
@@ -173,7 +180,7 @@ TEST(Cli, StudyShardsByGnuParallelMergeToTheOneProcessResult) {
   auto r = test::Run(Bin() + " study --spec " + spec + " --out " + (dir / "one"));
   ASSERT_EQ(r.exit_code, 0) << r.output;
   r = test::Run("parallel --version");
-  ASSERT_EQ(r.exit_code, 0) << "GNU parallel is missing (scripts/setup.sh installs it)";
+  ASSERT_EQ(r.exit_code, 0) << "GNU parallel is missing (scripts/setup.sh --tests installs it)";
   r = test::Run("parallel -j 2 " + Bin() + " study --spec " + spec + " --out " + (dir / "sharded") + " --threads 1 --shard {}/3 ::: 1 2 3");
   ASSERT_EQ(r.exit_code, 0) << r.output;
   r = test::Run(Bin() + " study --spec " + spec + " --out " + (dir / "sharded") + " --merge");
@@ -198,7 +205,7 @@ TEST(Cli, StudyShardsByGnuParallelMergeToTheOneProcessResult) {
 
 // The job-array path for real, as docs/studies.md shows it: a single-node Slurm on this machine
 // (scripts/slurm_local.sh), the shipped batch script as a 3-task array, the merge as a job that
-// depends on the array. Slurm not installed is a broken machine (scripts/setup.sh installs it) and
+// depends on the array. Slurm not installed is a broken machine (scripts/setup.sh --tests installs it) and
 // fails; Slurm installed but unable to start its daemons here is skipped with the daemon's reason.
 TEST(Cli, StudyShardsAsSlurmJobArrayMergeToTheOneProcessResult) {
   test::TempDir dir;
@@ -292,6 +299,22 @@ TEST(Cli, CheckExitStatusSaysConsistentOrNot) {
   EXPECT_NE(r.output.find("**consistent**"), std::string::npos) << r.output;
   EXPECT_TRUE(std::filesystem::exists(dir / "chk/check.md"));
   EXPECT_TRUE(std::filesystem::exists(dir / "chk/check_frames.png"));
+  // The depth frames' table: a row per depth frame, the same figures as check.md's Depth table
+  // (frame, kind, pixels, Z, raw mean, raw RMS, mean, RMS), drawn in depth_vs_distance.svg.
+  const CsvTable t = ReadCsv(dir / "chk/depth_frames.csv");
+  ASSERT_GE(t.rows.size(), 5u);
+  const std::string md = test::ReadText(dir / "chk/check.md");
+  for (const auto& row : t.rows) {
+    const size_t at = md.find("| " + row[0] + " | " + row[1] + " |");
+    ASSERT_NE(at, std::string::npos) << row[0];
+    std::vector<std::string> cells;
+    std::stringstream line(md.substr(at + 1, md.find('\n', at) - at - 1));
+    for (std::string c; std::getline(line, c, '|');) cells.push_back(c);
+    ASSERT_GE(cells.size(), 8u) << row[0];
+    EXPECT_NEAR(std::stod(cells[3]), std::stod(row[3]), 1e-3) << row[0] << " Z";
+    EXPECT_NEAR(std::stod(cells[7]), std::stod(row[7]), 1e-3) << row[0] << " RMS";
+  }
+  EXPECT_NE(test::ReadText(dir / "chk/depth_vs_distance.svg").find("</svg>"), std::string::npos);
   RigCalibration off = ReadCalibration(dir / "ds/ground_truth.yaml");
   (*off.T_left_ir)(0, 3) += 2;
   WriteCalibration(dir / "off.yaml", off);

@@ -149,7 +149,7 @@ TEST(Staged, PinholeStereoScenarioWithinTolerance) {
 // 40 px, 177 deg, exit 0 once). Good pairs pass: OpenCV's sample pairs, and the default rig at 1 px.
 TEST(RigGeometry, CornersOfOneCameraInAnotherOrderAreNamed) {
   const std::string data = "/usr/share/doc/opencv-doc/examples/data";
-  ASSERT_TRUE(std::filesystem::exists(data + "/left01.jpg")) << "opencv-doc is not installed (scripts/setup.sh installs it)";
+  ASSERT_TRUE(std::filesystem::exists(data + "/left01.jpg")) << "opencv-doc is not installed (scripts/setup.sh --tests installs it)";
   test::TempDir dir;
   test::WriteText(dir / "dataset.yaml", "%YAML:1.0\n---\nboard: { type: chessboard, cols: 9, rows: 6, square_mm: 25. }\n"
                                         "cameras: { left: { model: pinhole }, right: { model: pinhole } }\n");
@@ -187,7 +187,7 @@ TEST(RigGeometry, CornersOfOneCameraInAnotherOrderAreNamed) {
 
 TEST(Staged, OpenCvSampleStereoPairsAgreeWithDirectStereoCalibrate) {
   const std::string data = "/usr/share/doc/opencv-doc/examples/data";
-  ASSERT_TRUE(std::filesystem::exists(data + "/left01.jpg")) << "opencv-doc is not installed (scripts/setup.sh installs it): a missing prerequisite fails";
+  ASSERT_TRUE(std::filesystem::exists(data + "/left01.jpg")) << "opencv-doc is not installed (scripts/setup.sh --tests installs it): a missing prerequisite fails";
   test::TempDir dir;
   test::WriteText(dir / "dataset.yaml",
                   "%YAML:1.0\n---\nboard: { type: chessboard, cols: 9, rows: 6, square_mm: 25. }\n"
