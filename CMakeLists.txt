@@ -95,12 +95,14 @@ add_library(rigcal_core
   solver/uncertainty/consider.cc
   solver/calibrate.cc
   solver/calibrate_report.cc
+  solver/calibrate_html.cc
   io/scenario.cc
   io/simulate.cc
   io/study_spec.cc
   io/csv.cc
   io/plot.cc
   io/progress.cc
+  io/markdown_html.cc
   solver/evaluate/study.cc
 )
 target_include_directories(rigcal_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

@@ -3,7 +3,11 @@
 #pragma once
 
 #include <string>
+#include <utility>
 #include <vector>
+
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
 
 namespace rigcal {
 
@@ -26,5 +30,26 @@ struct Plot {
 // temporary file and renamed. Returns an empty string, or what went wrong (e.g. gnuplot missing):
 // plots are a by-product, so the caller reports it and goes on.
 std::string WritePlots(const std::string& dir, const std::vector<Plot>& plots);
+
+// A map over an image as a heat map with a colour bar (SVG), pixel axes with v growing downwards,
+// optionally with contour lines: D in mm, projection uncertainty in px.
+struct HeatMap {
+  std::string file_stem, title, cbar_label;
+  cv::Mat1f values;       // NaN: no value (drawn empty)
+  double step_px = 1;     // values(j, i) is at pixel (i, j) * step_px
+  int width = 0, height = 0;  // the image, for the axes
+  bool contours = false;
+};
+// Corner residual vectors over an image (SVG): each arrow at the observed pixel, `scale` times longer
+// than the residual (the title says how much), pixel axes with v downwards.
+struct VectorPlot {
+  std::string file_stem, title;
+  int width = 0, height = 0;
+  std::vector<std::pair<Eigen::Vector2d, Eigen::Vector2d>> arrows;  // (pixel, residual px)
+  double scale = 1;
+};
+// Same contract as WritePlots: DIR/<stem>.svg each, an empty string or what went wrong.
+std::string WriteHeatMaps(const std::string& dir, const std::vector<HeatMap>& maps);
+std::string WriteVectorPlots(const std::string& dir, const std::vector<VectorPlot>& plots);
 
 }  // namespace rigcal

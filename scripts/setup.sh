@@ -3,7 +3,7 @@
 # .ci/run all call it.
 #   scripts/setup.sh           # the main job: its packages, and only the rigcal program built
 #   scripts/setup.sh --tests   # also what only the tests need (googletest, Python's OpenCV, clang for
-#                              # the sanitizers, a one-node Slurm, GNU parallel), and every target
+#                              # the sanitizers, a one-node Slurm, GNU parallel, Chromium), and every target
 # Idempotent: packages already present are not reinstalled; the build directory is reused.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -23,6 +23,7 @@ TEST_PACKAGES=(
   python3-opencv python3-yaml python3-camera-calibration-parsers bc time parallel
   clang libclang-rt-14-dev  # scripts/sanitize.sh: ASan/UBSan build and libFuzzer harnesses
   slurm-wlm munge  # a single-node Slurm for the study-shard test (scripts/slurm_local.sh)
+  chromium chromium-driver python3-selenium  # CALIB.report.html rendered in a real browser
 )
 tests=0
 [ "${1:-}" = --tests ] && tests=1

@@ -874,6 +874,7 @@ void CheckOwnFrames(JointRun* r) {
     res.log.push_back(std::string("check on its own frames: ") + e.what());
     return;
   }
+  res.own_depth = c.depth;
   for (const CheckVerdict& v : c.verdicts) {
     if (v.group.rfind("depth boards", 0) != 0) continue;
     std::ostringstream m;

@@ -15,6 +15,7 @@
 
 #include "io/calibration.h"
 #include "io/calibration_input.h"
+#include "solver/evaluate/check.h"
 #include "solver/joint/frame_rejection.h"
 #include "solver/joint/joint_options.h"
 #include "solver/joint/joint_residuals.h"
@@ -58,6 +59,9 @@ struct JointResult {
   bool frames_judged = false;            // JointOptions::reject_frames
   std::vector<FrameRejection> rejected;  // frames / residual types left out, in the order they were
   std::vector<std::string> log;
+  // rigcal check on the calibration's own board frames and walls (CheckOwnFrames): per frame, depth
+  // against the board plane raw and corrected, at its distance (the HTML report's depth plot).
+  std::vector<DepthFrameCheck> own_depth;
 };
 
 // Throws rigcal::Error when options are invalid or the problem cannot be set up.

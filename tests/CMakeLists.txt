@@ -45,6 +45,7 @@ rigcal_test(io_test
   io/fuzz_findings_test.cc
   io/yaml_util_test.cc
   io/plot_test.cc
+  io/markdown_html_test.cc
   io/capture_test.cc
   io/detect_test.cc
   io/rectification_test.cc)
@@ -80,6 +81,11 @@ rigcal_test(tools_test
   tools/log_routing_test.cc
   ${CMAKE_SOURCE_DIR}/tools/log_routing.cc)
 add_dependencies(tools_test rigcal)
+
+# CALIB.report.html in headless Chromium (Selenium; scripts/setup.sh --tests installs both).
+add_test(NAME ReportHtml.LoadsAndDrawsEveryPlotInChromium
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/report_browser_test.py $<TARGET_FILE:rigcal> ${PROJECT_SOURCE_DIR})
+set_tests_properties(ReportHtml.LoadsAndDrawsEveryPlotInChromium PROPERTIES TIMEOUT 600)
 
 # libFuzzer harnesses, one per file reader (scripts/sanitize.sh runs them on tests/fuzz/corpus/<name>).
 if(RIGCAL_FUZZ)

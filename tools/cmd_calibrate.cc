@@ -17,6 +17,7 @@
 #include "io/error.h"
 #include "io/report_images.h"
 #include "solver/calibrate.h"
+#include "solver/calibrate_html.h"
 #include "solver/staged/staged.h"
 #include "solver/start/fast_start.h"
 #include "solver/start/initial_start.h"
@@ -103,9 +104,9 @@ int RunCalibrate(const std::vector<std::string>& args) {
     const std::string report = FLAGS_report.empty() ? FLAGS_out + ".report.md" : FLAGS_report;
     std::vector<std::string> inputs = DatasetFiles(ds);
     if (!FLAGS_initial.empty()) inputs.push_back(FLAGS_initial);
-    for (const std::string& out : {FLAGS_out, report, FLAGS_out + ".log"}) RefuseToOverwrite(out, inputs);
+    for (const std::string& out : {FLAGS_out, report, FLAGS_out + ".log", FLAGS_out + ".report.html"}) RefuseToOverwrite(out, inputs);
     RefuseToOverwrite(report, {FLAGS_out});
-    for (const std::string& out : {FLAGS_out, report, FLAGS_out + ".log"}) CheckOutputFile(out);
+    for (const std::string& out : {FLAGS_out, report, FLAGS_out + ".log", FLAGS_out + ".report.html"}) CheckOutputFile(out);
   }
   std::optional<LogRouting> routing;
   if (!FLAGS_detail) routing.emplace(FLAGS_out + ".log");
@@ -199,7 +200,10 @@ int RunCalibrate(const std::vector<std::string>& args) {
               : "The staged OpenCV procedure was not run (the joint started from the fast start); `--compare_staged` or\n"
                 "`rigcal staged` gives it.\n");
   WriteFileAtomically(report_path, report);
-  std::cout << "\n" << DescribeCalibration(joint.calib) << "\nwrote " << FLAGS_out << ", " << report_path;
+  const std::string html_path = FLAGS_out + ".report.html";
+  const std::string not_drawn = WriteJointHtmlReport(html_path, joint, report);
+  if (!not_drawn.empty()) LOG(WARNING) << html_path << ": " << not_drawn;
+  std::cout << "\n" << DescribeCalibration(joint.calib) << "\nwrote " << FLAGS_out << ", " << html_path << ", " << report_path;
   for (const auto& i : images) std::cout << ", " << i;
   std::cout << "\n";
   if (routing) {
@@ -220,7 +224,8 @@ const CommandRegistrar kRegister({"calibrate", "detect, start (fast or staged), 
                                   "One Ceres problem refines both fisheye (or pinhole) stereo cameras, the IR camera,\n"
                                   "T_left_right, T_left_ir, every board pose and wall plane, the depth shift, W and the\n"
                                   "per-pixel D, from corner and depth residuals with robust losses. Writes CALIB with\n"
-                                  "uncertainties and a report (CALIB.report.md). It starts from a closed-form guess refined\n"
+                                  "uncertainties, a report (CALIB.report.html: one page with the plots; CALIB.report.md) and\n"
+                                  "its log (CALIB.log). It starts from a closed-form guess refined\n"
                                   "per camera (--start fast), from the staged OpenCV procedure (--start staged) or from a\n"
                                   "calibration made elsewhere (--initial CALIB, e.g. from rigcal import);\n"
                                   "--compare_staged puts the staged result beside the joint's in the report.",

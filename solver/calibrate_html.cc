@@ -1,0 +1,251 @@
+#include "solver/calibrate_html.h"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <set>
+#include <sstream>
+#include <unistd.h>
+
+#include "io/atomic_file.h"
+#include "io/markdown_html.h"
+#include "io/plot.h"
+
+namespace rigcal {
+
+namespace {
+
+struct Figure {
+  std::string id, caption, svg_file;
+};
+
+std::string Join(const std::string& a, const std::string& b) { return a.empty() ? b : b.empty() ? a : a + "; " + b; }
+
+std::string Fixed(double v, int digits) {
+  std::ostringstream o;
+  o << std::fixed << std::setprecision(digits) << v;
+  return o.str();
+}
+
+// One plot per residual type (their units differ): RMS per frame with the stems on the axis, the
+// frames the joint left out of that type as a series of their own.
+void FramePlots(const JointResult& j, std::vector<Plot>* plots, std::vector<Figure>* figs) {
+  std::map<std::string, std::set<std::string>> out;
+  for (const auto& r : j.rejected) out[r.type].insert(r.stem);
+  int k = 0;
+  for (const auto& [type, by_stem] : j.frame_rms) {
+    if (by_stem.empty()) continue;
+    Plot p;
+    p.file_stem = "frames_" + std::to_string(k++);
+    p.title = type + ": RMS residual per frame";
+    p.xlabel = "frame";
+    p.ylabel = type.find("corners") != std::string::npos ? "RMS [px]" : "RMS [depth unit]";
+    p.points = p.svg = true;
+    Plot::Series kept{"used", {}, {}, {}}, left{"left out", {}, {}, {}};
+    for (const auto& [stem, rms] : by_stem) {
+      p.xticks.push_back(stem);
+      Plot::Series& s = out[type].count(stem) ? left : kept;
+      s.x.push_back(p.xticks.size());
+      s.mean.push_back(rms);
+    }
+    p.series.push_back(kept);
+    if (!left.x.empty()) p.series.push_back(left);
+    figs->push_back({"frames-" + std::to_string(k), type + ": per-frame RMS residual; frames left out of it are a series of their own.",
+                     p.file_stem + ".svg"});
+    plots->push_back(p);
+  }
+}
+
+// Depth against distance on the calibration's own frames (rigcal check's judge), raw and corrected.
+void DepthPlot(const JointResult& j, std::vector<Plot>* plots, std::vector<Figure>* figs) {
+  if (j.own_depth.empty()) return;
+  Plot p;
+  p.file_stem = "depth_vs_distance";
+  p.title = "depth error per frame against distance (own frames)";
+  p.xlabel = "mean depth of the frame [mm]";
+  p.ylabel = "RMS [mm]";
+  p.points = p.svg = true;
+  std::map<std::string, Plot::Series> series;
+  for (const auto& d : j.own_depth)
+    for (const bool raw : {true, false}) {
+      Plot::Series& s = series[d.kind + (raw ? "0" : "1")];
+      s.label = d.kind + (raw ? "s, raw (no D)" : "s, corrected");
+      s.x.push_back(d.z_mm);
+      s.mean.push_back(raw ? d.raw_rms_mm : d.rms_mm);
+    }
+  for (const auto& [key, s] : series) p.series.push_back(s);
+  figs->push_back({"depth-vs-distance",
+                   "Depth against the board plane of the colour corners (boards) or about the wall's plane (walls), per frame, "
+                   "without D (raw) and with the whole model (corrected).",
+                   p.file_stem + ".svg"});
+  plots->push_back(p);
+}
+
+// f(Z) D in mm at 2 m: what D changes in the corrected depth of a surface 2 m away.
+void DMap(const JointResult& j, std::vector<HeatMap>* maps, std::vector<Figure>* figs) {
+  const auto& depth = j.calib.depth;
+  if (!depth || depth->distortion_map.empty()) return;
+  const DepthCorrector corr = depth->Corrector();
+  const int step = 8;
+  const cv::Mat1f& D = depth->distortion_map;
+  HeatMap m;
+  m.file_stem = "d_map";
+  m.title = "what D changes at 2 m: corrected depth with D minus without it";
+  m.cbar_label = "mm at 2 m";
+  m.step_px = step;
+  m.width = D.cols, m.height = D.rows;
+  m.values = cv::Mat1f(D.rows / step, D.cols / step, NAN);
+  double meas;
+  if (!corr.Measured(0.0, 2000.0, &meas)) return;
+  for (int r = 0; r < m.values.rows; ++r)
+    for (int c = 0; c < m.values.cols; ++c) {
+      double a, b;
+      if (corr.Corrected(D(r * step, c * step), meas, &a) && corr.Corrected(0.0, meas, &b)) m.values(r, c) = a - b;
+    }
+  figs->push_back({"d-map", "The depth pattern D as millimetres of correction at 2 m, over the depth image.", m.file_stem + ".svg"});
+  maps->push_back(m);
+}
+
+void ProjectionMaps(const JointResult& j, std::vector<HeatMap>* maps, std::vector<Figure>* figs) {
+  for (const auto& p : j.projection) {
+    if (!p.ok) continue;
+    const Camera& cam = j.calib.cameras.at(p.camera);
+    for (size_t k = 0; k < p.maps.size() && k < p.distances_mm.size(); ++k) {
+      const std::string at = std::isfinite(p.distances_mm[k]) ? Fixed(p.distances_mm[k] / 1000, 0) + " m" : "infinity";
+      HeatMap m;
+      m.file_stem = "projection_" + p.camera + "_" + std::to_string(k);
+      m.title = p.camera + ": 1-sigma projection uncertainty at " + at + " (worst direction)";
+      m.cbar_label = "px";
+      m.values = p.maps[k];
+      m.step_px = p.map_step_px;
+      m.width = cam.width, m.height = cam.height;
+      m.contours = true;
+      figs->push_back({"projection-" + p.camera + "-" + std::to_string(k),
+                       p.camera + ": how far a point at " + at + " may project from where this calibration puts it (1 sigma, px).",
+                       m.file_stem + ".svg"});
+      maps->push_back(m);
+    }
+  }
+}
+
+void ResidualVectors(const JointResult& j, std::vector<VectorPlot>* plots, std::vector<Figure>* figs) {
+  for (const auto& [cam, res] : j.corner_residuals) {
+    if (res.empty() || !j.calib.cameras.count(cam)) continue;
+    std::vector<double> len;
+    for (const auto& r : res) len.push_back(r.second.norm());
+    std::nth_element(len.begin(), len.begin() + len.size() * 99 / 100, len.end());
+    const double p99 = std::max(1e-6, len[len.size() * 99 / 100]);
+    VectorPlot v;
+    v.file_stem = "residuals_" + cam;
+    v.scale = 20.0 / p99;
+    v.title = cam + " corner residuals, drawn " + Fixed(v.scale, 0) + "x (the 99th percentile, " + Fixed(p99, 2) + " px, as 20 px)";
+    v.width = j.calib.cameras.at(cam).width, v.height = j.calib.cameras.at(cam).height;
+    v.arrows = res;
+    figs->push_back({"residuals-" + cam, cam + ": each corner's residual (observed minus predicted) at its pixel, magnified.", v.file_stem + ".svg"});
+    plots->push_back(v);
+  }
+}
+
+// An SVG file as an element of the page: the XML prolog dropped, gnuplot's ids made unique per plot
+// (every plot defines the same point symbols).
+std::string InlineSvg(const std::string& path, const std::string& prefix) {
+  std::ifstream f(path);
+  if (!f) return "";
+  std::stringstream ss;
+  ss << f.rdbuf();
+  std::string s = ss.str();
+  const size_t start = s.find("<svg");
+  if (start == std::string::npos) return "";
+  s = s.substr(start);
+  for (const std::string& from : {std::string("id='"), std::string("href='#"), std::string("url(#")}) {
+    const std::string to = from + prefix;
+    for (size_t p = s.find(from); p != std::string::npos; p = s.find(from, p + to.size())) s.replace(p, from.size(), to);
+  }
+  return s;
+}
+
+std::string Verdict(const JointResult& j) {
+  const auto it = j.calib.provenance.find("verdict");
+  const std::string verdict = it == j.calib.provenance.end() ? "no verdict recorded" : it->second;
+  const bool passed = verdict.rfind("passed", 0) == 0;
+  std::ostringstream o;
+  o << "<section id=\"verdict\" class=\"" << (passed ? "passed" : "failed") << "\">\n<h2>Verdict: " << (passed ? "passed" : "not clean")
+    << "</h2>\n<p>" << EscapeHtml(verdict) << "</p>\n<ul>\n";
+  o << "<li>Exit status: 0; with <code>--strict</code> " << (passed ? "also 0" : "5 (after writing everything)") << ".</li>\n";
+  o << "<li>Frames left out: " << (j.rejected.empty() ? "none" : "");
+  for (size_t i = 0; i < j.rejected.size(); ++i)
+    o << (i ? ", " : "") << EscapeHtml(j.rejected[i].stem + " (" + j.rejected[i].type + ")");
+  o << ".</li>\n<li>Camera guard: " << (j.guard_tripped ? "<b>tripped</b>: the cameras are the depth stage's, from their corners" : "held")
+    << ".</li>\n";
+  o << "<li>Held or undetermined: " << (j.held.empty() ? "nothing" : "") << "</li>\n";
+  if (!j.held.empty()) {
+    o << "<ul>\n";
+    for (const auto& h : j.held) o << "<li>" << EscapeHtml(h) << "</li>\n";
+    o << "</ul>\n";
+  }
+  o << "</ul>\n";
+  if (!j.warnings.empty()) {
+    o << "<h3>Read before using it</h3>\n<ul>\n";
+    for (const auto& w : j.warnings) o << "<li>" << EscapeHtml(w) << "</li>\n";
+    o << "</ul>\n";
+  }
+  o << "</section>\n";
+  return o.str();
+}
+
+const char kStyle[] =
+    "body{font-family:sans-serif;max-width:1100px;margin:1em auto;padding:0 1em;color:#222}"
+    "section#verdict{border:3px solid;padding:0.5em 1em;border-radius:6px}"
+    "section#verdict.passed{border-color:#2a8a2a;background:#eef8ee}section#verdict.failed{border-color:#b03030;background:#fbeeee}"
+    "figure{margin:1.5em 0}figure svg{max-width:100%;height:auto;display:block}figcaption{color:#555}"
+    "table{border-collapse:collapse;margin:0.5em 0}td,th{border:1px solid #ccc;padding:2px 6px;font-size:90%}"
+    "pre{background:#f4f4f4;padding:0.5em;overflow-x:auto}";
+
+}  // namespace
+
+std::string JointHtmlReport(const JointResult& joint, const std::string& markdown, const std::string& scratch_dir, std::string* problems) {
+  std::vector<Plot> plots;
+  std::vector<HeatMap> maps;
+  std::vector<VectorPlot> vectors;
+  std::vector<Figure> figs;
+  FramePlots(joint, &plots, &figs);
+  DepthPlot(joint, &plots, &figs);
+  DMap(joint, &maps, &figs);
+  ProjectionMaps(joint, &maps, &figs);
+  ResidualVectors(joint, &vectors, &figs);
+  *problems = Join(Join(WritePlots(scratch_dir, plots), WriteHeatMaps(scratch_dir, maps)), WriteVectorPlots(scratch_dir, vectors));
+  std::ostringstream o;
+  o << "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>rigcal calibration report: "
+    << EscapeHtml(joint.calib.provenance.count("source") ? joint.calib.provenance.at("source") : "") << "</title>\n<style>" << kStyle
+    << "</style>\n</head>\n<body>\n<h1>rigcal calibration report</h1>\n"
+    << Verdict(joint) << "<section id=\"plots\">\n<h2>Plots</h2>\n";
+  int n = 0;
+  for (const Figure& f : figs) {
+    const std::string svg = InlineSvg((std::filesystem::path(scratch_dir) / f.svg_file).string(), "p" + std::to_string(n++) + "_");
+    if (svg.empty()) continue;  // not drawn: named in `problems`
+    o << "<figure id=\"" << f.id << "\" class=\"plot\">\n" << svg << "\n<figcaption>" << EscapeHtml(f.caption) << "</figcaption>\n</figure>\n";
+  }
+  o << "</section>\n<section id=\"report\">\n" << MarkdownToHtml(markdown) << "</section>\n</body>\n</html>\n";
+  return o.str();
+}
+
+std::string WriteJointHtmlReport(const std::string& path, const JointResult& joint, const std::string& markdown) {
+  const std::string scratch = path + ".plots." + std::to_string(::getpid());
+  std::string problems;
+  std::string page;
+  try {
+    page = JointHtmlReport(joint, markdown, scratch, &problems);
+  } catch (...) {
+    std::error_code ec;
+    std::filesystem::remove_all(scratch, ec);
+    throw;
+  }
+  std::error_code ec;
+  std::filesystem::remove_all(scratch, ec);
+  WriteFileAtomically(path, page);
+  return problems;
+}
+
+}  // namespace rigcal
