@@ -103,6 +103,7 @@ add_library(rigcal_core
   io/plot.cc
   io/progress.cc
   io/markdown_html.cc
+  io/html_page.cc
   solver/evaluate/study.cc
 )
 target_include_directories(rigcal_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

@@ -3,23 +3,19 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
-#include <fstream>
 #include <iomanip>
 #include <set>
 #include <sstream>
 #include <unistd.h>
 
 #include "io/atomic_file.h"
+#include "io/html_page.h"
 #include "io/markdown_html.h"
 #include "io/plot.h"
 
 namespace rigcal {
 
 namespace {
-
-struct Figure {
-  std::string id, caption, svg_file;
-};
 
 std::string Join(const std::string& a, const std::string& b) { return a.empty() ? b : b.empty() ? a : a + "; " + b; }
 
@@ -31,7 +27,7 @@ std::string Fixed(double v, int digits) {
 
 // One plot per residual type (their units differ): RMS per frame with the stems on the axis, the
 // frames the joint left out of that type as a series of their own.
-void FramePlots(const JointResult& j, std::vector<Plot>* plots, std::vector<Figure>* figs) {
+void FramePlots(const JointResult& j, std::vector<Plot>* plots, std::vector<HtmlFigure>* figs) {
   std::map<std::string, std::set<std::string>> out;
   for (const auto& r : j.rejected) out[r.type].insert(r.stem);
   int k = 0;
@@ -59,7 +55,7 @@ void FramePlots(const JointResult& j, std::vector<Plot>* plots, std::vector<Figu
 }
 
 // Depth against distance on the calibration's own frames (rigcal check's judge), raw and corrected.
-void DepthPlot(const JointResult& j, std::vector<Plot>* plots, std::vector<Figure>* figs) {
+void DepthPlot(const JointResult& j, std::vector<Plot>* plots, std::vector<HtmlFigure>* figs) {
   if (j.own_depth.empty()) return;
   Plot p;
   p.file_stem = "depth_vs_distance";
@@ -84,7 +80,7 @@ void DepthPlot(const JointResult& j, std::vector<Plot>* plots, std::vector<Figur
 }
 
 // f(Z) D in mm at 2 m: what D changes in the corrected depth of a surface 2 m away.
-void DMap(const JointResult& j, std::vector<HeatMap>* maps, std::vector<Figure>* figs) {
+void DMap(const JointResult& j, std::vector<HeatMap>* maps, std::vector<HtmlFigure>* figs) {
   const auto& depth = j.calib.depth;
   if (!depth || depth->distortion_map.empty()) return;
   const DepthCorrector corr = depth->Corrector();
@@ -108,7 +104,7 @@ void DMap(const JointResult& j, std::vector<HeatMap>* maps, std::vector<Figure>*
   maps->push_back(m);
 }
 
-void ProjectionMaps(const JointResult& j, std::vector<HeatMap>* maps, std::vector<Figure>* figs) {
+void ProjectionMaps(const JointResult& j, std::vector<HeatMap>* maps, std::vector<HtmlFigure>* figs) {
   for (const auto& p : j.projection) {
     if (!p.ok) continue;
     const Camera& cam = j.calib.cameras.at(p.camera);
@@ -130,7 +126,7 @@ void ProjectionMaps(const JointResult& j, std::vector<HeatMap>* maps, std::vecto
   }
 }
 
-void ResidualVectors(const JointResult& j, std::vector<VectorPlot>* plots, std::vector<Figure>* figs) {
+void ResidualVectors(const JointResult& j, std::vector<VectorPlot>* plots, std::vector<HtmlFigure>* figs) {
   for (const auto& [cam, res] : j.corner_residuals) {
     if (res.empty() || !j.calib.cameras.count(cam)) continue;
     std::vector<double> len;
@@ -146,24 +142,6 @@ void ResidualVectors(const JointResult& j, std::vector<VectorPlot>* plots, std::
     figs->push_back({"residuals-" + cam, cam + ": each corner's residual (observed minus predicted) at its pixel, magnified.", v.file_stem + ".svg"});
     plots->push_back(v);
   }
-}
-
-// An SVG file as an element of the page: the XML prolog dropped, gnuplot's ids made unique per plot
-// (every plot defines the same point symbols).
-std::string InlineSvg(const std::string& path, const std::string& prefix) {
-  std::ifstream f(path);
-  if (!f) return "";
-  std::stringstream ss;
-  ss << f.rdbuf();
-  std::string s = ss.str();
-  const size_t start = s.find("<svg");
-  if (start == std::string::npos) return "";
-  s = s.substr(start);
-  for (const std::string& from : {std::string("id='"), std::string("href='#"), std::string("url(#")}) {
-    const std::string to = from + prefix;
-    for (size_t p = s.find(from); p != std::string::npos; p = s.find(from, p + to.size())) s.replace(p, from.size(), to);
-  }
-  return s;
 }
 
 std::string Verdict(const JointResult& j) {
@@ -195,40 +173,25 @@ std::string Verdict(const JointResult& j) {
   return o.str();
 }
 
-const char kStyle[] =
-    "body{font-family:sans-serif;max-width:1100px;margin:1em auto;padding:0 1em;color:#222}"
-    "section#verdict{border:3px solid;padding:0.5em 1em;border-radius:6px}"
-    "section#verdict.passed{border-color:#2a8a2a;background:#eef8ee}section#verdict.failed{border-color:#b03030;background:#fbeeee}"
-    "figure{margin:1.5em 0}figure svg{max-width:100%;height:auto;display:block}figcaption{color:#555}"
-    "table{border-collapse:collapse;margin:0.5em 0}td,th{border:1px solid #ccc;padding:2px 6px;font-size:90%}"
-    "pre{background:#f4f4f4;padding:0.5em;overflow-x:auto}";
-
 }  // namespace
 
 std::string JointHtmlReport(const JointResult& joint, const std::string& markdown, const std::string& scratch_dir, std::string* problems) {
   std::vector<Plot> plots;
   std::vector<HeatMap> maps;
   std::vector<VectorPlot> vectors;
-  std::vector<Figure> figs;
+  std::vector<HtmlFigure> figs;
   FramePlots(joint, &plots, &figs);
   DepthPlot(joint, &plots, &figs);
   DMap(joint, &maps, &figs);
   ProjectionMaps(joint, &maps, &figs);
   ResidualVectors(joint, &vectors, &figs);
   *problems = Join(Join(WritePlots(scratch_dir, plots), WriteHeatMaps(scratch_dir, maps)), WriteVectorPlots(scratch_dir, vectors));
-  std::ostringstream o;
-  o << "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>rigcal calibration report: "
-    << EscapeHtml(joint.calib.provenance.count("source") ? joint.calib.provenance.at("source") : "") << "</title>\n<style>" << kStyle
-    << "</style>\n</head>\n<body>\n<h1>rigcal calibration report</h1>\n"
-    << Verdict(joint) << "<section id=\"plots\">\n<h2>Plots</h2>\n";
-  int n = 0;
-  for (const Figure& f : figs) {
-    const std::string svg = InlineSvg((std::filesystem::path(scratch_dir) / f.svg_file).string(), "p" + std::to_string(n++) + "_");
-    if (svg.empty()) continue;  // not drawn: named in `problems`
-    o << "<figure id=\"" << f.id << "\" class=\"plot\">\n" << svg << "\n<figcaption>" << EscapeHtml(f.caption) << "</figcaption>\n</figure>\n";
-  }
-  o << "</section>\n<section id=\"report\">\n" << MarkdownToHtml(markdown) << "</section>\n</body>\n</html>\n";
-  return o.str();
+  for (HtmlFigure& f : figs) f.svg_file = (std::filesystem::path(scratch_dir) / f.svg_file).string();
+  const std::string title =
+      "rigcal calibration report: " + (joint.calib.provenance.count("source") ? joint.calib.provenance.at("source") : std::string());
+  return HtmlDocument(title, "<h1>rigcal calibration report</h1>\n" + Verdict(joint) + "<section id=\"plots\">\n<h2>Plots</h2>\n" +
+                                 FiguresHtml(figs) + "</section>\n<section id=\"report\">\n" + MarkdownToHtml(markdown) +
+                                 "</section>\n");
 }
 
 std::string WriteJointHtmlReport(const std::string& path, const JointResult& joint, const std::string& markdown) {

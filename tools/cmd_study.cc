@@ -10,6 +10,7 @@
 #include <mutex>
 #include <set>
 #include <sstream>
+#include <unistd.h>
 
 #include <gflags/gflags.h>
 #include <glog/logging.h>
@@ -17,6 +18,8 @@
 #include "io/atomic_file.h"
 #include "io/csv.h"
 #include "io/error.h"
+#include "io/html_page.h"
+#include "io/markdown_html.h"
 #include "io/parallel.h"
 #include "io/plot.h"
 #include "solver/evaluate/study.h"
@@ -113,6 +116,24 @@ bool ParseShard(const std::string& text, int* k, int* n) {
   return (s >> *k >> slash >> *n) && slash == '/' && s.peek() == EOF && *n >= 1 && *k >= 1 && *k <= *n;
 }
 
+// DIR/summary.html: the summary and its plots (as SVG) in one self-contained page (docs/report.md).
+void WriteSummaryPage(const std::filesystem::path& dir, const std::string& name, const std::string& summary, std::vector<Plot> plots) {
+  const std::string scratch = (dir / ("summary.plots." + std::to_string(::getpid()))).string();
+  std::vector<HtmlFigure> figures;
+  for (Plot& p : plots) {
+    p.svg = true;
+    figures.push_back({"plot-" + p.file_stem, p.title, scratch + "/" + p.file_stem + ".svg"});
+  }
+  const std::string problem = WritePlots(scratch, plots);
+  if (!problem.empty()) std::cerr << "study: summary.html: " << problem << "\n";
+  const std::string page = HtmlDocument("rigcal study: " + name, "<h1>rigcal study: " + EscapeHtml(name) + "</h1>\n<section id=\"summary\">\n" + MarkdownToHtml(summary) +
+                                                            "</section>\n<section id=\"plots\">\n<h2>Plots</h2>\n" + FiguresHtml(figures) +
+                                                            "</section>\n");
+  std::error_code ec;
+  std::filesystem::remove_all(scratch, ec);
+  WriteFileAtomically((dir / "summary.html").string(), page);
+}
+
 // Returns what was written besides summary.md, for the last line ("no plots" when there are none).
 std::string WriteSummaryAndPlots(const std::filesystem::path& dir, const StudySpec& spec, const std::vector<Settings>& combos,
                                  const std::vector<StudyRecord>& records, const std::vector<std::string>& columns) {
@@ -121,6 +142,7 @@ std::string WriteSummaryAndPlots(const std::filesystem::path& dir, const StudySp
   const std::vector<Plot> plots = StudyPlots(spec, combos, records, columns);
   const std::string plot_problem = WritePlots((dir / "plots").string(), plots);
   if (!plot_problem.empty()) std::cerr << "study: " << plot_problem << "\n";
+  WriteSummaryPage(dir, spec.name, summary, plots);
   std::cout << summary;
   if (plots.empty()) return "no plots (a single combination)";
   if (!plot_problem.empty()) return "no plots (" + plot_problem + ")";
@@ -257,7 +279,7 @@ int RunStudy(const std::vector<std::string>& args) {
     return 0;
   }
   const std::string plots = WriteSummaryAndPlots(dir, spec, combos, records, columns);
-  std::cout << "\nwrote " << csv << ", " << (dir / "summary.md").string() << " and " << plots << " ("
+  std::cout << "\nwrote " << csv << ", " << (dir / "summary.md").string() << ", " << (dir / "summary.html").string() << " and " << plots << " ("
             << pending.size() << " runs in " << std::fixed << std::setprecision(1) << s / 60 << " min wall)\n";
   return 0;
 }
@@ -267,7 +289,7 @@ std::string Usage() {
       "usage: rigcal study --spec FILE --out DIR [--threads N] [--realizations N] [--shard K/N | --merge] [--list_runs]\n\n"
       "Runs every combination of the spec's swept settings for its number of Monte-Carlo realizations:\n"
       "simulate (in memory), calibrate (staged, or staged then joint), compare with the truth. Writes\n"
-      "DIR/results.csv (one row per run, appended as runs finish), DIR/summary.md (mean and 3 sigma per\n"
+      "DIR/results.csv (one row per run, appended as runs finish), DIR/summary.md and summary.html (mean and 3 sigma per\n"
       "combination, the efficiency check) and DIR/plots/*.png (gnuplot). Runs in parallel, one per thread.\n"
       "Run it again with the same --out to resume: finished runs are kept, not repeated. A failed run is\n"
       "recorded with its reason and the study goes on.\n"

@@ -2,10 +2,12 @@
 """CALIB.report.html in a real browser (issue 32): headless Chromium driven by Selenium (Debian's
 chromium, chromium-driver and python3-selenium, installed by scripts/setup.sh --tests).
 
-A simulated capture is calibrated by the rigcal program; the page it writes must load from the file
-with no console error and no request for anything outside it, have its three sections (verdict,
-plots, report), a verdict that says what the calibration file says, and every plot drawn: an element
-at least 300 px wide whose screenshot is not uniform.
+A simulated capture is calibrated by the rigcal program twice, as it is and with D held at zero (its
+model check fails), and a small study is run; each page must load from the file with no console
+error and no reference to anything outside it, have its sections (a calibration: verdict first, then
+plots and report; a study: summary and plots), a verdict that says what the calibration file says
+(a failed model check at the top, in red), and every plot drawn: an element at least 300 x 200 px
+whose screenshot is not uniform.
 
 usage: report_browser_test.py RIGCAL_BINARY SOURCE_DIR
 """
@@ -46,41 +48,104 @@ class Sections(html.parser.HTMLParser):
             self.external.append("script")
 
 
+def parse(path):
+    p = Sections()
+    text = open(path, encoding="utf-8").read()
+    p.feed(text)
+    if p.external:
+        fail(path + ": not self-contained: " + str(p.external[:5]))
+    return p, text
+
+
+def check_in_browser(d, path, n_figures):
+    """The page loads with no console error, and every figure is drawn."""
+    d.get("file://" + path)
+    if d.execute_script("return document.readyState") != "complete":
+        fail(path + ": did not finish loading")
+    errors = [e for e in d.get_log("browser") if e.get("level") in ("SEVERE", "ERROR")]
+    if errors:
+        fail(path + ": console errors: " + str(errors[:5]))
+    figures = d.find_elements(By.CSS_SELECTOR, "figure.plot")
+    if len(figures) != n_figures:
+        fail("%s: %d figures in the DOM, %d in the HTML" % (path, len(figures), n_figures))
+    for f in figures:
+        fid = f.get_attribute("id")
+        svg = f.find_element(By.TAG_NAME, "svg")
+        if svg.size["width"] < 300 or svg.size["height"] < 200:
+            fail(fid + ": drawn " + str(svg.size) + " px, too small")
+        d.execute_script("arguments[0].scrollIntoView()", svg)
+        img = cv2.imdecode(np.frombuffer(svg.screenshot_as_png, np.uint8), cv2.IMREAD_GRAYSCALE)
+        if img is None or img.size == 0:
+            fail(fid + ": empty screenshot")
+        if float(img.std()) < 5.0:
+            fail(fid + ": uniform (std %.2f)" % img.std())
+        # The plot's ink covers a share of its area, neither none nor all of it.
+        ink = float((img < 200).mean())
+        if not 0.003 < ink < 0.9:
+            fail(fid + ": ink %.4f of the area" % ink)
+    return len(figures)
+
+
+def verdict_of(calib):
+    fs = cv2.FileStorage(calib, cv2.FILE_STORAGE_READ)
+    v = fs.getNode("provenance").getNode("verdict").string()
+    fs.release()
+    return v
+
+
 def main():
-    rigcal, source = sys.argv[1], sys.argv[2]
+    rigcal, source = os.path.abspath(sys.argv[1]), os.path.abspath(sys.argv[2])
     work = tempfile.mkdtemp(prefix="rigcal_report_")
     scenario = os.path.join(source, "datasets/scenarios/default.yaml")
     run = lambda *a: subprocess.run([rigcal, *a], capture_output=True, text=True)
     r = run("simulate", "--scenario", scenario, "--level", "observations", "--seed", "4", "--out", work + "/ds")
     if r.returncode != 0:
         fail("simulate: " + r.stdout + r.stderr)
-    calib = work + "/c.yaml"
-    r = run("calibrate", work + "/ds", "--out", calib, "--depth_step_px", "4")
+    # The default scenario's calibration (passes), and one whose model check fails: D held at zero
+    # on a sensor that has one.
+    pages = []
+    for name, extra in (("c", []), ("held", ["--hold", "D"])):
+        calib = work + "/" + name + ".yaml"
+        r = run("calibrate", work + "/ds", "--out", calib, "--depth_step_px", "4", *extra)
+        if r.returncode != 0:
+            fail("calibrate " + name + ": " + r.stdout + r.stderr)
+        page = calib + ".report.html"
+        p, text = parse(page)
+        for s in ("verdict", "plots", "report"):
+            if s not in p.sections:
+                fail(page + ": no section " + s + " (have " + str(p.sections) + ")")
+        if p.sections.index("verdict") != 0:
+            fail(page + ": the verdict is not the first section")
+        for prefix in ("frames-", "depth-vs-distance", "d-map", "projection-ir-", "residuals-left"):
+            if not any(f and f.startswith(prefix) for f in p.figures):
+                fail(page + ": no figure " + prefix + "* (have " + str(p.figures) + ")")
+        verdict = verdict_of(calib)
+        top = text.split('id="plots"')[0]
+        if not verdict or verdict.split(" (")[0] not in top:
+            fail(page + ": the verdict section does not say the file's verdict: " + repr(verdict))
+        passed = verdict.startswith("passed")
+        if passed != (name == "c"):
+            fail(name + ": verdict " + repr(verdict))
+        if ('class="passed"' in top) != passed or ('class="failed"' in top) == passed:
+            fail(page + ": the verdict's colour does not match " + repr(verdict))
+        if not passed and "model check failed" not in top:
+            fail(page + ": a failed model check is not at the top")
+        pages.append((page, len(p.figures)))
+
+    # A study's summary page.
+    spec = work + "/small.yaml"
+    with open(spec, "w") as f:
+        f.write("%YAML:1.0\n---\nname: small\nscenario: " + os.path.join(source, "datasets/scenarios/pinhole-stereo.yaml") +
+                "\nrealizations: 2\nseed: 4\nset: { method: joint }\nsweep:\n   pixel_noise_px: [ 0.3, 1.0 ]\n")
+    r = run("study", "--spec", spec, "--out", work + "/study")
     if r.returncode != 0:
-        fail("calibrate: " + r.stdout + r.stderr)
-    page = calib + ".report.html"
-    text = open(page, encoding="utf-8").read()
+        fail("study: " + r.stdout + r.stderr)
+    page = work + "/study/summary.html"
+    p, text = parse(page)
+    if p.sections != ["summary", "plots"] or not p.figures:
+        fail(page + ": sections " + str(p.sections) + ", figures " + str(p.figures))
+    pages.append((page, len(p.figures)))
 
-    # The page's structure, from its HTML.
-    p = Sections()
-    p.feed(text)
-    for s in ("verdict", "plots", "report"):
-        if s not in p.sections:
-            fail("no section " + s + " (have " + str(p.sections) + ")")
-    if p.sections.index("verdict") != 0:
-        fail("the verdict is not the first section")
-    if p.external:
-        fail("the page is not self-contained: " + str(p.external[:5]))
-    for prefix in ("frames-", "depth-vs-distance", "d-map", "projection-ir-", "residuals-left"):
-        if not any(f and f.startswith(prefix) for f in p.figures):
-            fail("no figure " + prefix + "* (have " + str(p.figures) + ")")
-    fs = cv2.FileStorage(calib, cv2.FILE_STORAGE_READ)
-    verdict = fs.getNode("provenance").getNode("verdict").string()
-    fs.release()
-    if not verdict or verdict.split(" (")[0] not in text.split('id="plots"')[0]:
-        fail("the verdict section does not say the file's verdict: " + repr(verdict))
-
-    # The page in Chromium.
     o = webdriver.ChromeOptions()
     o.binary_location = "/usr/bin/chromium"
     for flag in ("--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
@@ -90,31 +155,9 @@ def main():
     o.set_capability("goog:loggingPrefs", {"browser": "ALL"})
     d = webdriver.Chrome(service=Service("/usr/bin/chromedriver"), options=o)
     try:
-        d.get("file://" + page)
-        if d.execute_script("return document.readyState") != "complete":
-            fail("the page did not finish loading")
-        errors = [e for e in d.get_log("browser") if e.get("level") in ("SEVERE", "ERROR")]
-        if errors:
-            fail("console errors: " + str(errors[:5]))
-        figures = d.find_elements(By.CSS_SELECTOR, "figure.plot")
-        if len(figures) != len(p.figures):
-            fail("%d figures in the DOM, %d in the HTML" % (len(figures), len(p.figures)))
-        for f in figures:
-            fid = f.get_attribute("id")
-            svg = f.find_element(By.TAG_NAME, "svg")
-            if svg.size["width"] < 300 or svg.size["height"] < 200:
-                fail(fid + ": drawn " + str(svg.size) + " px, too small")
-            d.execute_script("arguments[0].scrollIntoView()", svg)
-            img = cv2.imdecode(np.frombuffer(svg.screenshot_as_png, np.uint8), cv2.IMREAD_GRAYSCALE)
-            if img is None or img.size == 0:
-                fail(fid + ": empty screenshot")
-            if float(img.std()) < 5.0:
-                fail(fid + ": uniform (std %.2f)" % img.std())
-            # Something besides white: the plot's ink covers a share of the area, neither none nor all.
-            ink = float((img < 200).mean())
-            if not 0.003 < ink < 0.9:
-                fail(fid + ": ink %.4f of the area" % ink)
-        print("report: %d sections, %d figures drawn, no console error" % (len(p.sections), len(figures)))
+        for page, n in pages:
+            drawn = check_in_browser(d, page, n)
+            print("%s: %d figures drawn, no console error" % (os.path.basename(page), drawn))
     finally:
         d.quit()
 
