@@ -68,7 +68,6 @@ add_library(rigcal_core
   io/calibration_input.cc
   io/parallel.cc
   io/yaml_util.cc
-  io/report_images.cc
   solver/evaluate/compare.cc
   solver/evaluate/check.cc
   solver/apply/apply.cc

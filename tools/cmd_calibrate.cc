@@ -1,10 +1,7 @@
 // rigcal calibrate DATASET --out CALIB: detection (cached), a start (the fast start, or the staged
 // procedure), then the joint Ceres refinement of the whole rig.
-#include <functional>
-#include <future>
 #include <iostream>
 #include <optional>
-#include <set>
 #include <sstream>
 #include <string>
 
@@ -15,7 +12,6 @@
 #include "io/calibration_file.h"
 #include "io/calibration_input.h"
 #include "io/error.h"
-#include "io/report_images.h"
 #include "solver/calibrate.h"
 #include "solver/calibrate_html.h"
 #include "solver/staged/staged.h"
@@ -161,37 +157,8 @@ int RunCalibrate(const std::vector<std::string>& args) {
   const JointResult joint = RunJoint(in, start, jo);
   for (const auto& l : joint.log) LOG(WARNING) << l;
   if (FLAGS_full_report) LOG(INFO) << joint.full_report;
-  LOG(INFO) << "calibrate: writing " << FLAGS_out << ", its report and pictures";
+  LOG(INFO) << "calibrate: writing " << FLAGS_out << " and its report";
   WriteCalibration(FLAGS_out, joint.calib);
-  // The pictures are independent of each other: written side by side.
-  std::vector<std::string> images;
-  std::vector<std::future<void>> writing;
-  auto write = [&](const std::string& path, std::function<void()> f) {
-    images.push_back(path);
-    writing.push_back(std::async(std::launch::async, std::move(f)));
-  };
-  if (joint.calib.depth && !joint.calib.depth->distortion_map.empty())
-    write(FLAGS_out + ".D.png", [&] {
-      WriteMapImage(FLAGS_out + ".D.png", joint.calib.depth->distortion_map, "D (RMS 1; f(Z) D is the correction in mm)");
-    });
-  for (const auto& [cam, res] : joint.corner_residuals) {
-    const std::string path = FLAGS_out + ".residuals_" + cam + ".png";
-    const std::string name = cam;
-    const auto* r = &res;
-    write(path, [&in, path, name, r] { WriteResidualVectors(path, in.image_sizes.at(name), *r, name + " corners"); });
-  }
-  for (const auto& p : joint.projection) {
-    if (!p.ok) continue;
-    const std::string path = FLAGS_out + ".projection_sigma_" + p.camera + ".png";
-    const auto* q = &p;
-    write(path, [path, q] {
-      WriteMapPanels(path, q->maps, {"1 m", "3 m", "infinity"}, q->camera + ": 1-sigma projection uncertainty [px], worst direction");
-    });
-  }
-  std::map<std::string, std::set<std::string>> left_out;
-  for (const auto& r : joint.rejected) left_out[r.type].insert(r.stem);
-  write(FLAGS_out + ".frames.png", [&] { WriteFrameBars(FLAGS_out + ".frames.png", joint.frame_rms, left_out); });
-  for (auto& w : writing) w.get();  // rethrows a failed write
   const std::string report_path = FLAGS_report.empty() ? FLAGS_out + ".report.md" : FLAGS_report;
   const std::string joint_report = JointReport(joint, staged ? *staged : start, in);
   const std::string report =
@@ -203,9 +170,8 @@ int RunCalibrate(const std::vector<std::string>& args) {
   const std::string html_path = FLAGS_out + ".report.html";
   const std::string not_drawn = WriteJointHtmlReport(html_path, joint, report);
   if (!not_drawn.empty()) LOG(WARNING) << html_path << ": " << not_drawn;
-  std::cout << "\n" << DescribeCalibration(joint.calib) << "\nwrote " << FLAGS_out << ", " << html_path << ", " << report_path;
-  for (const auto& i : images) std::cout << ", " << i;
-  std::cout << "\n";
+  std::cout << "\n" << DescribeCalibration(joint.calib) << "\nwrote " << FLAGS_out << ", " << html_path << " (open it in a browser), "
+            << report_path << "\n";
   if (routing) {
     routing->Commit();
     std::cout << "the whole log: " << FLAGS_out << ".log\n";

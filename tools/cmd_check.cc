@@ -20,7 +20,6 @@
 #include "io/error.h"
 #include "io/plot.h"
 #include "io/rectification.h"
-#include "io/report_images.h"
 #include "solver/apply/apply.h"
 #include "solver/evaluate/check.h"
 #include "tools/command.h"
@@ -38,21 +37,36 @@ namespace {
 
 constexpr int kInconsistent = 4;
 
-void WritePlot(const std::string& path, const CheckResult& r) {
+// Each frame's measured / predicted ratio per group, the stems on the axis, frames beyond 3 times
+// their prediction a series of their own (DIR/check_frames.svg).
+std::string WriteFramePlot(const std::string& dir, const CheckResult& r) {
   std::map<std::string, std::map<std::string, double>> ratios;
-  std::map<std::string, std::set<std::string>> flagged;
-  for (const auto& t : r.corners) {
-    const std::string type = "corners " + t.from + "->" + t.to + " / predicted";
-    ratios[type][t.stem] = t.rms_px / t.predicted_px;
-    if (t.rms_px / t.predicted_px > 3) flagged[type].insert(t.stem);
+  for (const auto& t : r.corners) ratios["corners " + t.from + "->" + t.to][t.stem] = t.rms_px / t.predicted_px;
+  for (const auto& d : r.depth)
+    ratios["depth " + d.kind + (d.kind == "board" ? " |mean|" : " RMS")][d.stem] = (d.kind == "board" ? std::abs(d.mean_mm) : d.rms_mm) / d.predicted_mm;
+  std::set<std::string> stems;
+  for (const auto& [type, by_stem] : ratios)
+    for (const auto& [stem, v] : by_stem) stems.insert(stem);
+  if (stems.empty()) return "";
+  Plot p;
+  p.file_stem = "check_frames";
+  p.title = "per frame: measured / predicted (1: as good as the noise allows)";
+  p.xlabel = "frame";
+  p.ylabel = "ratio";
+  p.points = p.svg = true;
+  p.xticks.assign(stems.begin(), stems.end());
+  Plot::Series far{"beyond 3", {}, {}, {}};
+  for (const auto& [type, by_stem] : ratios) {
+    Plot::Series s{type, {}, {}, {}};
+    for (const auto& [stem, v] : by_stem) {
+      const double x = std::distance(stems.begin(), stems.find(stem)) + 1;
+      s.x.push_back(x), s.mean.push_back(v);
+      if (v > 3) far.x.push_back(x), far.mean.push_back(v);
+    }
+    p.series.push_back(s);
   }
-  for (const auto& d : r.depth) {
-    const std::string type = "depth " + d.kind + (d.kind == "board" ? " |mean|" : " RMS") + " / predicted";
-    const double v = (d.kind == "board" ? std::abs(d.mean_mm) : d.rms_mm) / d.predicted_mm;
-    ratios[type][d.stem] = v;
-    if (v > 3) flagged[type].insert(d.stem);
-  }
-  WriteFrameBars(path, ratios, flagged);
+  if (!far.x.empty()) p.series.push_back(far);
+  return WritePlots(dir, {p});
 }
 
 // Every depth frame's figures, one row each (DIR/depth_frames.csv: what the picture below draws, for
@@ -166,8 +180,8 @@ int RunCheck(const std::vector<std::string>& args) {
   std::cout << text;
   if (!FLAGS_out.empty()) {
     std::filesystem::create_directories(FLAGS_out);
-    WritePlot(FLAGS_out + "/check_frames.png", r);
-    std::cout << "\nwrote " << FLAGS_out << "/check_frames.png";
+    const std::string frames_problem = WriteFramePlot(FLAGS_out, r);
+    std::cout << "\nwrote " << FLAGS_out << "/check_frames.svg" << (frames_problem.empty() ? "" : " (" + frames_problem + ")");
     if (!r.depth.empty()) {
       WriteDepthTable(FLAGS_out + "/depth_frames.csv", r);
       const std::string problem = WriteDepthPlot(FLAGS_out, r);
@@ -190,7 +204,7 @@ const CommandRegistrar kRegister({"check", "judge a calibration on captures it w
                                   "the other cameras through the calibration; depth against the board planes and about wall\n"
                                   "planes, raw and corrected; each against what the data say the noise is. A verdict per group;\n"
                                   "exit status 0 consistent, 4 inconsistent, 1 error. --out DIR writes check.md, a plot of\n"
-                                  "the per-frame ratios (check_frames.png), and the depth frames' figures (depth_frames.csv)\n"
+                                  "the per-frame ratios (check_frames.svg), and the depth frames' figures (depth_frames.csv)\n"
                                   "with depth error against distance (depth_vs_distance.svg). docs/check.md.",
                                   {"tolerance", "out", "report", "detector", "redetect", "threads", "depth_step_px"}, RunCheck});
 

@@ -9,8 +9,6 @@
 #include <sstream>
 
 #include <gtest/gtest.h>
-#include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
 
 #include "io/calibration_file.h"
 #include "io/csv.h"
@@ -62,15 +60,14 @@ TEST(Cli, CalibrateWritesCalibrationReportAndPictures) {
   EXPECT_NE(r.output.find("the whole log: " + calib + ".log"), std::string::npos) << r.output;
   EXPECT_EQ(r.output.find("iteration 0"), std::string::npos) << r.output;
   EXPECT_NE(test::ReadText(calib + ".log").find("(second solve): iteration 0"), std::string::npos);
-  // Every picture is an image with something in it (a blank or constant one is a broken plot).
-  for (const char* suffix : {".D.png", ".residuals_left.png", ".residuals_right.png", ".residuals_ir.png", ".frames.png"}) {
-    const cv::Mat img = cv::imread(calib + suffix, cv::IMREAD_GRAYSCALE);
-    ASSERT_FALSE(img.empty()) << suffix;
-    EXPECT_GE(std::min(img.cols, img.rows), 200) << suffix;
-    cv::Scalar mean, stddev;
-    cv::meanStdDev(img, mean, stddev);
-    EXPECT_GT(stddev[0], 5.0) << suffix << " is (nearly) uniform";
-  }
+  // The pictures are in the one HTML page (drawn and checked in a browser by ReportHtml.*), none
+  // beside it.
+  const std::string html = test::ReadText(calib + ".report.html");
+  int svgs = 0;
+  for (size_t p = html.find("<svg"); p != std::string::npos; p = html.find("<svg", p + 1)) ++svgs;
+  EXPECT_GE(svgs, 10);
+  EXPECT_NE(html.find("id=\"verdict\""), std::string::npos);
+  for (const char* suffix : {".D.png", ".residuals_left.png", ".frames.png"}) EXPECT_FALSE(std::filesystem::exists(calib + suffix)) << suffix;
   const RigCalibration c = ReadCalibration(calib);
   const RigCalibration truth = ReadCalibration(dir / "ds/ground_truth.yaml");
   ASSERT_EQ(c.cameras.size(), 3u);
@@ -298,7 +295,7 @@ TEST(Cli, CheckExitStatusSaysConsistentOrNot) {
   EXPECT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("**consistent**"), std::string::npos) << r.output;
   EXPECT_TRUE(std::filesystem::exists(dir / "chk/check.md"));
-  EXPECT_TRUE(std::filesystem::exists(dir / "chk/check_frames.png"));
+  EXPECT_NE(test::ReadText(dir / "chk/check_frames.svg").find("</svg>"), std::string::npos);
   // The depth frames' table: a row per depth frame, the same figures as check.md's Depth table
   // (frame, kind, pixels, Z, raw mean, raw RMS, mean, RMS), drawn in depth_vs_distance.svg.
   const CsvTable t = ReadCsv(dir / "chk/depth_frames.csv");
