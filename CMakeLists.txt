@@ -109,6 +109,12 @@ target_include_directories(rigcal_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_include_directories(rigcal_core SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(rigcal_core PUBLIC Ceres::ceres Eigen3::Eigen ${OpenCV_LIBS} glog::glog yaml-cpp Threads::Threads)
 target_compile_options(rigcal_core PRIVATE ${RIGCAL_WARNINGS})
+# The heavy headers almost every file reads, parsed once (README: the first run's build time).
+option(RIGCAL_PCH "precompile the common headers" ON)
+if(RIGCAL_PCH)
+  target_precompile_headers(rigcal_core PRIVATE <algorithm> <cmath> <filesystem> <map> <sstream> <string> <vector>
+                            <glog/logging.h> <Eigen/Core> <Eigen/Dense> <opencv2/core.hpp> <ceres/ceres.h>)
+endif()
 # Registration's per-pixel loops (solver/apply/apply.cc) vectorise only when the compiler may assume that
 # floating-point operations do not trap (GCC 12, -fopt-info-vec: "control flow in loop" otherwise);
 # rigcal never reads the floating-point exception flags.
@@ -136,6 +142,9 @@ add_executable(rigcal
 )
 target_link_libraries(rigcal PRIVATE rigcal_core gflags)
 target_compile_options(rigcal PRIVATE ${RIGCAL_WARNINGS})
+if(RIGCAL_PCH)
+  target_precompile_headers(rigcal REUSE_FROM rigcal_core)
+endif()
 
 # The tests need googletest, which the main job does not install (scripts/setup.sh --tests does).
 option(RIGCAL_TESTS "build the tests (needs googletest)" ON)
