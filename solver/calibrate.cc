@@ -930,7 +930,7 @@ void ComputeUncertainty(JointRun* r) {
     const auto priors = consider.Priors();
     ids.insert(ids.end(), priors.begin(), priors.end());
     MarginalOptions mo = CovarianceOptions(*p, r->o.threads);
-    mo.information_scale = consider.InformationScale(mo.information_scale);
+    mo.score_scale = consider.ScoreScale();
     JointProblem::RawResiduals raw(p);
     cov = ComputeMarginalCovariance(p->problem(), ids, CalibrationRequests(*p), mo);
     res.considered = consider.lines();

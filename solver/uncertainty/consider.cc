@@ -13,6 +13,11 @@ namespace rigcal {
 
 namespace {
 
+// A hold as a prior: this fraction of the spread. Tight enough that the covariance's H is the held
+// estimate's (the prior's information exceeds the data's by 10^6 per spread), loose enough for the
+// Jacobi-scaled factorisation (docs/joint.md, "Held is not known").
+constexpr double kHoldFraction = 1e-3;
+
 std::string Line(const std::string& what, double spread, const std::string& unit) {
   std::ostringstream s;
   s << std::setprecision(3) << what << ": held; its spread " << spread << unit << " is carried into the sigmas";
@@ -47,11 +52,11 @@ ConsiderHeld::ConsiderHeld(JointProblem* p, const JointOptions& o, bool shift_is
 
   JointBlocks& mb = p->mutable_blocks();
   if (!shift.empty()) {
-    AddPrior(mb.shift, 2, shift, std::vector<double>(shift.size(), o.consider_shift_px));
+    AddHold(mb.shift, 2, shift, std::vector<double>(shift.size(), o.consider_shift_px));
     for (int i : shift) lines_.push_back(Line(i == 0 ? "shift_u" : "shift_v", o.consider_shift_px, " px"));
   }
   if (!shape.empty()) {
-    AddPrior(mb.depth_params.data(), static_cast<int>(mb.depth_params.size()), shape, std::vector<double>(shape.size(), o.consider_shape));
+    AddHold(mb.depth_params.data(), static_cast<int>(mb.depth_params.size()), shape, std::vector<double>(shape.size(), o.consider_shape));
     const auto names = b.depth_model->SolveParamNames(b.gauge.encoding);
     for (int i : shape) lines_.push_back(Line("depth model " + names[i], o.consider_shape, " per metre"));
   }
@@ -64,7 +69,7 @@ ConsiderHeld::ConsiderHeld(JointProblem* p, const JointOptions& o, bool shift_is
       const double most = at.col(i).cwiseAbs().maxCoeff();
       index.push_back(4 + i), sigma.push_back(most > 0 ? o.consider_distortion_px / most : 1.0);
     }
-    AddPrior(k.data(), static_cast<int>(k.size()), index, sigma);
+    AddHold(k.data(), static_cast<int>(k.size()), index, sigma);
     lines_.push_back(Line(cam + " distortion", o.consider_distortion_px, " px of displacement at the image corners per coefficient"));
   }
   const JointProblem::DHoldPriors d = p->DPriors();
@@ -72,20 +77,22 @@ ConsiderHeld::ConsiderHeld(JointProblem* p, const JointOptions& o, bool shift_is
   const std::string unit = disparity ? " disparity units" : " mm";
   if (modes && d.mode_sigma > 0) {
     const double spread = disparity ? o.consider_d_mode_disparity : o.consider_d_mode_mm;
-    for (auto id : d.modes) modes_.push_back(id), scaled_[id] = std::pow(d.mode_sigma / spread, 2);
+    for (auto id : d.modes) modes_.push_back(id), scaled_[id] = std::pow(spread / d.mode_sigma, 2);
     lines_.push_back(Line("D's low-order modes", spread, unit + " at Z_ref"));
   }
   if (flat && d.flat_sigma > 0) {
     const double spread = (disparity ? o.consider_d_step_disparity : o.consider_d_step_mm) * o.d_cell_px / 16.0;
-    for (auto id : d.flat) scaled_[id] = std::pow(d.flat_sigma / spread, 2);
+    for (auto id : d.flat) scaled_[id] = std::pow(spread / d.flat_sigma, 2);
     lines_.push_back(Line("D's shape (flat without walls)", spread, unit + " between neighbouring nodes"));
   }
 }
 
-void ConsiderHeld::AddPrior(double* block, int size, const std::vector<int>& index, const std::vector<double>& sigma) {
-  std::vector<double> x0;
-  for (int i : index) x0.push_back(block[i]);
-  added_.push_back(p_->problem().AddResidualBlock(new CoordinatePrior(size, index, x0, sigma), nullptr, block));
+void ConsiderHeld::AddHold(double* block, int size, const std::vector<int>& index, const std::vector<double>& spread) {
+  std::vector<double> x0, sigma;
+  for (size_t i = 0; i < index.size(); ++i) x0.push_back(block[index[i]]), sigma.push_back(kHoldFraction * spread[i]);
+  const ceres::ResidualBlockId id = p_->problem().AddResidualBlock(new CoordinatePrior(size, index, x0, sigma), nullptr, block);
+  added_.push_back(id);
+  scaled_[id] = 1.0 / (kHoldFraction * kHoldFraction);
 }
 
 ConsiderHeld::~ConsiderHeld() {
@@ -100,12 +107,12 @@ std::vector<ceres::ResidualBlockId> ConsiderHeld::Priors() const {
   return out;
 }
 
-std::function<double(ceres::ResidualBlockId)> ConsiderHeld::InformationScale(std::function<double(ceres::ResidualBlockId)> inner) const {
-  if (scaled_.empty()) return inner;
+std::function<double(ceres::ResidualBlockId)> ConsiderHeld::ScoreScale() const {
+  if (scaled_.empty()) return {};
   auto scaled = std::make_shared<const std::unordered_map<ceres::ResidualBlockId, double>>(scaled_);
-  return [scaled, inner](ceres::ResidualBlockId id) {
+  return [scaled](ceres::ResidualBlockId id) {
     const auto it = scaled->find(id);
-    return it != scaled->end() ? it->second : inner ? inner(id) : 1.0;
+    return it != scaled->end() ? it->second : 1.0;
   };
 }
 

@@ -1,10 +1,15 @@
 // Held is not known (docs/joint.md, "Held is not known"). What the joint held because the data could
 // not determine it (the depth shift, f(Z)'s shape, D's modes, D flat without walls, a depth-only
 // camera's distortion) is, for the covariance only, given back the spread that sensors of the kind
-// show (JointOptions::consider_*): freed under a prior of that width, or for D's holding priors their
-// weight lowered to it. The covariance is then the posterior's with that prior: its sigmas carry the
-// held parameters' doubt into everything that trades with them, where holding them exactly had
-// made the IR camera of a rig without walls 12 sigmas wrong (issue 31). The estimate is unchanged.
+// show (JointOptions::consider_*), as a consider covariance does: the estimate held them, so the
+// covariance keeps them held (a prior as tight as the hold: its information) and counts the hold's
+// residuals as having the variance of that spread (the sandwich's score variance G, not H). For the
+// free parameters x that is H_xx^-1 + H_xx^-1 H_xh Sigma_h H_hx H_xx^-1: the doubt of what was held,
+// through the estimate's sensitivity to it, reaches the sigmas of everything it trades with, where
+// holding it exactly had made the IR camera of a rig without walls 12 sigmas wrong (issue 31).
+// Until 2026-12-18 the held coordinates were freed under a prior of their spread instead, the
+// covariance of an estimate that would have been made under that prior: on default-no-walls the
+// shift's sigmas were 0.12-0.32 px for errors up to 15.2 px (docs/studies.md). The estimate is unchanged.
 #pragma once
 
 #include <functional>
@@ -31,18 +36,20 @@ class ConsiderHeld {
 
   // Residual blocks to add to the covariance's: the new priors and D's mode priors.
   std::vector<ceres::ResidualBlockId> Priors() const;
-  // `inner` (may be empty) with D's holding priors weighted down to their spread.
-  std::function<double(ceres::ResidualBlockId)> InformationScale(std::function<double(ceres::ResidualBlockId)> inner) const;
+  // The score scale of the holds' priors (MarginalOptions::score_scale): (spread / hold's sigma)^2.
+  std::function<double(ceres::ResidualBlockId)> ScoreScale() const;
   // One line per parameter given a spread ("shift_u: held, its spread 3 px carried into the sigmas").
   const std::vector<std::string>& lines() const { return lines_; }
 
  private:
-  void AddPrior(double* block, int size, const std::vector<int>& index, const std::vector<double>& sigma);
+  // A prior as tight as a hold on block[index] (kHoldFraction of `spread`), its score variance that of
+  // `spread`.
+  void AddHold(double* block, int size, const std::vector<int>& index, const std::vector<double>& spread);
 
   JointProblem* p_;
   Holds original_;
   std::vector<ceres::ResidualBlockId> added_, modes_;
-  std::unordered_map<ceres::ResidualBlockId, double> scaled_;  // D's holding priors and their information factor
+  std::unordered_map<ceres::ResidualBlockId, double> scaled_;  // the holds' priors and their score variance factor
   std::vector<std::string> lines_;
 };
 

@@ -319,7 +319,8 @@ struct WeightedBlocks {
 };
 WeightedBlocks WeighBlocks(ceres::Problem& problem, const std::vector<ceres::ResidualBlockId>& residuals,
                            const std::vector<const double*>& diagonal_blocks,
-                           const std::function<double(ceres::ResidualBlockId)>& information_scale) {
+                           const std::function<double(ceres::ResidualBlockId)>& information_scale,
+                           const std::function<double(ceres::ResidualBlockId)>& score_scale) {
   std::map<std::pair<const ceres::LossFunction*, int>, LossWeights> cache;
   auto weights = [&](const ceres::LossFunction* loss, int k) {
     auto it = cache.find({loss, k});
@@ -342,6 +343,10 @@ WeightedBlocks WeighBlocks(ceres::Problem& problem, const std::vector<ceres::Res
     if (information_scale) {
       const double scale = information_scale(id);
       for (auto& x : w) x.a *= scale, x.b *= scale;  // H and G alike: the sandwich's sigmas grow by 1 / sqrt(scale)
+    }
+    if (score_scale) {
+      const double scale = score_scale(id);
+      for (auto& x : w) x.b *= scale;
     }
     for (const auto& x : w) out.sandwich = out.sandwich || x.a != x.b;
     problem.GetParameterBlocksForResidualBlock(id, &params);
@@ -500,7 +505,7 @@ MarginalCovariance ComputeMarginalCovariance(ceres::Problem& problem, const std:
     out.method = "no free parameters";
     return out;
   }
-  const WeightedBlocks wb = WeighBlocks(problem, residuals, o.diagonal_blocks, o.information_scale);
+  const WeightedBlocks wb = WeighBlocks(problem, residuals, o.diagonal_blocks, o.information_scale, o.score_scale);
   Eigen::MatrixXd H, G;
   if (!AccumulateInformation(problem, wb, c, o.threads, &H, &G)) {
     out.method = "the Jacobian could not be evaluated";

@@ -54,6 +54,10 @@ struct MarginalOptions {
   // Each residual block's information counted this many times (e.g. 1 / dispersion^2 for residuals
   // that are not independent); empty: 1.
   std::function<double(ceres::ResidualBlockId)> information_scale;
+  // Each residual block's score variance (G of the sandwich H^-1 G H^-1) counted this many times
+  // more, its information left as it is: residuals whose true variance is not the one the estimate
+  // weighed them with (a hold's prior, docs/joint.md "Held is not known"); empty: 1.
+  std::function<double(ceres::ResidualBlockId)> score_scale;
 };
 
 // At the problem's current parameter values (Problem::Evaluate runs the evaluation callback). The

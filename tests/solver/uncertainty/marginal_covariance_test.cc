@@ -76,6 +76,64 @@ TEST(MarginalCovariance, MatchesClosedFormRegression) {
   EXPECT_EQ(c.rank, 2);
 }
 
+// (y - (a + b x + c x^2)) / sigma with c held: the consider covariance of (a, b), by hand,
+// sigma^2 (X^T X)^-1 + S sigma_c^2 S^T with S = -(X^T X)^-1 X^T x^2 the estimate's sensitivity to c
+// (X's rows [1, x]). The hold enters as a prior 1000 times tighter than sigma_c whose score variance
+// counts 10^6 times (MarginalOptions::score_scale, as solver/uncertainty/consider.h uses it). Freeing
+// c under a prior of sigma_c instead (the posterior's covariance, what consider did before) is
+// smaller, and is not what the held estimate scatters by.
+struct Quadratic {
+  Quadratic(double x, double y, double sigma) : x(x), y(y), sigma(sigma) {}
+  template <typename T>
+  bool operator()(const T* ab, const T* c, T* r) const {
+    r[0] = (T(y) - ab[0] - ab[1] * T(x) - c[0] * T(x * x)) / T(sigma);
+    return true;
+  }
+  double x, y, sigma;
+};
+struct Held {
+  Held(double c0, double tau) : c0(c0), tau(tau) {}
+  template <typename T>
+  bool operator()(const T* c, T* r) const {
+    r[0] = (c[0] - T(c0)) / T(tau);
+    return true;
+  }
+  double c0, tau;
+};
+
+TEST(MarginalCovariance, ScoreScaleGivesTheConsiderCovarianceOfAHeldParameter) {
+  const double sigma = 0.3, sigma_c = 0.05;
+  Eigen::Matrix2d XtX = Eigen::Matrix2d::Zero();
+  Eigen::Vector2d Xtq = Eigen::Vector2d::Zero();
+  for (double x : Xs()) XtX += Eigen::Vector2d(1, x) * Eigen::RowVector2d(1, x), Xtq += Eigen::Vector2d(1, x) * x * x;
+  const Eigen::Vector2d S = -XtX.inverse() * Xtq;
+  const Eigen::Matrix2d consider = sigma * sigma * XtX.inverse() + S * sigma_c * sigma_c * S.transpose();
+  for (const bool as_consider : {true, false}) {
+    ceres::Problem problem;
+    double ab[2] = {0.4, 1.2}, c = 0.0;
+    std::vector<ceres::ResidualBlockId> ids;
+    for (double x : Xs())
+      ids.push_back(problem.AddResidualBlock(new ceres::AutoDiffCostFunction<Quadratic, 1, 2, 1>(new Quadratic(x, 0.4 + 1.2 * x, sigma)),
+                                             nullptr, ab, &c));
+    const ceres::ResidualBlockId hold = problem.AddResidualBlock(
+        new ceres::AutoDiffCostFunction<Held, 1, 1>(new Held(0.0, as_consider ? 1e-3 * sigma_c : sigma_c)), nullptr, &c);
+    ids.push_back(hold);
+    MarginalOptions o;
+    if (as_consider) o.score_scale = [hold](ceres::ResidualBlockId id) { return id == hold ? 1e6 : 1.0; };
+    const MarginalCovariance m =
+        ComputeMarginalCovariance(problem, ids, {MarginalRequest::Coordinate("a", ab, 0), MarginalRequest::Coordinate("b", ab, 1)}, o);
+    ASSERT_TRUE(m.determined[0] && m.determined[1]);
+    if (as_consider) {
+      for (int i = 0; i < 2; ++i)
+        for (int j = 0; j < 2; ++j) EXPECT_NEAR(m.covariance(i, j), consider(i, j), 2e-4 * consider.cwiseAbs().maxCoeff()) << i << j;  // measured 5.2e-5: the hold is 1000x, not infinitely, tight
+    } else {
+      // The posterior under the prior: at least 10% below the consider variance of a here.
+      EXPECT_LT(m.covariance(0, 0), 0.9 * consider(0, 0));
+      EXPECT_GT(m.covariance(0, 0), sigma * sigma * XtX.inverse()(0, 0));
+    }
+  }
+}
+
 // An offset c that is indistinguishable from a: a and c are not determined, b still is, with the
 // regression's variance of b (the line's slope does not depend on its offset).
 TEST(MarginalCovariance, NamesTheFreeDirectionAndKeepsTheRest) {
