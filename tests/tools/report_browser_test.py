@@ -13,6 +13,7 @@ usage: report_browser_test.py RIGCAL_BINARY SOURCE_DIR
 """
 import html.parser
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -96,6 +97,13 @@ def verdict_of(calib):
 def main():
     rigcal, source = os.path.abspath(sys.argv[1]), os.path.abspath(sys.argv[2])
     work = tempfile.mkdtemp(prefix="rigcal_report_")
+    try:
+        run_pages(rigcal, source, work)
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+
+
+def run_pages(rigcal, source, work):
     scenario = os.path.join(source, "datasets/scenarios/default.yaml")
     run = lambda *a: subprocess.run([rigcal, *a], capture_output=True, text=True)
     r = run("simulate", "--scenario", scenario, "--level", "observations", "--seed", "4", "--out", work + "/ds")
