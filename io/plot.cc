@@ -132,9 +132,12 @@ std::string WritePlots(const std::string& dir, const std::vector<Plot>& plots) {
       if (p.series.size() == 1) script << "unset key\n";
     }
     script << "plot ";
-    const char* style = p.points ? "points pt 7 ps 1.2" : p.xticks.empty() ? "yerrorlines" : "yerrorbars pt 7 ps 1.5";
+    const char* style = p.lines    ? "linespoints pt 7 ps 0.6"
+                        : p.points ? "points pt 7 ps 1.2"
+                        : p.xticks.empty() ? "yerrorlines"
+                                           : "yerrorbars pt 7 ps 1.5";
     for (size_t i = 0; i < p.series.size(); ++i)
-      script << (i ? ", " : "") << Quoted(base.string() + ".dat") << " index " << i << (p.points ? " using 1:2" : " using 1:2:3")
+      script << (i ? ", " : "") << Quoted(base.string() + ".dat") << " index " << i << (p.points || p.lines ? " using 1:2" : " using 1:2:3")
              << " with " << style << " title " << Quoted(p.series[i].label);
     script << "\n";
     problems = Join(problems, Draw(base, data.str(), script.str(), tmp, png));

@@ -23,6 +23,7 @@ struct Plot {
   // labelled with these; drawn as points with bars side by side instead of lines.
   std::vector<std::string> xticks;
   bool points = false;  // each series as points without bars or lines (three_sigma unused)
+  bool lines = false;   // each series as a line through its points, no bars (three_sigma unused)
   bool svg = false;     // DIR/<file_stem>.svg instead of .png
 };
 

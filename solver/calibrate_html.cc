@@ -54,6 +54,47 @@ void FramePlots(const JointResult& j, std::vector<Plot>* plots, std::vector<Html
   }
 }
 
+// Each camera's corner residuals (u and v) over the robust noise estimate the joint uses (1.4826 x
+// the median |r|), as a density beside the unit normal's: a heavier tail is what the noise model
+// does not explain.
+void ResidualDistributions(const JointResult& j, std::vector<Plot>* plots, std::vector<HtmlFigure>* figs) {
+  constexpr double kBin = 0.25, kEdge = 6.0;
+  for (const auto& [cam, res] : j.corner_residuals) {
+    std::vector<double> r;
+    for (const auto& x : res) r.push_back(x.second.x()), r.push_back(x.second.y());
+    if (r.size() < 40) continue;
+    std::vector<double> a(r.size());
+    std::transform(r.begin(), r.end(), a.begin(), [](double v) { return std::abs(v); });
+    std::nth_element(a.begin(), a.begin() + a.size() / 2, a.end());
+    const double sigma = 1.4826 * a[a.size() / 2];
+    if (!(sigma > 0)) continue;
+    const int bins = static_cast<int>(2 * kEdge / kBin);
+    std::vector<double> count(bins, 0.0);
+    for (double v : r) {
+      const int b = static_cast<int>(std::floor((v / sigma + kEdge) / kBin));
+      if (b >= 0 && b < bins) count[b] += 1;
+    }
+    Plot p;
+    p.file_stem = "distribution_" + cam;
+    p.title = cam + " corner residuals over their estimated noise (" + Fixed(sigma, 3) + " px)";
+    p.xlabel = "residual / estimated noise";
+    p.ylabel = "density";
+    p.lines = p.svg = true;
+    Plot::Series h{"residuals (u and v)", {}, {}, {}}, g{"unit normal", {}, {}, {}};
+    for (int b = 0; b < bins; ++b) {
+      const double x = -kEdge + (b + 0.5) * kBin;
+      h.x.push_back(x), h.mean.push_back(count[b] / (r.size() * kBin));
+      g.x.push_back(x), g.mean.push_back(std::exp(-0.5 * x * x) / std::sqrt(2 * M_PI));
+    }
+    p.series = {h, g};
+    figs->push_back({"distribution-" + cam,
+                     cam + ": the corner residuals' distribution against the noise the joint estimated (1.4826 x their median |r|) "
+                           "and the unit normal.",
+                     p.file_stem + ".svg"});
+    plots->push_back(p);
+  }
+}
+
 // Depth against distance on the calibration's own frames (rigcal check's judge), raw and corrected.
 void DepthPlot(const JointResult& j, std::vector<Plot>* plots, std::vector<HtmlFigure>* figs) {
   if (j.own_depth.empty()) return;
@@ -181,6 +222,7 @@ std::string JointHtmlReport(const JointResult& joint, const std::string& markdow
   std::vector<VectorPlot> vectors;
   std::vector<HtmlFigure> figs;
   FramePlots(joint, &plots, &figs);
+  ResidualDistributions(joint, &plots, &figs);
   DepthPlot(joint, &plots, &figs);
   DMap(joint, &maps, &figs);
   ProjectionMaps(joint, &maps, &figs);

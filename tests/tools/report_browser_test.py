@@ -124,7 +124,7 @@ def run_pages(rigcal, source, work):
                 fail(page + ": no section " + s + " (have " + str(p.sections) + ")")
         if p.sections.index("verdict") != 0:
             fail(page + ": the verdict is not the first section")
-        for prefix in ("frames-", "depth-vs-distance", "d-map", "projection-ir-", "residuals-left"):
+        for prefix in ("frames-", "distribution-left", "depth-vs-distance", "d-map", "projection-ir-", "residuals-left"):
             if not any(f and f.startswith(prefix) for f in p.figures):
                 fail(page + ": no figure " + prefix + "* (have " + str(p.figures) + ")")
         verdict = verdict_of(calib)
