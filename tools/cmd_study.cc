@@ -2,6 +2,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <exception>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
@@ -24,6 +25,7 @@
 #include "io/plot.h"
 #include "solver/evaluate/study.h"
 #include "tools/command.h"
+#include "tools/log_routing.h"
 
 DEFINE_string(spec, "", "study: the study spec (OpenCV FileStorage YAML, see datasets/studies/README.md)");
 DEFINE_int32(realizations, 0, "study: use this many realizations instead of the spec's (0 = the spec's)");
@@ -223,6 +225,15 @@ int RunStudy(const std::vector<std::string>& args) {
   if (FLAGS_merge) return MergeShards(dir, spec, combos, columns, table);
   const std::string stem = shards ? "shard-" + std::to_string(shard) + "-of-" + std::to_string(shards) : "results";
   const std::string csv = (dir / (stem + ".csv")).string();
+  // Each run's solver lines and warnings go to DIR/<stem>.log, kept when the command returns (not
+  // when it throws); the console has the study's own lines (docs/studies.md).
+  LogRouting routing((dir / (stem + ".log")).string(), LogRouting::Console::kCommandOnly);
+  struct CommitOnReturn {
+    LogRouting& r;
+    ~CommitOnReturn() {
+      if (std::uncaught_exceptions() == 0) r.Commit();
+    }
+  } commit_log{routing};
   // Resume: rows already written are kept, their runs not repeated.
   std::vector<StudyRecord> records;
   std::vector<std::vector<std::string>> keep;

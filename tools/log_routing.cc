@@ -34,22 +34,24 @@ class FileSink : public google::LogSink {
 
 class ConsoleSink : public google::LogSink {
  public:
+  explicit ConsoleSink(LogRouting::Console console) : console_(console) {}
   void send(google::LogSeverity severity, const char*, const char* base_filename, int, const google::LogMessageTime&,
             const char* message, size_t message_len) override {
-    if (severity >= google::GLOG_FATAL || !LogRouting::OnConsole(severity, base_filename)) return;  // glog prints FATAL itself
+    if (severity >= google::GLOG_FATAL || !LogRouting::OnConsole(severity, base_filename, console_)) return;  // glog prints FATAL itself
     const std::string prefix = severity >= google::GLOG_ERROR ? "error: " : severity == google::GLOG_WARNING ? "warning: " : "";
     std::lock_guard<std::mutex> lock(mu_);
     std::cerr << prefix << std::string(message, message_len) << '\n';
   }
 
  private:
+  LogRouting::Console console_;
   std::mutex mu_;
 };
 
 }  // namespace
 
 struct LogRouting::Sinks {
-  explicit Sinks(const std::string& path) : path(path), file(path + ".tmp") {}
+  Sinks(const std::string& path, LogRouting::Console c) : path(path), file(path + ".tmp"), console(c) {}
   std::string path;
   FileSink file;
   bool committed = false;
@@ -58,12 +60,13 @@ struct LogRouting::Sinks {
   int stderrthreshold = 2;
 };
 
-bool LogRouting::OnConsole(int severity, const std::string& base_filename) {
-  return severity >= google::GLOG_WARNING || base_filename == kProgressSourceFile || base_filename.rfind("cmd_", 0) == 0 ||
-         base_filename == "command.cc";
+bool LogRouting::OnConsole(int severity, const std::string& base_filename, Console console) {
+  const bool command = base_filename.rfind("cmd_", 0) == 0 || base_filename == "command.cc";
+  if (console == Console::kCommandOnly) return command || severity >= google::GLOG_ERROR;
+  return severity >= google::GLOG_WARNING || base_filename == kProgressSourceFile || command;
 }
 
-LogRouting::LogRouting(const std::string& log_path) : sinks_(std::make_unique<Sinks>(log_path)) {
+LogRouting::LogRouting(const std::string& log_path, Console console) : sinks_(std::make_unique<Sinks>(log_path, console)) {
   sinks_->logtostderr = FLAGS_logtostderr;
   sinks_->stderrthreshold = FLAGS_stderrthreshold;
   // glog itself writes nothing but FATAL to the console, and no log files of its own (an empty base

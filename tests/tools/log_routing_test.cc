@@ -19,6 +19,12 @@ TEST(LogRouting, ConsoleShowsProgressWarningsAndCommandsOnly) {
   EXPECT_TRUE(LogRouting::OnConsole(google::GLOG_ERROR, "joint_problem.cc"));
   EXPECT_FALSE(LogRouting::OnConsole(google::GLOG_INFO, "calibrate.cc"));  // the solver's detail
   EXPECT_FALSE(LogRouting::OnConsole(google::GLOG_INFO, "calibration_input.cc"));
+  // A study: its runs' warnings and progress are the log's, its own lines and errors the console's.
+  const auto study = LogRouting::Console::kCommandOnly;
+  EXPECT_TRUE(LogRouting::OnConsole(google::GLOG_INFO, "cmd_study.cc", study));
+  EXPECT_TRUE(LogRouting::OnConsole(google::GLOG_ERROR, "calibrate.cc", study));
+  EXPECT_FALSE(LogRouting::OnConsole(google::GLOG_WARNING, "calibrate.cc", study));
+  EXPECT_FALSE(LogRouting::OnConsole(google::GLOG_INFO, kProgressSourceFile, study));
 }
 
 // Every line reaches the file, in order, whatever the console shows; after the routing ends, glog
