@@ -82,7 +82,7 @@ TEST(RealCaptures, KinectV1Xw1120EvenFramesJudgedOnTheOdd) {
   const Camera &ir = r.calib.cameras.at("ir"), &pir = pub.cameras.at("ir");
   EXPECT_LT(std::abs(ir.fx() / pir.fx() - 1.0), 0.01);
   EXPECT_LT(std::abs(ir.fy() / pir.fy() - 1.0), 0.01);
-  // T_left_ir: 8 boards nearly facing the camera determine it only to about 12 mm (tx) and 0.5 deg, and
+  // T_left_ir: 8 boards nearly facing the camera determine it only to about 13 mm (tx), and
   // the reported sigmas say so (the 3 mm / 0.3 deg is not met: measured 17.5 mm, 0.73 deg from
   // the published, whose own frames were twice as many). Each translation component within 3 of its
   // sigmas of the published value, and no sigma of a metre.
@@ -104,7 +104,7 @@ TEST(RealCaptures, KinectV1Xw1120EvenFramesJudgedOnTheOdd) {
 }
 
 // The same frames as the published calibration (all 15 boards and the 5 walls): the odd frames hold the
-// tilted boards that the even ones lack, and T_left_ir's reported tx sigma falls from 11.6 mm to 1.87 mm.
+// tilted boards that the even ones lack, and T_left_ir's reported tx sigma falls from 13.3 mm to 2.73 mm.
 // Then rigcal and Herrera's toolbox agree (measured 3.65 mm and 0.28 deg apart, depth camera fx 0.10%
 // and fy 0.63%), which the even frames alone cannot show.
 TEST(RealCaptures, KinectV1Xw1120AllFramesAgreeWithThePublished) {
