@@ -11,14 +11,13 @@ cd "$(dirname "$0")/.."
 PACKAGES=(
   build-essential cmake pkg-config
   libceres-dev libeigen3-dev libsuitesparse-dev
-  libopencv-dev
+  libopencv-dev    # with libopencv-contrib-dev (Debian's dependency): cv::rgbd for bench_register
   libgoogle-glog-dev libgflags-dev
   libyaml-cpp-dev  # rigcal import: Kalibr's and ROS's YAML
   gnuplot-nox      # the report's and the studies' plots
 )
 TEST_PACKAGES=(
   libgtest-dev googletest
-  libopencv-contrib-dev  # bench_register against cv::rgbd::registerDepth
   opencv-doc             # OpenCV's own sample chessboards, read by the detection tests
   python3-opencv python3-yaml python3-camera-calibration-parsers bc time parallel
   clang libclang-rt-14-dev  # scripts/sanitize.sh: ASan/UBSan build and libFuzzer harnesses
