@@ -98,21 +98,7 @@ void ResidualDistributions(const JointResult& j, std::vector<Plot>* plots, std::
 // Depth against distance on the calibration's own frames (rigcal check's judge), raw and corrected.
 void DepthPlot(const JointResult& j, std::vector<Plot>* plots, std::vector<HtmlFigure>* figs) {
   if (j.own_depth.empty()) return;
-  Plot p;
-  p.file_stem = "depth_vs_distance";
-  p.title = "depth error per frame against distance (own frames)";
-  p.xlabel = "mean depth of the frame [mm]";
-  p.ylabel = "RMS [mm]";
-  p.points = p.svg = true;
-  std::map<std::string, Plot::Series> series;
-  for (const auto& d : j.own_depth)
-    for (const bool raw : {true, false}) {
-      Plot::Series& s = series[d.kind + (raw ? "0" : "1")];
-      s.label = d.kind + (raw ? "s, raw (no D)" : "s, corrected");
-      s.x.push_back(d.z_mm);
-      s.mean.push_back(raw ? d.raw_rms_mm : d.rms_mm);
-    }
-  for (const auto& [key, s] : series) p.series.push_back(s);
+  const Plot p = DepthAgainstDistancePlot(j.own_depth, "depth error per frame against distance (own frames)");
   figs->push_back({"depth-vs-distance",
                    "Depth against the board plane of the colour corners (boards) or about the wall's plane (walls), per frame, "
                    "without D (raw) and with the whole model (corrected).",

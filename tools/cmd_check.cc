@@ -84,26 +84,11 @@ void WriteDepthTable(const std::string& path, const CheckResult& r) {
   WriteFileAtomically(path, text);
 }
 
-// Depth error against distance, one point per frame, raw and corrected, boards and walls apart
-// (DIR/depth_vs_distance.svg): the picture a depth sensor's user asks for first.
+// DIR/depth_vs_distance.svg (DepthAgainstDistancePlot).
 std::string WriteDepthPlot(const std::string& dir, const CheckResult& r) {
-  Plot p;
-  p.file_stem = "depth_vs_distance";
-  p.title = "depth error per frame against distance (boards: against the colour corners' plane; walls: about their plane)";
-  p.xlabel = "mean depth of the frame [mm]";
-  p.ylabel = "RMS [mm]";
-  p.points = p.svg = true;
-  std::map<std::string, Plot::Series> series;
-  for (const auto& d : r.depth)
-    for (const bool raw : {true, false}) {
-      Plot::Series& s = series[d.kind + (raw ? " 0" : " 1")];
-      s.label = d.kind + (raw ? "s, raw (no D)" : "s, corrected");
-      s.x.push_back(d.z_mm);
-      s.mean.push_back(raw ? d.raw_rms_mm : d.rms_mm);
-    }
-  for (auto& [key, s] : series) p.series.push_back(s);
-  if (p.series.empty()) return "";
-  return WritePlots(dir, {p});
+  const Plot p = DepthAgainstDistancePlot(
+      r.depth, "depth error per frame against distance (boards: against the colour corners' plane; walls: about their plane)");
+  return p.series.empty() ? "" : WritePlots(dir, {p});
 }
 
 // Edges of the corrected depth registered into the rectified left view, drawn red over that view:

@@ -459,4 +459,23 @@ std::string CheckReport(const CheckResult& r, const std::string& calib_path, con
   return s.str();
 }
 
+Plot DepthAgainstDistancePlot(const std::vector<DepthFrameCheck>& frames, const std::string& title) {
+  Plot p;
+  p.file_stem = "depth_vs_distance";
+  p.title = title;
+  p.xlabel = "mean depth of the frame [mm]";
+  p.ylabel = "RMS [mm]";
+  p.points = p.svg = true;
+  std::map<std::string, Plot::Series> series;  // boards then walls, raw before corrected
+  for (const auto& d : frames)
+    for (const bool raw : {true, false}) {
+      Plot::Series& s = series[d.kind + (raw ? " 0" : " 1")];
+      s.label = d.kind + (raw ? "s, raw (no D)" : "s, corrected");
+      s.x.push_back(d.z_mm);
+      s.mean.push_back(raw ? d.raw_rms_mm : d.rms_mm);
+    }
+  for (const auto& [key, s] : series) p.series.push_back(s);
+  return p;
+}
+
 }  // namespace rigcal

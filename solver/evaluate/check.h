@@ -17,6 +17,7 @@
 
 #include "io/calibration.h"
 #include "io/calibration_input.h"
+#include "io/plot.h"
 #include "solver/staged/rig_geometry.h"
 
 namespace rigcal {
@@ -72,5 +73,9 @@ CheckResult CheckCalibration(const CalibrationInput& in, const RigCalibration& c
 
 // Markdown: verdicts first, then the per-frame tables.
 std::string CheckReport(const CheckResult& result, const std::string& calib_path, const std::string& dataset);
+
+// Depth error against distance, one point per frame, raw and corrected, boards and walls apart
+// (file stem depth_vs_distance, SVG): what `rigcal check --out` and the calibration's HTML report draw.
+Plot DepthAgainstDistancePlot(const std::vector<DepthFrameCheck>& frames, const std::string& title);
 
 }  // namespace rigcal
