@@ -84,25 +84,22 @@ std::string DrawVectors(const std::string& dir, const VectorPlot& p) {
   return Draw(base, data.str(), script.str(), tmp, svg);
 }
 
+// Every item drawn by `draw` into DIR, the problems joined; gnuplot missing is one problem.
+template <typename T, typename Draw>
+std::string DrawAll(const std::string& dir, const std::vector<T>& items, Draw draw) {
+  if (items.empty()) return "";
+  if (std::system("command -v gnuplot >/dev/null 2>&1") != 0) return "gnuplot not found (install gnuplot-nox): no plots written";
+  MakeDirectories(dir);
+  std::string problems;
+  for (const T& item : items) problems = Join(problems, draw(dir, item));
+  return problems;
+}
+
 }  // namespace
 
-std::string WriteHeatMaps(const std::string& dir, const std::vector<HeatMap>& maps) {
-  if (maps.empty()) return "";
-  if (std::system("command -v gnuplot >/dev/null 2>&1") != 0) return "gnuplot not found (install gnuplot-nox): no plots written";
-  MakeDirectories(dir);
-  std::string problems;
-  for (const HeatMap& m : maps) problems = Join(problems, DrawHeatMap(dir, m));
-  return problems;
-}
+std::string WriteHeatMaps(const std::string& dir, const std::vector<HeatMap>& maps) { return DrawAll(dir, maps, DrawHeatMap); }
 
-std::string WriteVectorPlots(const std::string& dir, const std::vector<VectorPlot>& plots) {
-  if (plots.empty()) return "";
-  if (std::system("command -v gnuplot >/dev/null 2>&1") != 0) return "gnuplot not found (install gnuplot-nox): no plots written";
-  MakeDirectories(dir);
-  std::string problems;
-  for (const VectorPlot& p : plots) problems = Join(problems, DrawVectors(dir, p));
-  return problems;
-}
+std::string WriteVectorPlots(const std::string& dir, const std::vector<VectorPlot>& plots) { return DrawAll(dir, plots, DrawVectors); }
 
 std::string WritePlots(const std::string& dir, const std::vector<Plot>& plots) {
   if (plots.empty()) return "";

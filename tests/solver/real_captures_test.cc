@@ -54,21 +54,24 @@ Camera ColourOnly(const CalibrationInput& in) {
                       K.at<double>(1, 1), K.at<double>(0, 2), K.at<double>(1, 2), {0, 0, 0, 0, 0});
 }
 
+// The capture's frames `stems` (all when empty), its walls when `walls`, converted into DIR/name and read.
+CalibrationInput Xw1120(const test::TempDir& dir, const std::string& name, const std::vector<std::string>& stems, bool walls) {
+  CaptureOptions o;
+  o.board.cols = 10, o.board.rows = 7, o.board.square_mm = 40;
+  o.stems = stems;
+  o.walls = walls;
+  std::vector<std::string> notes;
+  FindCaptureFormat("herrera")->Convert(test::SharedDataPath("kinect-v1-xw1120"), dir / name, o, &notes);
+  InputOptions io;
+  io.write_corner_cache = false;
+  return InputFromDataset(LoadDataset(dir / name), io);
+}
+
 TEST(RealCaptures, KinectV1Xw1120EvenFramesJudgedOnTheOdd) {
   const std::string capture = test::SharedDataPath("kinect-v1-xw1120");
   test::TempDir dir;
-  CaptureOptions o;
-  o.board.cols = 10, o.board.rows = 7, o.board.square_mm = 40;
-  std::vector<std::string> notes;
-  o.stems = {"0000", "0002", "0004", "0006", "0008", "0010", "0012", "0014"};
-  FindCaptureFormat("herrera")->Convert(capture, dir / "even", o, &notes);
-  o.stems = {"0001", "0003", "0005", "0007", "0009", "0011", "0013"};
-  o.walls = false;
-  FindCaptureFormat("herrera")->Convert(capture, dir / "odd", o, &notes);
-  InputOptions io;
-  io.write_corner_cache = false;
-  const CalibrationInput even = InputFromDataset(LoadDataset(dir / "even"), io);
-  const CalibrationInput odd = InputFromDataset(LoadDataset(dir / "odd"), io);
+  const CalibrationInput even = Xw1120(dir, "even", {"0000", "0002", "0004", "0006", "0008", "0010", "0012", "0014"}, true);
+  const CalibrationInput odd = Xw1120(dir, "odd", {"0001", "0003", "0005", "0007", "0009", "0011", "0013"}, false);
   const JointResult r = RunJoint(even, FastStart(even));
   std::vector<std::string> import_notes;
   const RigCalibration pub = ImportCalibration(*FindImportFormat("herrera"), capture, {}, &import_notes);
@@ -110,13 +113,7 @@ TEST(RealCaptures, KinectV1Xw1120EvenFramesJudgedOnTheOdd) {
 TEST(RealCaptures, KinectV1Xw1120AllFramesAgreeWithThePublished) {
   const std::string capture = test::SharedDataPath("kinect-v1-xw1120");
   test::TempDir dir;
-  CaptureOptions o;
-  o.board.cols = 10, o.board.rows = 7, o.board.square_mm = 40;
-  std::vector<std::string> notes;
-  FindCaptureFormat("herrera")->Convert(capture, dir / "all", o, &notes);
-  InputOptions io;
-  io.write_corner_cache = false;
-  const CalibrationInput all = InputFromDataset(LoadDataset(dir / "all"), io);
+  const CalibrationInput all = Xw1120(dir, "all", {}, true);
   const JointResult r = RunJoint(all, FastStart(all));
   std::vector<std::string> import_notes;
   const RigCalibration pub = ImportCalibration(*FindImportFormat("herrera"), capture, {}, &import_notes);
