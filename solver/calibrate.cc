@@ -761,7 +761,6 @@ void GuardCameras(JointRun* r) {
   const Holds holds = p->holds();
   const JointBlocks final_solution = r->b;
   CopyBlockValues(*r->depth_stage, &r->b);
-  ResetHeldToStart(p, holds, r->holds, r->start);  // what the last solves decided to hold, as they hold it
   if (!p->Evaluable()) {  // a depth block has no value there (pixels chosen again since): nothing to fall back to
     CopyBlockValues(final_solution, &r->b);
     res.warnings.push_back("the guard could not fall back to the depth stage (the final problem has no value there): the cameras "

@@ -96,14 +96,25 @@ void ExpectEveryInconsistentFrameAndOnlyThoseLeftOut(const Scenario& sc, uint64_
   std::cout << "with rejection / without the frames: T_left_ir " << e.li_t_mm << " / " << r.li_t_mm << " mm, f D " << e.depth_mm
             << " / " << r.depth_mm << " mm, ir " << e.intrinsics_px.at("ir") << " / " << r.intrinsics_px.at("ir") << " px\n";
 
-  // Without the rejection the same data give a worse answer: what the test above guards. (Since the
-  // dispersion weighting and the camera guard, the bad frames pull less even when kept: default rig,
-  // seed 1, T_left_ir + f D error 4.96 mm kept against 2.71 mm with the rejection, 1.83x.)
+  // Without the rejection the bad frames reach the joint and the answer is worse (what the rejection
+  // above guards), unless the camera guard sees them move the cameras and says so. Seed 1, T_left_ir
+  // + f D error: default rig 2.70 mm with the rejection; kept, 1.45 mm with the guard (it trips and
+  // falls back to the cameras from their corners and the depth stage's depth part), 5.90 mm without
+  // it. kinect-v1: the bad frames touch only depth rows and the guard stays quiet.
+  auto error = [&](const JointResult& run) {
+    const test::GroupErrors k = test::Errors(sim.truth, run.calib);
+    return k.li_t_mm + k.depth_mm;
+  };
+  const double rejected = e.li_t_mm + e.depth_mm;
   const JointResult kept = RunJoint(in, FastStart(in), off);
   EXPECT_FALSE(kept.frames_judged);
   EXPECT_TRUE(kept.rejected.empty());
-  const test::GroupErrors k = test::Errors(sim.truth, kept.calib);
-  EXPECT_GT(k.li_t_mm + k.depth_mm, 1.5 * (e.li_t_mm + e.depth_mm)) << "the bad frames did not matter";
+  if (!kept.guard_tripped) {
+    EXPECT_GT(error(kept), 1.5 * rejected) << "the bad frames did not matter, and the guard was quiet";
+  }
+  JointOptions unguarded = off;
+  unguarded.guard_cameras = false;
+  EXPECT_GT(error(RunJoint(in, FastStart(in), unguarded)), 1.5 * rejected) << "the bad frames did not matter";
 }
 
 TEST(FrameRejection, DefaultRigLeavesOutEveryInconsistentFrameAndOnlyThose) {
