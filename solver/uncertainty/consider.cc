@@ -18,6 +18,38 @@ namespace {
 // Jacobi-scaled factorisation (docs/joint.md, "Held is not known").
 constexpr double kHoldFraction = 1e-3;
 
+// How much f(Z) magnifies D over the depth the data show, against f(Z_ref) where D is defined in mm
+// (residuals/depth_model_polynomial.h): a spread of D is one of f(Z) D, the correction (the paper's
+// Fig. 4 magnitudes), so D's own spread is that over this. At least 1; 1 where f has no shape or the
+// depth is not in mm. Without walls f's shape is held where the depth stage left it: default-no-walls
+// seed 11063386 has f(Z) from -2.6 at 1 m to 15 at 3 m, and D's spread of 0.75 mm per node, taken as
+// D's own, became up to 11 mm of correction per node and a shift sigma of 167 px for an error of 1.4.
+double ShapeMagnification(const JointProblem& p) {
+  const JointBlocks& b = p.blocks();
+  if (!b.has_depth || b.gauge.encoding != DepthEncoding::kDepthMm || b.depth_model->ShapeParams(b.gauge.encoding).empty())
+    return 1.0;
+  auto f = [&](double m) {
+    double z0 = 0, z1 = 0;
+    if (!b.depth_model->Corrected(b.gauge, b.depth_params.data(), 0.0, m, &z0) ||
+        !b.depth_model->Corrected(b.gauge, b.depth_params.data(), 1.0, m, &z1))
+      return 0.0;
+    return std::abs(z1 - z0);
+  };
+  std::vector<double> m;  // mm, as the encoding is
+  for (const ResidualInfo& i : p.infos())
+    if (IsDepthKind(i.kind) && i.z_mm > 0) m.push_back(i.z_mm);
+  if (m.empty()) return 1.0;
+  const double at_ref = f(b.gauge.z_ref_mm);
+  if (!(at_ref > 0)) return 1.0;
+  double most = 0;  // f is a quadratic: its largest magnitude over the range is at an end or inside
+  for (double q : {0.02, 0.25, 0.5, 0.75, 0.98}) {
+    const auto at = m.begin() + static_cast<long>(q * static_cast<double>(m.size() - 1));
+    std::nth_element(m.begin(), at, m.end());
+    most = std::max(most, f(*at));
+  }
+  return std::max(1.0, most / at_ref);
+}
+
 std::string Line(const std::string& what, double spread, const std::string& unit) {
   std::ostringstream s;
   s << std::setprecision(3) << what << ": held; its spread " << spread << unit << " is carried into the sigmas";
@@ -51,14 +83,22 @@ ConsiderHeld::ConsiderHeld(JointProblem* p, const JointOptions& o, bool shift_is
   p->SetHolds(relaxed);
 
   JointBlocks& mb = p->mutable_blocks();
+  const double magnified = ShapeMagnification(*p);
+  if (magnified > 1.0) {
+    std::ostringstream s;
+    s << std::setprecision(3) << "f(Z) magnifies D up to " << magnified << " times over the data's depth: the spreads of f's shape and of D "
+      << "below are of the correction f(Z) D, relative to its size there (shape times, D divided by that)";
+    lines_.push_back(s.str());
+  }
   if (!shift.empty()) {
     AddHold(mb.shift, 2, shift, std::vector<double>(shift.size(), o.consider_shift_px));
     for (int i : shift) lines_.push_back(Line(i == 0 ? "shift_u" : "shift_v", o.consider_shift_px, " px"));
   }
   if (!shape.empty()) {
-    AddHold(mb.depth_params.data(), static_cast<int>(mb.depth_params.size()), shape, std::vector<double>(shape.size(), o.consider_shape));
+    const double spread = o.consider_shape * magnified;
+    AddHold(mb.depth_params.data(), static_cast<int>(mb.depth_params.size()), shape, std::vector<double>(shape.size(), spread));
     const auto names = b.depth_model->SolveParamNames(b.gauge.encoding);
-    for (int i : shape) lines_.push_back(Line("depth model " + names[i], o.consider_shape, " per metre"));
+    for (int i : shape) lines_.push_back(Line("depth model " + names[i], spread, " per metre"));
   }
   for (const std::string& cam : distortion) {
     std::vector<double>& k = mb.intr.at(cam);
@@ -76,12 +116,12 @@ ConsiderHeld::ConsiderHeld(JointProblem* p, const JointOptions& o, bool shift_is
   const bool disparity = p->measurement().encoding == DepthEncoding::kKinectDisparity;
   const std::string unit = disparity ? " disparity units" : " mm";
   if (modes && d.mode_sigma > 0) {
-    const double spread = disparity ? o.consider_d_mode_disparity : o.consider_d_mode_mm;
+    const double spread = (disparity ? o.consider_d_mode_disparity : o.consider_d_mode_mm) / magnified;
     for (auto id : d.modes) modes_.push_back(id), scaled_[id] = std::pow(spread / d.mode_sigma, 2);
     lines_.push_back(Line("D's low-order modes", spread, unit + " at Z_ref"));
   }
   if (flat && d.flat_sigma > 0) {
-    const double spread = (disparity ? o.consider_d_step_disparity : o.consider_d_step_mm) * o.d_cell_px / 16.0;
+    const double spread = (disparity ? o.consider_d_step_disparity : o.consider_d_step_mm) * o.d_cell_px / 16.0 / magnified;
     for (auto id : d.flat) scaled_[id] = std::pow(spread / d.flat_sigma, 2);
     lines_.push_back(Line("D's shape (flat without walls)", spread, unit + " between neighbouring nodes"));
   }

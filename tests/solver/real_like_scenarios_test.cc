@@ -77,6 +77,35 @@ TEST(RealLikeScenarios, KinectV2FiveSeeds) { Seeds("kinect-v2", 11, 15, 3.0); }
 // considered, 1.2 and 2.5 with the corners' sigmas after the guard (seeds 1-8: at most 2.98).
 TEST(RealLikeScenarios, DefaultNoWallsThreeSeeds) { Seeds("default-no-walls", 1, 3, 3.5); }
 
+// The depth shift on the same rig, seeds of coverage-default-no-walls (docs/studies.md): within 3.5 of
+// its sigma, and that sigma below the 3 px that a held shift carries (a shift the data determine is
+// not less known than one held). 11031710 and 11087143 were 7.0 and 5.3 px off at sigmas of 0.3-0.7
+// while the guard's fall-back put f(Z)'s shape back at its start; 11063386's sigma was 167 px for an
+// error of 1.4 while D's spreads were taken at Z_ref where its f passes near zero. Measured now:
+// 0.26 / 0.24, 0.77 / 0.47, 1.41 / 0.72 px (error / sigma, u).
+TEST(RealLikeScenarios, DefaultNoWallsShiftWithinItsSigmas) {
+  Scenario sc = ReadScenario(test::ScenarioPath("default-no-walls"));
+  sc.level = SimulationLevel::kObservations;
+  for (uint64_t seed : {11031710u, 11087143u, 11063386u}) {
+    const SimulatedDataset sim = Simulate(sc, seed);
+    const CalibrationInput in = InputFromSimulation(sim);
+    JointOptions o;
+    o.depth_step_px = 4;
+    const JointResult r = RunJoint(in, FastStart(in), o);
+    const DepthCalibration &d = *r.calib.depth, &t = *sim.truth.depth;
+    const Uncertainty& u = r.calib.uncertainty.at("depth");  // shift_u, shift_v first
+    ASSERT_GE(u.stddev.size(), 2u);
+    const double got[2] = {d.shift_u_px, d.shift_v_px}, want[2] = {t.shift_u_px, t.shift_v_px}, sigma[2] = {u.stddev[0], u.stddev[1]};
+    for (int i = 0; i < 2; ++i) {
+      const std::string what = "seed " + std::to_string(seed) + (i ? " shift_v " : " shift_u ") + std::to_string(got[i]) + " against " +
+                               std::to_string(want[i]) + " +- " + std::to_string(sigma[i]);
+      ASSERT_TRUE(sigma[i] > 0 && std::isfinite(sigma[i])) << what;
+      EXPECT_LT(std::abs(got[i] - want[i]), 3.5 * sigma[i]) << what;
+      EXPECT_LT(sigma[i], o.consider_shift_px) << what;
+    }
+  }
+}
+
 // Image level, seed 1: the 16-bit IR images are stretched and said to be; the symmetric, white-cornered
 // board is found in every camera; the depth offset by distance (24 mm at 1 m) is taken by D's free
 // mean; the cameras within 3 of their sigmas. Measured: left within 0.2 px, IR 0.08 px, T_left_ir
