@@ -25,6 +25,14 @@ struct Plot {
   bool points = false;  // each series as points without bars or lines (three_sigma unused)
   bool lines = false;   // each series as a line through its points, no bars (three_sigma unused)
   bool svg = false;     // DIR/<file_stem>.svg instead of .png
+
+  // An SVG of points (the reports' per-frame and per-distance plots), series to be added.
+  static Plot SvgPoints(const std::string& file_stem, const std::string& title, const std::string& xlabel, const std::string& ylabel) {
+    Plot p;
+    p.file_stem = file_stem, p.title = title, p.xlabel = xlabel, p.ylabel = ylabel;
+    p.points = p.svg = true;
+    return p;
+  }
 };
 
 // Writes DIR/<stem>.png or .svg (and DIR/<stem>.dat, .gp beside it) for every plot. Each PNG is drawn into a

@@ -6,9 +6,11 @@
 #include <iomanip>
 #include <set>
 #include <sstream>
+#include <tuple>
 #include <unistd.h>
 
 #include "io/atomic_file.h"
+#include "io/error.h"
 #include "io/html_page.h"
 #include "io/markdown_html.h"
 #include "io/plot.h"
@@ -33,12 +35,8 @@ void FramePlots(const JointResult& j, std::vector<Plot>* plots, std::vector<Html
   int k = 0;
   for (const auto& [type, by_stem] : j.frame_rms) {
     if (by_stem.empty()) continue;
-    Plot p;
-    p.file_stem = "frames_" + std::to_string(k++);
-    p.title = type + ": RMS residual per frame";
-    p.xlabel = "frame";
-    p.ylabel = type.find("corners") != std::string::npos ? "RMS [px]" : "RMS [depth unit]";
-    p.points = p.svg = true;
+    const std::string unit = type.find("corners") != std::string::npos ? "RMS [px]" : "RMS [depth unit]";
+    Plot p = Plot::SvgPoints("frames_" + std::to_string(k++), type + ": RMS residual per frame", "frame", unit);
     Plot::Series kept{"used", {}, {}, {}}, left{"left out", {}, {}, {}};
     for (const auto& [stem, rms] : by_stem) {
       p.xticks.push_back(stem);
@@ -200,9 +198,89 @@ std::string Verdict(const JointResult& j) {
   return o.str();
 }
 
+// Staged against joint, one judge, the same frames: corrected depth per frame against distance, and
+// per pair of cameras the corners carried from one to the other per frame; then the judge's verdicts.
+void VersusPlots(const StagedAgainstJoint& v, std::vector<Plot>* plots, std::vector<HtmlFigure>* figs) {
+  Plot d = Plot::SvgPoints("versus_depth", "corrected depth against the board or wall plane, per frame: staged and joint",
+                           "mean depth of the frame [mm]", "RMS [mm]");
+  std::map<std::string, Plot::Series> depth;  // by kind, staged before joint
+  for (const auto& [who, r] : {std::make_pair(std::string("staged"), &v.staged), std::make_pair(std::string("joint"), &v.joint)})
+    for (const DepthFrameCheck& f : r->depth) {
+      Plot::Series& s = depth[f.kind + (who == "staged" ? " 0" : " 1")];
+      s.label = who + ", " + f.kind + "s";
+      s.x.push_back(f.z_mm), s.mean.push_back(f.rms_mm);
+    }
+  for (const auto& entry : depth) d.series.push_back(entry.second);
+  if (!d.series.empty()) {
+    figs->push_back({"versus-depth", "Both calibrations' corrected depth on the calibration's own frames, judged as rigcal check judges.",
+                     d.file_stem + ".svg"});
+    plots->push_back(d);
+  }
+  // Corners carried from one camera to another: one plot per pair, the stems both saw on the axis.
+  std::map<std::string, std::map<std::string, std::pair<double, double>>> pairs;  // "from -> to" -> stem -> (staged, joint)
+  for (const auto& [who, r] : {std::make_pair(0, &v.staged), std::make_pair(1, &v.joint)})
+    for (const CornerTransfer& t : r->corners) {
+      auto& cell = pairs[t.from + " -> " + t.to].emplace(t.stem, std::make_pair(NAN, NAN)).first->second;
+      (who == 0 ? cell.first : cell.second) = t.rms_px;
+    }
+  int k = 0;
+  for (const auto& [pair, stems] : pairs) {
+    Plot p = Plot::SvgPoints("versus_corners_" + std::to_string(k++), "corners carried " + pair + ", per frame: staged and joint", "frame",
+                             "RMS [px]");
+    Plot::Series s{"staged", {}, {}, {}}, j{"joint", {}, {}, {}};
+    for (const auto& [stem, rms] : stems) {
+      if (!std::isfinite(rms.first) || !std::isfinite(rms.second)) continue;
+      p.xticks.push_back(stem);
+      s.x.push_back(p.xticks.size()), s.mean.push_back(rms.first);
+      j.x.push_back(p.xticks.size()), j.mean.push_back(rms.second);
+    }
+    if (p.xticks.empty()) continue;
+    p.series = {s, j};
+    figs->push_back({"versus-corners-" + std::to_string(k), "Each frame's corners predicted " + pair +
+                                                               " through each calibration, against those observed (rigcal check's judge).",
+                     p.file_stem + ".svg"});
+    plots->push_back(p);
+  }
+}
+
+std::string VersusTable(const StagedAgainstJoint& v) {
+  std::ostringstream o;
+  o << "<h3>The judge's verdicts</h3>\n";
+  for (const auto& [who, why] : {std::make_pair("staged", &v.staged_problem), std::make_pair("joint", &v.joint_problem)})
+    if (!why->empty()) o << "<p>The " << who << " calibration could not be judged: " << EscapeHtml(*why) << "</p>\n";
+  std::map<std::string, std::pair<const CheckVerdict*, const CheckVerdict*>> rows;
+  for (const CheckVerdict& c : v.staged.verdicts) rows[c.group].first = &c;
+  for (const CheckVerdict& c : v.joint.verdicts) rows[c.group].second = &c;
+  if (rows.empty()) return o.str();
+  o << "<table>\n<tr><th>group</th><th>staged: ratio (limit)</th><th>joint: ratio (limit)</th></tr>\n";
+  auto cell = [](const CheckVerdict* c) {
+    if (!c) return std::string("-");
+    return Fixed(c->ratio, 3) + " (" + Fixed(c->limit, 3) + ")" + (c->consistent ? "" : " <b>inconsistent</b>");
+  };
+  for (const auto& [group, r] : rows) o << "<tr><td>" << EscapeHtml(group) << "</td><td>" << cell(r.first) << "</td><td>" << cell(r.second) << "</td></tr>\n";
+  o << "</table>\n<p>Ratio: measured over what an exact calibration would show (1 when exact); both on the calibration's own "
+       "frames, so neither is a held-out figure (rigcal check on other frames is).</p>\n";
+  return o.str();
+}
+
 }  // namespace
 
-std::string JointHtmlReport(const JointResult& joint, const std::string& markdown, const std::string& scratch_dir, std::string* problems) {
+StagedAgainstJoint JudgeStagedAndJoint(const CalibrationInput& in, const RigCalibration& staged, const RigCalibration& joint, int threads) {
+  StagedAgainstJoint v;
+  CheckOptions co;
+  co.threads = threads;
+  for (const auto& [calib, out, why] : {std::make_tuple(&staged, &v.staged, &v.staged_problem), std::make_tuple(&joint, &v.joint, &v.joint_problem)}) {
+    try {
+      *out = CheckCalibration(in, *calib, co);
+    } catch (const Error& e) {
+      *why = e.what();
+    }
+  }
+  return v;
+}
+
+std::string JointHtmlReport(const JointResult& joint, const std::string& markdown, const std::string& scratch_dir, std::string* problems,
+                            const StagedAgainstJoint* versus) {
   std::vector<Plot> plots;
   std::vector<HeatMap> maps;
   std::vector<VectorPlot> vectors;
@@ -213,21 +291,28 @@ std::string JointHtmlReport(const JointResult& joint, const std::string& markdow
   DMap(joint, &maps, &figs);
   ProjectionMaps(joint, &maps, &figs);
   ResidualVectors(joint, &vectors, &figs);
+  std::vector<HtmlFigure> versus_figs;
+  if (versus) VersusPlots(*versus, &plots, &versus_figs);
   *problems = Join(Join(WritePlots(scratch_dir, plots), WriteHeatMaps(scratch_dir, maps)), WriteVectorPlots(scratch_dir, vectors));
-  for (HtmlFigure& f : figs) f.svg_file = (std::filesystem::path(scratch_dir) / f.svg_file).string();
+  for (auto* list : {&figs, &versus_figs})
+    for (HtmlFigure& f : *list) f.svg_file = (std::filesystem::path(scratch_dir) / f.svg_file).string();
+  const std::string versus_html =
+      versus ? "<section id=\"staged-against-joint\">\n<h2>Staged against joint</h2>\n" + FiguresHtml(versus_figs) + VersusTable(*versus) + "</section>\n"
+             : std::string();
   const std::string title =
       "rigcal calibration report: " + (joint.calib.provenance.count("source") ? joint.calib.provenance.at("source") : std::string());
   return HtmlDocument(title, "<h1>rigcal calibration report</h1>\n" + Verdict(joint) + "<section id=\"plots\">\n<h2>Plots</h2>\n" +
-                                 FiguresHtml(figs) + "</section>\n<section id=\"report\">\n" + MarkdownToHtml(markdown) +
+                                 FiguresHtml(figs) + "</section>\n" + versus_html + "<section id=\"report\">\n" + MarkdownToHtml(markdown) +
                                  "</section>\n");
 }
 
-std::string WriteJointHtmlReport(const std::string& path, const JointResult& joint, const std::string& markdown) {
+std::string WriteJointHtmlReport(const std::string& path, const JointResult& joint, const std::string& markdown,
+                                 const StagedAgainstJoint* versus) {
   const std::string scratch = path + ".plots." + std::to_string(::getpid());
   std::string problems;
   std::string page;
   try {
-    page = JointHtmlReport(joint, markdown, scratch, &problems);
+    page = JointHtmlReport(joint, markdown, scratch, &problems, versus);
   } catch (...) {
     std::error_code ec;
     std::filesystem::remove_all(scratch, ec);

@@ -168,7 +168,12 @@ int RunCalibrate(const std::vector<std::string>& args) {
                 "`rigcal staged` gives it.\n");
   WriteFileAtomically(report_path, report);
   const std::string html_path = FLAGS_out + ".report.html";
-  const std::string not_drawn = WriteJointHtmlReport(html_path, joint, report);
+  std::optional<StagedAgainstJoint> versus;
+  if (staged) {
+    LOG(INFO) << "calibrate: the staged and the joint calibration judged on the same frames (the report's \"Staged against joint\")";
+    versus = JudgeStagedAndJoint(in, staged->calib, joint.calib, jo.threads);
+  }
+  const std::string not_drawn = WriteJointHtmlReport(html_path, joint, report, versus ? &*versus : nullptr);
   if (!not_drawn.empty()) LOG(WARNING) << html_path << ": " << not_drawn;
   std::cout << "\n" << DescribeCalibration(joint.calib) << "\nwrote " << FLAGS_out << ", " << html_path << " (open it in a browser), "
             << report_path << "\n";

@@ -48,12 +48,8 @@ std::string WriteFramePlot(const std::string& dir, const CheckResult& r) {
   for (const auto& [type, by_stem] : ratios)
     for (const auto& [stem, v] : by_stem) stems.insert(stem);
   if (stems.empty()) return "";
-  Plot p;
-  p.file_stem = "check_frames";
-  p.title = "per frame: measured / predicted (1: as good as the noise allows)";
-  p.xlabel = "frame";
-  p.ylabel = "ratio";
-  p.points = p.svg = true;
+  Plot p = Plot::SvgPoints("check_frames", "per frame: measured / predicted (1: as good as the noise allows)", "frame",
+                           "ratio");
   p.xticks.assign(stems.begin(), stems.end());
   Plot::Series far{"beyond 3", {}, {}, {}};
   for (const auto& [type, by_stem] : ratios) {

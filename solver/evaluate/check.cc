@@ -460,12 +460,7 @@ std::string CheckReport(const CheckResult& r, const std::string& calib_path, con
 }
 
 Plot DepthAgainstDistancePlot(const std::vector<DepthFrameCheck>& frames, const std::string& title) {
-  Plot p;
-  p.file_stem = "depth_vs_distance";
-  p.title = title;
-  p.xlabel = "mean depth of the frame [mm]";
-  p.ylabel = "RMS [mm]";
-  p.points = p.svg = true;
+  Plot p = Plot::SvgPoints("depth_vs_distance", title, "mean depth of the frame [mm]", "RMS [mm]");
   std::map<std::string, Plot::Series> series;  // boards then walls, raw before corrected
   for (const auto& d : frames)
     for (const bool raw : {true, false}) {

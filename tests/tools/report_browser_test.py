@@ -2,8 +2,9 @@
 """CALIB.report.html in a real browser (issue 32): headless Chromium driven by Selenium (Debian's
 chromium, chromium-driver and python3-selenium, installed by scripts/setup.sh --tests).
 
-A simulated capture is calibrated by the rigcal program twice, as it is and with D held at zero (its
-model check fails), and a small study is run; each page must load from the file with no console
+A simulated capture is calibrated by the rigcal program twice, as it is (with --compare_staged: the
+section "Staged against joint" and its table) and with D held at zero (its model check fails), and a
+small study is run; each page must load from the file with no console
 error and no reference to anything outside it, have its sections (a calibration: verdict first, then
 plots and report; a study: summary and plots), a verdict that says what the calibration file says
 (a failed model check at the top, in red), and every plot drawn: an element at least 300 x 200 px
@@ -109,10 +110,10 @@ def run_pages(rigcal, source, work):
     r = run("simulate", "--scenario", scenario, "--level", "observations", "--seed", "4", "--out", work + "/ds")
     if r.returncode != 0:
         fail("simulate: " + r.stdout + r.stderr)
-    # The default scenario's calibration (passes), and one whose model check fails: D held at zero
-    # on a sensor that has one.
+    # The default scenario's calibration (passes) with the staged procedure beside it, and one whose
+    # model check fails: D held at zero on a sensor that has one.
     pages = []
-    for name, extra in (("c", []), ("held", ["--hold", "D"])):
+    for name, extra in (("c", ["--compare_staged"]), ("held", ["--hold", "D"])):
         calib = work + "/" + name + ".yaml"
         r = run("calibrate", work + "/ds", "--out", calib, "--depth_step_px", "4", *extra)
         if r.returncode != 0:
@@ -127,6 +128,14 @@ def run_pages(rigcal, source, work):
         for prefix in ("frames-", "distribution-left", "depth-vs-distance", "d-map", "projection-ir-", "residuals-left"):
             if not any(f and f.startswith(prefix) for f in p.figures):
                 fail(page + ": no figure " + prefix + "* (have " + str(p.figures) + ")")
+        if ("staged-against-joint" in p.sections) != (name == "c"):
+            fail(page + ": a section staged-against-joint only with --compare_staged (have " + str(p.sections) + ")")
+        if name == "c":
+            for prefix in ("versus-depth", "versus-corners-"):
+                if not any(f and f.startswith(prefix) for f in p.figures):
+                    fail(page + ": no figure " + prefix + "* (have " + str(p.figures) + ")")
+            if "The judge's verdicts" not in text or "staged: ratio" not in text:
+                fail(page + ": no table of the judge's verdicts for staged and joint")
         verdict = verdict_of(calib)
         top = text.split('id="plots"')[0]
         if not verdict or verdict.split(" (")[0] not in top:
