@@ -71,6 +71,7 @@ add_library(rigcal_core
   solver/evaluate/compare.cc
   solver/evaluate/check.cc
   solver/apply/apply.cc
+  solver/apply/fuse.cc
   solver/staged/rig_geometry.cc
   solver/staged/staged.cc
   solver/start/fast_start.cc
@@ -138,6 +139,7 @@ add_executable(rigcal
   tools/cmd_correct_depth.cc
   tools/cmd_rectify.cc
   tools/cmd_register.cc
+  tools/cmd_fuse.cc
   tools/cmd_study.cc
 )
 target_link_libraries(rigcal PRIVATE rigcal_core gflags)
@@ -157,6 +159,10 @@ endif()
 add_executable(bench_detect tools/bench_detect.cc)
 target_link_libraries(bench_detect PRIVATE rigcal_core)
 target_compile_options(bench_detect PRIVATE ${RIGCAL_WARNINGS})
+
+add_executable(bench_fuse tools/bench_fuse.cc)
+target_link_libraries(bench_fuse PRIVATE rigcal_core)
+target_compile_options(bench_fuse PRIVATE ${RIGCAL_WARNINGS})
 
 add_executable(bench_stereo tools/bench_stereo.cc)
 target_link_libraries(bench_stereo PRIVATE rigcal_core)

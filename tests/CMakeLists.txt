@@ -69,6 +69,7 @@ rigcal_test(solver_test
   solver/real_like_scenarios_test.cc
   solver/options_test.cc
   solver/apply/apply_test.cc
+  solver/apply/fuse_test.cc
   solver/evaluate/compare_test.cc
   solver/evaluate/check_test.cc
   solver/evaluate/study_test.cc)

@@ -334,6 +334,19 @@ std::vector<Case> Cases() {
   k.push_back({"register map of another size", "ds",
                [](const std::string& d) { WriteDepth(d + "/small.png", cv::Mat(240, 320, CV_16UC1, cv::Scalar(1000))); },
                "register {calib} {dir}/small.png --out {out}", 1, {"small.png", "320x240"}});
+  k.push_back({"fuse folder without right/", "ds",
+               [](const std::string& d) {
+                 fs::create_directories(d + "/frames/left");
+                 fs::create_directories(d + "/frames/depth");
+               },
+               "fuse {calib} {dir}/frames --out {out}", 1, {"frames", "right/"}});
+  k.push_back({"fuse no stem with all three images", "ds",
+               [](const std::string& d) {
+                 for (const char* sub : {"left", "right", "depth"}) fs::create_directories(d + "/frames/" + sub);
+                 cv::imwrite(d + "/frames/left/a.png", cv::Mat(800, 1280, CV_8UC1, cv::Scalar(9)));
+                 cv::imwrite(d + "/frames/right/b.png", cv::Mat(800, 1280, CV_8UC1, cv::Scalar(9)));
+               },
+               "fuse {calib} {dir}/frames --out {out}", 1, {"a.png", "no right image", "no stem has a left, a right and a depth image"}});
   k.push_back({"correct-depth missing map", "ds", nullptr, "correct-depth {calib} {dir}/none.png --out {out}", 1, {"none.png"}});
   k.push_back({"rectify image of unknown camera", "ds",
                [](const std::string& d) { cv::imwrite(d + "/x.png", cv::Mat(800, 1280, CV_8UC1, cv::Scalar(9))); },

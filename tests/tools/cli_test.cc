@@ -2,6 +2,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
+#include <iostream>
 #include <map>
 
 #include <unistd.h>
@@ -9,6 +10,7 @@
 #include <sstream>
 
 #include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
 
 #include "io/calibration_file.h"
 #include "io/csv.h"
@@ -109,6 +111,67 @@ TEST(Cli, CalibrateWritesCalibrationReportAndPictures) {
 
 // --compare_staged puts the staged procedure's rows and report beside the joint's; --start staged
 // starts from it; an unknown start is a usage error naming the flag.
+// rigcal fuse with the true calibration on a simulated image-level capture: every output per stem,
+// of its type and size; every pixel the registered sensor depth covers has a fused value (coverage
+// is the union); on the board (stereo has texture there, the sensor depth) both are used and few
+// pixels disagree. A folder without right/ is refused by name, an image of another size is named
+// and skipped. (The fusion rule against known disparities: tests/solver/apply/fuse_test.cc.)
+TEST(Cli, FuseWritesEveryMapAndCoversTheUnion) {
+  test::TempDir dir;
+  const std::string scenario = std::string(RIGCAL_SOURCE_DIR) + "/datasets/scenarios/pinhole-rgbd.yaml";
+  auto r = test::Run(Bin() + " simulate --scenario " + scenario + " --level image --seed 4 --out " + (dir / "ds"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  // Two board frames that have depth, and one whose right image is of another size.
+  const std::string f = dir / "f";
+  std::vector<std::string> stems;
+  for (const auto& e : std::filesystem::directory_iterator(dir / "ds/depth"))
+    if (stems.size() < 2 && std::filesystem::exists(dir / ("ds/right/" + e.path().stem().string() + ".png"))) stems.push_back(e.path().stem().string());
+  ASSERT_EQ(stems.size(), 2u);
+  for (const char* sub : {"left", "right", "depth"}) std::filesystem::create_directories(f + "/" + sub);
+  for (const std::string& s : stems)
+    for (const char* sub : {"left", "right", "depth"})
+      std::filesystem::copy_file(dir / ("ds/" + std::string(sub) + "/" + s + ".png"), f + "/" + sub + "/" + s + ".png");
+  for (const char* sub : {"left", "depth"}) std::filesystem::copy_file(f + "/" + sub + "/" + stems[0] + ".png", f + "/" + sub + "/odd.png");
+  cv::imwrite(f + "/right/odd.png", cv::Mat1b(100, 100, uchar(0)));
+  const std::string calib = dir / "ds/ground_truth.yaml", out = dir / "out";
+  r = test::Run(Bin() + " fuse " + calib + " " + f + " --out " + out);
+  EXPECT_EQ(r.exit_code, 1) << r.output;  // one frame failed
+  EXPECT_NE(r.output.find("odd.png"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("fused 2 of 3 frames"), std::string::npos) << r.output;
+  r = test::Run(Bin() + " register " + calib + " " + f + "/depth/" + stems[0] + ".png --out " + (dir / "reg"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const cv::Mat registered = cv::imread(dir / ("reg/depth/" + stems[0] + ".png"), cv::IMREAD_UNCHANGED);
+  const cv::Mat depth = cv::imread(out + "/fused_depth/" + stems[0] + ".png", cv::IMREAD_UNCHANGED),
+                disp = cv::imread(out + "/fused_disparity/" + stems[0] + ".png", cv::IMREAD_UNCHANGED),
+                sigma = cv::imread(out + "/sigma/" + stems[0] + ".png", cv::IMREAD_UNCHANGED),
+                source = cv::imread(out + "/source/" + stems[0] + ".png", cv::IMREAD_UNCHANGED),
+                picture = cv::imread(out + "/side_by_side/" + stems[0] + ".png", cv::IMREAD_UNCHANGED);
+  ASSERT_FALSE(depth.empty() || disp.empty() || sigma.empty() || source.empty() || picture.empty() || registered.empty());
+  EXPECT_EQ(depth.type(), CV_16UC1);
+  EXPECT_EQ(disp.type(), CV_16UC1);
+  EXPECT_EQ(sigma.type(), CV_16UC1);
+  EXPECT_EQ(source.type(), CV_8UC1);
+  EXPECT_EQ(depth.size(), registered.size());
+  EXPECT_EQ(picture.cols, 5 * depth.cols);
+  int sensor = 0, uncovered = 0, both = 0, flagged = 0;
+  for (int y = 0; y < depth.rows; ++y)
+    for (int x = 0; x < depth.cols; ++x) {
+      const int src = source.at<uint8_t>(y, x);
+      ASSERT_LE(src, 4);
+      EXPECT_EQ(src == 0, depth.at<uint16_t>(y, x) == 0) << x << "," << y;
+      EXPECT_EQ(depth.at<uint16_t>(y, x) == 0, disp.at<uint16_t>(y, x) == 0) << x << "," << y;
+      if (registered.at<uint16_t>(y, x) > 0) ++sensor, uncovered += src == 0;
+      both += src == 3, flagged += src == 4;
+    }
+  std::cout << "fuse " << stems[0] << ": sensor " << sensor << " px, both " << both << ", flagged " << flagged << "\n";
+  EXPECT_EQ(uncovered, 0) << "pixels with sensor depth and no fused value";
+  EXPECT_GT(both, 0.01 * depth.total()) << "stereo and sensor agree nowhere";
+  EXPECT_LT(flagged, both) << "they disagree more often than they agree";
+  r = test::Run(Bin() + " fuse " + calib + " " + (dir / "ds/wall") + " --out " + (dir / "o2"));
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.output.find("has no folder left/"), std::string::npos) << r.output;
+}
+
 TEST(Cli, CalibrateStartsAndStagedComparison) {
   test::TempDir dir;
   const std::string scenario = std::string(RIGCAL_SOURCE_DIR) + "/datasets/scenarios/pinhole-rgbd.yaml";

@@ -1,0 +1,64 @@
+// Stereo and sensor depth in one map (issue 29; docs/apply.md, "Fuse"): the rectified pair matched by
+// OpenCV's StereoSGBM, the depth sensor's map registered into the same view (DepthRegistration), and
+// per pixel both estimates in disparity with their own sigma: combined by their inverse variances
+// where they agree, the more certain kept and the pixel flagged where they differ by more than
+// `agree_sigmas`, either alone where the other has nothing.
+#pragma once
+
+#include <algorithm>
+#include <string>
+
+#include <opencv2/calib3d.hpp>
+#include <opencv2/core.hpp>
+
+namespace rigcal {
+
+struct StereoOptions {
+  int num_disparities = 0;  // a multiple of 16; 0: the rectified width / 8, rounded up to 16
+  int block_size = 5;       // odd, 3..11
+  int uniqueness = 10;      // percent by which the best cost must beat the second
+  int disp12_max_diff = 1;  // the left-right check, px (negative: off)
+  int speckle_window = 100;
+  int speckle_range = 2;
+  // Sub-pixel matching noise where the image has texture (px), and the texture (standard deviation of
+  // the grey values over the block, 8-bit levels) below which it grows as texture_ref / texture:
+  // matching precision falls with the image's contrast over the window.
+  double sigma_px = 0.25;
+  double texture_ref = 8.0;
+  std::string Validate() const;  // empty when valid
+  int DisparitiesFor(int width) const { return num_disparities > 0 ? num_disparities : std::max(16, (width / 8 + 15) / 16 * 16); }
+  // OpenCV's matcher with these settings (P1, P2 = 8 and 32 times the block's area, as its
+  // documentation suggests for one channel).
+  cv::Ptr<cv::StereoSGBM> Matcher(int width) const;
+};
+
+// Disparity in px (NaN where SGBM found none or the left-right check failed) and its sigma (px).
+struct StereoDisparity {
+  cv::Mat1f disparity, sigma;
+};
+// Rectified 8-bit grey (or BGR) images of one size; throws rigcal::Error on a size or type mismatch.
+StereoDisparity MatchStereo(const cv::Mat& left_rect, const cv::Mat& right_rect, const StereoOptions& options);
+
+struct FusionOptions {
+  double agree_sigmas = 3.0;  // beyond this many combined sigmas the two disagree: the pixel is flagged
+  std::string Validate() const;
+};
+
+enum FusedSource : uint8_t { kFusedNone = 0, kFusedStereo = 1, kFusedSensor = 2, kFusedBoth = 3, kFusedFlagged = 4 };
+
+struct FusedDisparity {
+  cv::Mat1f disparity, sigma;  // px; NaN / NaN where neither has a value
+  cv::Mat1b source;            // FusedSource per pixel
+  int both = 0, flagged = 0, stereo_only = 0, sensor_only = 0;
+};
+// Inputs of one size: disparities (NaN or <= 0: none) with their sigmas (> 0 where there is a value).
+FusedDisparity FuseDisparities(const cv::Mat1f& stereo, const cv::Mat1f& stereo_sigma, const cv::Mat1f& sensor,
+                               const cv::Mat1f& sensor_sigma, const FusionOptions& options);
+
+// The sensor's sigma in disparity for registered depth Z (mm, 0 = none): sigma_Z = noise_mm_at_1m (Z /
+// 1 m)^2 (structured light and stereo alike: a disparity error is a depth error growing with Z^2),
+// through d = f B / Z, sigma_d = f B sigma_Z / Z^2 = f B noise_mm_at_1m / (1 m)^2: one value for
+// every pixel that has depth. Returns the disparity and writes the sigma.
+cv::Mat1f SensorDisparity(const cv::Mat1f& registered_mm, double focal_px, double baseline_mm, double noise_mm_at_1m, cv::Mat1f* sigma);
+
+}  // namespace rigcal

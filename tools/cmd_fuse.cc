@@ -1,0 +1,173 @@
+// rigcal fuse CALIB FOLDER --out DIR: the stereo pair's disparity (StereoSGBM on the rectified pair)
+// and the depth sensor's (corrected and registered into the rectified left view) fused per pixel
+// (solver/apply/fuse.h; docs/apply.md, "Fuse").
+#include <chrono>
+#include <filesystem>
+#include <iostream>
+#include <map>
+
+#include <gflags/gflags.h>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "io/atomic_file.h"
+#include "io/calibration_file.h"
+#include "io/dataset.h"
+#include "io/error.h"
+#include "io/rectification.h"
+#include "solver/apply/apply.h"
+#include "solver/apply/fuse.h"
+#include "tools/command.h"
+
+DEFINE_int32(num_disparities, 0, "fuse: StereoSGBM's disparity range, a multiple of 16 (0: the rectified width / 8)");
+DEFINE_int32(block_size, 5, "fuse: StereoSGBM's block size (odd, 3..11)");
+DEFINE_double(stereo_sigma_px, 0.25, "fuse: the stereo matching's sub-pixel noise on texture (px); larger where the block has less texture");
+DEFINE_double(sensor_noise_mm_at_1m, 1.0, "fuse: the depth sensor's noise at 1 m (mm), growing with Z^2");
+DEFINE_double(agree_sigmas, 3.0, "fuse: stereo and sensor further apart than this many combined sigmas are flagged");
+DECLARE_double(balance);
+DECLARE_double(fov_scale);
+DECLARE_double(max_step);
+DECLARE_bool(fill_holes);
+DECLARE_string(out);
+
+namespace rigcal {
+namespace {
+
+namespace fs = std::filesystem;
+
+// The frames: stems of FOLDER/left with an image of the same stem in right/ and depth/.
+struct Frame {
+  std::string stem, left, right, depth;
+};
+std::vector<Frame> Frames(const fs::path& folder) {
+  for (const char* sub : {"left", "right", "depth"})
+    if (!fs::is_directory(folder / sub)) throw Error(folder.string(), std::string("has no folder ") + sub + "/ (fuse reads left/, right/ and depth/)");
+  auto by_stem = [&](const char* sub) {
+    std::map<std::string, std::string> m;
+    for (const auto& e : fs::directory_iterator(folder / sub))
+      if (e.is_regular_file()) m[e.path().stem().string()] = e.path().string();
+    return m;
+  };
+  const auto l = by_stem("left"), r = by_stem("right"), d = by_stem("depth");
+  std::vector<Frame> out;
+  for (const auto& [stem, path] : l) {
+    if (!r.count(stem) || !d.count(stem)) {
+      std::cerr << "rigcal fuse: " << path << ": no " << (!r.count(stem) ? "right" : "depth") << " image of stem " << stem << "; skipped\n";
+      continue;
+    }
+    out.push_back({stem, path, r.at(stem), d.at(stem)});
+  }
+  if (out.empty()) throw Error(folder.string(), "no stem has a left, a right and a depth image");
+  return out;
+}
+
+// A disparity map coloured for the picture (black where there is none), over [0, max].
+cv::Mat Coloured(const cv::Mat1f& d, double max) {
+  cv::Mat1b g(d.size(), uchar(0));
+  for (int y = 0; y < d.rows; ++y)
+    for (int x = 0; x < d.cols; ++x)
+      if (std::isfinite(d(y, x))) g(y, x) = cv::saturate_cast<uchar>(1 + 254 * d(y, x) / max);
+  cv::Mat c;
+  cv::applyColorMap(g, c, cv::COLORMAP_TURBO);
+  c.setTo(cv::Scalar::all(0), g == 0);
+  return c;
+}
+
+cv::Mat SourcePicture(const cv::Mat1b& source) {
+  const cv::Vec3b colour[] = {{0, 0, 0}, {255, 160, 0}, {0, 200, 255}, {0, 200, 0}, {0, 0, 255}};  // none stereo sensor both flagged (BGR)
+  cv::Mat3b c(source.size());
+  for (int y = 0; y < c.rows; ++y)
+    for (int x = 0; x < c.cols; ++x) c(y, x) = colour[std::min<int>(source(y, x), 4)];
+  return c;
+}
+
+int RunFuse(const std::vector<std::string>& args) {
+  if (args.size() != 2) return UsageError("fuse", "expects CALIB and a FOLDER with left/, right/ and depth/");
+  if (FLAGS_out.empty()) return UsageError("fuse", "--out DIR is required");
+  StereoOptions so;
+  so.num_disparities = FLAGS_num_disparities, so.block_size = FLAGS_block_size, so.sigma_px = FLAGS_stereo_sigma_px;
+  FusionOptions fo;
+  fo.agree_sigmas = FLAGS_agree_sigmas;
+  for (const std::string& why : {so.Validate(), fo.Validate()})
+    if (!why.empty()) return UsageError("fuse", why);
+  if (!(FLAGS_sensor_noise_mm_at_1m > 0)) return UsageError("fuse", "--sensor_noise_mm_at_1m must be positive");
+  const RigCalibration calib = ReadCalibration(args[0]);
+  RegistrationOptions ro;
+  ro.max_step = FLAGS_max_step, ro.fill_holes = FLAGS_fill_holes;
+  std::optional<DepthRegistration> reg;
+  cv::Mat lm1, lm2, rm1, rm2;
+  try {
+    if (!calib.depth) throw Error("the calibration has no depth model");
+    if (!calib.Has("right")) throw Error("the calibration has no right camera");
+    reg.emplace(calib, ComputeRectification(calib, FLAGS_balance, FLAGS_fov_scale), ro);
+  } catch (const Error& e) {
+    throw Error(args[0], e.what());
+  }
+  const Rectification& rect = reg->rect();
+  RectificationMaps(calib.cameras.at("left"), rect.R1, rect.P1, rect.size, &lm1, &lm2);
+  RectificationMaps(calib.cameras.at("right"), rect.R2, rect.P2, rect.size, &rm1, &rm2);
+  const std::vector<Frame> frames = Frames(args[1]);
+  const fs::path out(FLAGS_out);
+  for (const char* sub : {"fused_depth", "fused_disparity", "sigma", "source", "side_by_side"}) MakeDirectories((out / sub).string());
+  std::vector<std::string> names;
+  for (const Frame& f : frames) names.push_back(f.left);
+  const double fb = rect.FocalPx() * rect.BaselineMm();
+  const auto t0 = std::chrono::steady_clock::now();
+  const int failed = ForEachInputFile("fuse", names, [&](int i) {
+    const Frame& fr = frames[static_cast<size_t>(i)];
+    const cv::Mat l = ReadGreyImage(fr.left), r = ReadGreyImage(fr.right);
+    for (const auto& [path, img, cam] : {std::make_tuple(&fr.left, &l, "left"), std::make_tuple(&fr.right, &r, "right")})
+      if (img->cols != calib.cameras.at(cam).width || img->rows != calib.cameras.at(cam).height)
+        throw Error(*path, "is " + std::to_string(img->cols) + "x" + std::to_string(img->rows) + ", not the " + cam + " camera's size");
+    cv::Mat lr, rr;
+    cv::remap(l, lr, lm1, lm2, cv::INTER_LINEAR);
+    cv::remap(r, rr, rm1, rm2, cv::INTER_LINEAR);
+    const StereoDisparity st = MatchStereo(lr, rr, so);
+    const cv::Mat1f z = reg->Register(ReadDepthMap(fr.depth));
+    cv::Mat1f sensor_sigma;
+    const cv::Mat1f sensor = SensorDisparity(z, rect.FocalPx(), rect.BaselineMm(), FLAGS_sensor_noise_mm_at_1m, &sensor_sigma);
+    const FusedDisparity f = FuseDisparities(st.disparity, st.sigma, sensor, sensor_sigma, fo);
+    cv::Mat1w depth(f.disparity.size(), uint16_t(0)), disp(f.disparity.size(), uint16_t(0)), sigma(f.disparity.size(), uint16_t(0));
+    double max_d = 1;
+    for (int y = 0; y < depth.rows; ++y)
+      for (int x = 0; x < depth.cols; ++x) {
+        const float d = f.disparity(y, x);
+        if (!(d > 0)) continue;
+        depth(y, x) = cv::saturate_cast<uint16_t>(std::round(fb / d));
+        disp(y, x) = cv::saturate_cast<uint16_t>(std::round(16 * d));
+        sigma(y, x) = cv::saturate_cast<uint16_t>(std::round(1000 * f.sigma(y, x)));
+        max_d = std::max(max_d, static_cast<double>(d));
+      }
+    const std::string png = fr.stem + ".png";
+    WriteImageAtomically((out / "fused_depth" / png).string(), depth);
+    WriteImageAtomically((out / "fused_disparity" / png).string(), disp);
+    WriteImageAtomically((out / "sigma" / png).string(), sigma);
+    WriteImageAtomically((out / "source" / png).string(), f.source);
+    cv::Mat grey, picture;
+    cv::cvtColor(lr, grey, cv::COLOR_GRAY2BGR);
+    cv::hconcat(std::vector<cv::Mat>{grey, Coloured(st.disparity, max_d), Coloured(sensor, max_d), Coloured(f.disparity, max_d),
+                                     SourcePicture(f.source)},
+                picture);
+    WriteImageAtomically((out / "side_by_side" / png).string(), picture);
+    const double n = static_cast<double>(f.disparity.total());
+    std::cout << fr.stem << ": both " << 100 * f.both / n << "%, flagged " << 100 * f.flagged / n << "%, stereo only "
+              << 100 * f.stereo_only / n << "%, sensor only " << 100 * f.sensor_only / n << "%\n";
+  });
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::cout << "fused " << frames.size() - failed << " of " << frames.size() << " frames into " << FLAGS_out << " (" << rect.size.width
+            << "x" << rect.size.height << ", " << (frames.size() - failed) / seconds << " frames/s with reading and writing)\n";
+  return failed > 0 ? 1 : 0;
+}
+
+const CommandRegistrar kRegister({"fuse", "stereo disparity (StereoSGBM) and the depth sensor's, fused in the rectified left view",
+                                  "usage: rigcal fuse CALIB FOLDER --out DIR\n\n"
+                                  "FOLDER has left/, right/ and depth/ images by stem (a dataset folder does). Writes per stem\n"
+                                  "fused_depth/ (16-bit mm), fused_disparity/ (16-bit, 1/16 px), sigma/ (16-bit, 1/1000 px),\n"
+                                  "source/ (0 none, 1 stereo, 2 sensor, 3 both, 4 flagged: they disagree beyond --agree_sigmas)\n"
+                                  "and side_by_side/ (rectified left, stereo, sensor, fused, source).",
+                                  {"out", "threads", "balance", "fov_scale", "max_step", "fill_holes", "num_disparities", "block_size",
+                                   "stereo_sigma_px", "sensor_noise_mm_at_1m", "agree_sigmas"},
+                                  RunFuse});
+
+}  // namespace
+}  // namespace rigcal
