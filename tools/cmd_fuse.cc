@@ -22,7 +22,7 @@
 DEFINE_int32(num_disparities, 0, "fuse: StereoSGBM's disparity range, a multiple of 16 (0: the rectified width / 8)");
 DEFINE_int32(block_size, 5, "fuse: StereoSGBM's block size (odd, 3..11)");
 DEFINE_double(stereo_sigma_px, 0.25, "fuse: the stereo matching's sub-pixel noise on texture (px); larger where the block has less texture");
-DEFINE_double(sensor_noise_mm_at_1m, 1.0, "fuse: the depth sensor's noise at 1 m (mm), growing with Z^2");
+DEFINE_double(sensor_noise_mm_at_1m, 0.0, "fuse: the depth sensor's noise at 1 m (mm), growing with Z^2; 0: estimated from each depth map (its pixels' second differences)");
 DEFINE_double(agree_sigmas, 3.0, "fuse: stereo and sensor further apart than this many combined sigmas are flagged");
 DECLARE_double(balance);
 DECLARE_double(fov_scale);
@@ -90,7 +90,7 @@ int RunFuse(const std::vector<std::string>& args) {
   fo.agree_sigmas = FLAGS_agree_sigmas;
   for (const std::string& why : {so.Validate(), fo.Validate()})
     if (!why.empty()) return UsageError("fuse", why);
-  if (!(FLAGS_sensor_noise_mm_at_1m > 0)) return UsageError("fuse", "--sensor_noise_mm_at_1m must be positive");
+  if (!(FLAGS_sensor_noise_mm_at_1m >= 0)) return UsageError("fuse", "--sensor_noise_mm_at_1m must be 0 (estimated) or positive");
   const RigCalibration calib = ReadCalibration(args[0]);
   RegistrationOptions ro;
   ro.max_step = FLAGS_max_step, ro.fill_holes = FLAGS_fill_holes;
@@ -123,9 +123,16 @@ int RunFuse(const std::vector<std::string>& args) {
     cv::remap(l, lr, lm1, lm2, cv::INTER_LINEAR);
     cv::remap(r, rr, rm1, rm2, cv::INTER_LINEAR);
     const StereoDisparity st = MatchStereo(lr, rr, so);
-    const cv::Mat1f z = reg->Register(ReadDepthMap(fr.depth));
+    const cv::Mat1w raw = ReadDepthMap(fr.depth);
+    const cv::Mat1f z = reg->Register(raw);
+    double noise = FLAGS_sensor_noise_mm_at_1m;
+    if (noise == 0) {
+      noise = DepthNoiseAt1m(CorrectedDepthMm(*calib.depth, raw));
+      if (!std::isfinite(noise) || !(noise > 0))
+        throw Error(fr.depth, "too few depth pixels to estimate the sensor's noise from; give --sensor_noise_mm_at_1m");
+    }
     cv::Mat1f sensor_sigma;
-    const cv::Mat1f sensor = SensorDisparity(z, rect.FocalPx(), rect.BaselineMm(), FLAGS_sensor_noise_mm_at_1m, &sensor_sigma);
+    const cv::Mat1f sensor = SensorDisparity(z, rect.FocalPx(), rect.BaselineMm(), noise, &sensor_sigma);
     const FusedDisparity f = FuseDisparities(st.disparity, st.sigma, sensor, sensor_sigma, fo);
     cv::Mat1w depth(f.disparity.size(), uint16_t(0)), disp(f.disparity.size(), uint16_t(0)), sigma(f.disparity.size(), uint16_t(0));
     double max_d = 1;
@@ -150,7 +157,7 @@ int RunFuse(const std::vector<std::string>& args) {
                 picture);
     WriteImageAtomically((out / "side_by_side" / png).string(), picture);
     const double n = static_cast<double>(f.disparity.total());
-    std::cout << fr.stem << ": both " << 100 * f.both / n << "%, flagged " << 100 * f.flagged / n << "%, stereo only "
+    std::cout << fr.stem << ": sensor noise " << noise << " mm at 1 m" << (FLAGS_sensor_noise_mm_at_1m == 0 ? " (estimated)" : "") << "; both " << 100 * f.both / n << "%, flagged " << 100 * f.flagged / n << "%, stereo only "
               << 100 * f.stereo_only / n << "%, sensor only " << 100 * f.sensor_only / n << "%\n";
   });
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -118,6 +118,26 @@ FusedDisparity FuseDisparities(const cv::Mat1f& stereo, const cv::Mat1f& stereo_
   return f;
 }
 
+double DepthNoiseAt1m(const cv::Mat1f& z) {
+  std::vector<double> r;
+  for (int y = 0; y < z.rows; ++y)
+    for (int x = 1; x + 1 < z.cols; ++x) {
+      const float a = z(y, x - 1), b = z(y, x), c = z(y, x + 1);
+      if (!(a > 0 && b > 0 && c > 0)) continue;
+      if (std::abs(a - b) > 0.05f * b || std::abs(c - b) > 0.05f * b) continue;
+      const double m = b / 1000.0;
+      r.push_back((a - 2.0 * b + c) / (m * m));
+    }
+  if (r.size() < 100) return NAN;
+  auto median = [](std::vector<double> v) {
+    std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
+    return v[v.size() / 2];
+  };
+  const double mid = median(r);
+  for (double& v : r) v = std::abs(v - mid);
+  return 1.4826 * median(r) / std::sqrt(6.0);
+}
+
 cv::Mat1f SensorDisparity(const cv::Mat1f& registered_mm, double focal_px, double baseline_mm, double noise_mm_at_1m, cv::Mat1f* sigma) {
   if (!(focal_px > 0) || !(baseline_mm > 0) || !(noise_mm_at_1m > 0))
     throw Error("sensor disparity: the focal length, baseline and noise must be positive");

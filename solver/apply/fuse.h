@@ -55,6 +55,13 @@ struct FusedDisparity {
 FusedDisparity FuseDisparities(const cv::Mat1f& stereo, const cv::Mat1f& stereo_sigma, const cv::Mat1f& sensor,
                                const cv::Mat1f& sensor_sigma, const FusionOptions& options);
 
+// The depth sensor's noise at 1 m (mm) from one corrected depth map (mm, in the sensor's own image,
+// 0 = none): second differences along rows, Z(u-1) - 2 Z(u) + Z(u+1), which a plane's slope does not
+// reach, each over (Z / 1 m)^2, and 1.4826 MAD / sqrt(6) of them (three pixels' independent noise);
+// triples that span a step of more than 5% (an edge) are left out. NaN with fewer than 100 triples.
+// Noise correlated between neighbouring pixels (a real structured-light sensor's) is underestimated.
+double DepthNoiseAt1m(const cv::Mat1f& depth_mm);
+
 // The sensor's sigma in disparity for registered depth Z (mm, 0 = none): sigma_Z = noise_mm_at_1m (Z /
 // 1 m)^2 (structured light and stereo alike: a disparity error is a depth error growing with Z^2),
 // through d = f B / Z, sigma_d = f B sigma_Z / Z^2 = f B noise_mm_at_1m / (1 m)^2: one value for

@@ -212,6 +212,24 @@ TEST(Fuse, OnTheDefaultRigNoWorseThanEitherAndFlagsWhatWasMadeWrong) {
   EXPECT_GE(frames, 2) << "too few frames where stereo and sensor both see the board";
 }
 
+// A tilted plane at 0.8-2.6 m with noise 0.8 mm (Z / 1 m)^2, and a step: the estimate finds 0.8.
+TEST(Fuse, DepthNoiseFromTheMapItself) {
+  std::mt19937 rng(5);
+  std::normal_distribution<double> n(0, 1);
+  cv::Mat1f z(240, 320);
+  for (int y = 0; y < z.rows; ++y)
+    for (int x = 0; x < z.cols; ++x) {
+      const double truth = (x < 200 ? 800.0 + 6.0 * x : 2500.0) + 2.0 * y;
+      const double m = truth / 1000.0;
+      z(y, x) = static_cast<float>(truth + 0.8 * m * m * n(rng));
+    }
+  z(cv::Rect(10, 10, 30, 30)).setTo(0.0f);  // a hole
+  const double est = DepthNoiseAt1m(z);
+  std::cout << "noise at 1 m estimated " << est << " mm (truth 0.8)\n";
+  EXPECT_NEAR(est, 0.8, 0.04);
+  EXPECT_TRUE(std::isnan(DepthNoiseAt1m(cv::Mat1f(5, 5, 0.0f))));
+}
+
 TEST(Fuse, SensorDisparityFollowsTheNoiseModel) {
   cv::Mat1f z(2, 2, 0.0f);
   z(0, 0) = 1000, z(0, 1) = 2000;
