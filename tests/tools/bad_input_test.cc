@@ -347,6 +347,14 @@ std::vector<Case> Cases() {
                  cv::imwrite(d + "/frames/right/b.png", cv::Mat(800, 1280, CV_8UC1, cv::Scalar(9)));
                },
                "fuse {calib} {dir}/frames --out {out}", 1, {"a.png", "no right image", "no stem has a left, a right and a depth image"}});
+  k.push_back({"fuse calibration without a stereo pair", "ds",
+               [](const std::string& d) {
+                 const auto r = test::Run(test::RigcalBinary() + " simulate --scenario " + std::string(RIGCAL_SOURCE_DIR) +
+                                          "/datasets/scenarios/kinect-v1.yaml --level observations --seed 1 --out " + d + "/kinect");
+                 ASSERT_EQ(r.exit_code, 0) << r.output;
+                 for (const char* sub : {"left", "right", "depth"}) fs::create_directories(d + "/frames/" + sub);
+               },
+               "fuse {dir}/kinect/ground_truth.yaml {dir}/frames --out {out}", 1, {"ground_truth.yaml", "no right camera"}});
   k.push_back({"correct-depth missing map", "ds", nullptr, "correct-depth {calib} {dir}/none.png --out {out}", 1, {"none.png"}});
   k.push_back({"rectify image of unknown camera", "ds",
                [](const std::string& d) { cv::imwrite(d + "/x.png", cv::Mat(800, 1280, CV_8UC1, cv::Scalar(9))); },
