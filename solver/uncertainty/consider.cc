@@ -18,13 +18,16 @@ namespace {
 // Jacobi-scaled factorisation (docs/joint.md, "Held is not known").
 constexpr double kHoldFraction = 1e-3;
 
-// How much f(Z) magnifies D over the depth the data show, against f(Z_ref) where D is defined in mm
-// (residuals/depth_model_polynomial.h): a spread of D is one of f(Z) D, the correction (the paper's
-// Fig. 4 magnitudes), so D's own spread is that over this. At least 1; 1 where f has no shape or the
-// depth is not in mm. Without walls f's shape is held where the depth stage left it: default-no-walls
-// seed 11063386 has f(Z) from -2.6 at 1 m to 15 at 3 m, and D's spread of 0.75 mm per node, taken as
-// D's own, became up to 11 mm of correction per node and a shift sigma of 167 px for an error of 1.4.
-double ShapeMagnification(const JointProblem& p) {
+// How much f(Z) magnifies D over the data's depth beyond what the spreads allow for. D is defined in
+// mm at Z_ref (f(Z_ref) = 1, residuals/depth_model_polynomial.h), and D's spreads (JointOptions::consider_*)
+// were measured there with f of a physical shape: within its own spread, f = 1 + consider_shape (Z -
+// Z_ref) reaches 1 + consider_shape max|Z - Z_ref| over the data. An f beyond that (held where the
+// depth stage left it, passing near zero at Z_ref) makes a spread of D taken as D's own into far more
+// correction: default-no-walls seed 11063386 has f from 340 at 0.8 m to -1960 at 3 m, and D's 0.75 mm
+// per node gave the shift a sigma of 167 px for an error of 1.4. So D's spreads are divided and the
+// shape's multiplied by |f|'s largest value over the data (2nd to 98th percentile) over that reach;
+// at least 1, and 1 for the paper's W (1.8 over 0.8-3 m, within the reach of 2.0).
+double ShapeMagnification(const JointProblem& p, double shape_spread_per_m) {
   const JointBlocks& b = p.blocks();
   if (!b.has_depth || b.gauge.encoding != DepthEncoding::kDepthMm || b.depth_model->ShapeParams(b.gauge.encoding).empty())
     return 1.0;
@@ -39,15 +42,17 @@ double ShapeMagnification(const JointProblem& p) {
   for (const ResidualInfo& i : p.infos())
     if (IsDepthKind(i.kind) && i.z_mm > 0) m.push_back(i.z_mm);
   if (m.empty()) return 1.0;
-  const double at_ref = f(b.gauge.z_ref_mm);
+  const double zr = b.gauge.z_ref_mm, at_ref = f(zr);
   if (!(at_ref > 0)) return 1.0;
-  double most = 0;  // f is a quadratic: its largest magnitude over the range is at an end or inside
+  double most = 0, far = 0;  // f is a quadratic: its largest magnitude over the range is at an end or inside
   for (double q : {0.02, 0.25, 0.5, 0.75, 0.98}) {
     const auto at = m.begin() + static_cast<long>(q * static_cast<double>(m.size() - 1));
     std::nth_element(m.begin(), at, m.end());
     most = std::max(most, f(*at));
+    far = std::max(far, std::abs(*at - zr));
   }
-  return std::max(1.0, most / at_ref);
+  const double reach = 1.0 + shape_spread_per_m * far / 1000.0;
+  return std::max(1.0, most / at_ref / reach);
 }
 
 std::string Line(const std::string& what, double spread, const std::string& unit) {
@@ -83,11 +88,11 @@ ConsiderHeld::ConsiderHeld(JointProblem* p, const JointOptions& o, bool shift_is
   p->SetHolds(relaxed);
 
   JointBlocks& mb = p->mutable_blocks();
-  const double magnified = ShapeMagnification(*p);
+  const double magnified = ShapeMagnification(*p, o.consider_shape);
   if (magnified > 1.0) {
     std::ostringstream s;
-    s << std::setprecision(3) << "f(Z) magnifies D up to " << magnified << " times over the data's depth: the spreads of f's shape and of D "
-      << "below are of the correction f(Z) D, relative to its size there (shape times, D divided by that)";
+    s << std::setprecision(3) << "f(Z) magnifies D up to " << magnified << " times over the data's depth beyond a physical shape's reach: the "
+      << "spreads of f's shape and of D below are of the correction f(Z) D (shape times, D divided by that)";
     lines_.push_back(s.str());
   }
   if (!shift.empty()) {

@@ -82,7 +82,7 @@ TEST(RealLikeScenarios, DefaultNoWallsThreeSeeds) { Seeds("default-no-walls", 1,
 // not less known than one held). 11031710 and 11087143 were 7.0 and 5.3 px off at sigmas of 0.3-0.7
 // while the guard's fall-back put f(Z)'s shape back at its start; 11063386's sigma was 167 px for an
 // error of 1.4 while D's spreads were taken at Z_ref where its f passes near zero. Measured now:
-// 0.26 / 0.24, 0.77 / 0.47, 1.41 / 0.72 px (error / sigma, u).
+// 0.26 / 0.20 (v 0.64 / 0.21), 0.77 / 0.32, 1.41 / 0.96 px (error / sigma, u).
 TEST(RealLikeScenarios, DefaultNoWallsShiftWithinItsSigmas) {
   Scenario sc = ReadScenario(test::ScenarioPath("default-no-walls"));
   sc.level = SimulationLevel::kObservations;
