@@ -44,37 +44,41 @@ struct Frame {
 
 void Bench(const SimulatedDataset& sim, const std::vector<Frame>& frames, const Rectification& rect, int num_disparities,
            int min_frames) {
+  StereoOptions so;
+  so.num_disparities = num_disparities;
+  const double noise = sim.scenario.depth.noise_mm_at_1m > 0 ? sim.scenario.depth.noise_mm_at_1m : 1.0;
+  // The pipeline `rigcal fuse` runs, timed as a whole; its stages timed apart once more below.
+  const FusionPipeline pipeline(sim.truth, rect, RegistrationOptions(), so, FusionOptions(), noise);
   cv::Mat lm1, lm2, rm1, rm2;
   RectificationMaps(sim.truth.cameras.at("left"), rect.R1, rect.P1, rect.size, &lm1, &lm2);
   RectificationMaps(sim.truth.cameras.at("right"), rect.R2, rect.P2, rect.size, &rm1, &rm2);
   const DepthRegistration reg(sim.truth, rect);
-  StereoOptions so;
-  so.num_disparities = num_disparities;
-  const double noise = sim.scenario.depth.noise_mm_at_1m > 0 ? sim.scenario.depth.noise_mm_at_1m : 1.0;
   double stage[4] = {0, 0, 0, 0};  // rectify, stereo, register, fuse: seconds on one thread
-  auto one = [&](const Frame& f, bool timed) {
+  auto staged = [&](const Frame& f) {
     thread_local cv::Mat lr, rr;
     thread_local cv::Mat1f z;
     auto t = std::chrono::steady_clock::now();
     cv::remap(f.left, lr, lm1, lm2, cv::INTER_LINEAR);
     cv::remap(f.right, rr, rm1, rm2, cv::INTER_LINEAR);
-    if (timed) stage[0] += Since(t), t = std::chrono::steady_clock::now();
+    stage[0] += Since(t), t = std::chrono::steady_clock::now();
     const StereoDisparity st = MatchStereo(lr, rr, so);
-    if (timed) stage[1] += Since(t), t = std::chrono::steady_clock::now();
+    stage[1] += Since(t), t = std::chrono::steady_clock::now();
     reg.Register(f.depth, &z);
-    if (timed) stage[2] += Since(t), t = std::chrono::steady_clock::now();
+    stage[2] += Since(t), t = std::chrono::steady_clock::now();
     cv::Mat1f ss;
     const cv::Mat1f sensor = SensorDisparity(z, rect.FocalPx(), rect.BaselineMm(), noise, &ss);
-    const FusedDisparity fused = FuseDisparities(st.disparity, st.sigma, sensor, ss, FusionOptions());
-    if (timed) stage[3] += Since(t);
-    return fused.both;
+    FuseDisparities(st.disparity, st.sigma, sensor, ss, FusionOptions());
+    stage[3] += Since(t);
   };
   const int n = std::max(min_frames, static_cast<int>(frames.size()));
-  for (int i = 0; i < n; ++i) one(frames[static_cast<size_t>(i) % frames.size()], true);
+  for (int i = 0; i < n; ++i) staged(frames[static_cast<size_t>(i) % frames.size()]);
   double fps[2];
   for (int threads : {1, 2}) {
     const auto t0 = std::chrono::steady_clock::now();
-    ParallelFor(n, [&](int i) { one(frames[static_cast<size_t>(i) % frames.size()], false); }, threads);
+    ParallelFor(n, [&](int i) {
+      const Frame& f = frames[static_cast<size_t>(i) % frames.size()];
+      pipeline.Run(f.left, f.right, f.depth);
+    }, threads);
     fps[threads - 1] = n / Since(t0);
   }
   // The yardstick: OpenCV's StereoSGBM alone on the same rectified pairs, the same settings.

@@ -94,18 +94,14 @@ int RunFuse(const std::vector<std::string>& args) {
   const RigCalibration calib = ReadCalibration(args[0]);
   RegistrationOptions ro;
   ro.max_step = FLAGS_max_step, ro.fill_holes = FLAGS_fill_holes;
-  std::optional<DepthRegistration> reg;
-  cv::Mat lm1, lm2, rm1, rm2;
+  std::optional<FusionPipeline> pipeline;
   try {
-    if (!calib.depth) throw Error("the calibration has no depth model");
     if (!calib.Has("right")) throw Error("the calibration has no right camera");
-    reg.emplace(calib, ComputeRectification(calib, FLAGS_balance, FLAGS_fov_scale), ro);
+    pipeline.emplace(calib, ComputeRectification(calib, FLAGS_balance, FLAGS_fov_scale), ro, so, fo, FLAGS_sensor_noise_mm_at_1m);
   } catch (const Error& e) {
     throw Error(args[0], e.what());
   }
-  const Rectification& rect = reg->rect();
-  RectificationMaps(calib.cameras.at("left"), rect.R1, rect.P1, rect.size, &lm1, &lm2);
-  RectificationMaps(calib.cameras.at("right"), rect.R2, rect.P2, rect.size, &rm1, &rm2);
+  const Rectification& rect = pipeline->rect();
   const std::vector<Frame> frames = Frames(args[1]);
   const fs::path out(FLAGS_out);
   for (const char* sub : {"fused_depth", "fused_disparity", "sigma", "source", "side_by_side"}) MakeDirectories((out / sub).string());
@@ -115,25 +111,9 @@ int RunFuse(const std::vector<std::string>& args) {
   const auto t0 = std::chrono::steady_clock::now();
   const int failed = ForEachInputFile("fuse", names, [&](int i) {
     const Frame& fr = frames[static_cast<size_t>(i)];
-    const cv::Mat l = ReadGreyImage(fr.left), r = ReadGreyImage(fr.right);
-    for (const auto& [path, img, cam] : {std::make_tuple(&fr.left, &l, "left"), std::make_tuple(&fr.right, &r, "right")})
-      if (img->cols != calib.cameras.at(cam).width || img->rows != calib.cameras.at(cam).height)
-        throw Error(*path, "is " + std::to_string(img->cols) + "x" + std::to_string(img->rows) + ", not the " + cam + " camera's size");
-    cv::Mat lr, rr;
-    cv::remap(l, lr, lm1, lm2, cv::INTER_LINEAR);
-    cv::remap(r, rr, rm1, rm2, cv::INTER_LINEAR);
-    const StereoDisparity st = MatchStereo(lr, rr, so);
-    const cv::Mat1w raw = ReadDepthMap(fr.depth);
-    const cv::Mat1f z = reg->Register(raw);
-    double noise = FLAGS_sensor_noise_mm_at_1m;
-    if (noise == 0) {
-      noise = DepthNoiseAt1m(CorrectedDepthMm(*calib.depth, raw));
-      if (!std::isfinite(noise) || !(noise > 0))
-        throw Error(fr.depth, "too few depth pixels to estimate the sensor's noise from; give --sensor_noise_mm_at_1m");
-    }
-    cv::Mat1f sensor_sigma;
-    const cv::Mat1f sensor = SensorDisparity(z, rect.FocalPx(), rect.BaselineMm(), noise, &sensor_sigma);
-    const FusedDisparity f = FuseDisparities(st.disparity, st.sigma, sensor, sensor_sigma, fo);
+    const FusedFrame ff = pipeline->Run(ReadGreyImage(fr.left), ReadGreyImage(fr.right), ReadDepthMap(fr.depth));
+    const FusedDisparity& f = ff.fused;
+    const double noise = ff.sensor_noise_mm_at_1m;
     cv::Mat1w depth(f.disparity.size(), uint16_t(0)), disp(f.disparity.size(), uint16_t(0)), sigma(f.disparity.size(), uint16_t(0));
     double max_d = 1;
     for (int y = 0; y < depth.rows; ++y)
@@ -151,8 +131,8 @@ int RunFuse(const std::vector<std::string>& args) {
     WriteImageAtomically((out / "sigma" / png).string(), sigma);
     WriteImageAtomically((out / "source" / png).string(), f.source);
     cv::Mat grey, picture;
-    cv::cvtColor(lr, grey, cv::COLOR_GRAY2BGR);
-    cv::hconcat(std::vector<cv::Mat>{grey, Coloured(st.disparity, max_d), Coloured(sensor, max_d), Coloured(f.disparity, max_d),
+    cv::cvtColor(ff.left_rect, grey, cv::COLOR_GRAY2BGR);
+    cv::hconcat(std::vector<cv::Mat>{grey, Coloured(ff.stereo.disparity, max_d), Coloured(ff.sensor, max_d), Coloured(f.disparity, max_d),
                                      SourcePicture(f.source)},
                 picture);
     WriteImageAtomically((out / "side_by_side" / png).string(), picture);

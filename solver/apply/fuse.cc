@@ -150,4 +150,45 @@ cv::Mat1f SensorDisparity(const cv::Mat1f& registered_mm, double focal_px, doubl
   return d;
 }
 
+namespace {
+
+DepthRegistration MakeRegistration(const RigCalibration& calib, const Rectification& rect, const RegistrationOptions& o) {
+  if (!calib.depth) throw Error("the calibration has no depth model");
+  if (!calib.Has("right")) throw Error("the calibration has no right camera");
+  return DepthRegistration(calib, rect, o);
+}
+
+}  // namespace
+
+FusionPipeline::FusionPipeline(const RigCalibration& calib, const Rectification& rect, const RegistrationOptions& registration,
+                               const StereoOptions& stereo, const FusionOptions& fusion, double noise_mm_at_1m)
+    : calib_(calib), reg_(MakeRegistration(calib, rect, registration)), stereo_(stereo), fusion_(fusion), noise_(noise_mm_at_1m) {
+  for (const std::string& why : {stereo.Validate(), fusion.Validate()})
+    if (!why.empty()) throw Error(why);
+  if (!(noise_mm_at_1m >= 0)) throw Error("the sensor's noise must be 0 (estimated) or positive");
+  RectificationMaps(calib.cameras.at("left"), rect.R1, rect.P1, rect.size, &lm1_, &lm2_);
+  RectificationMaps(calib.cameras.at("right"), rect.R2, rect.P2, rect.size, &rm1_, &rm2_);
+}
+
+FusedFrame FusionPipeline::Run(const cv::Mat& left, const cv::Mat& right, const cv::Mat1w& raw) const {
+  for (const auto& [img, cam] : {std::make_pair(&left, "left"), std::make_pair(&right, "right")})
+    if (img->cols != calib_.cameras.at(cam).width || img->rows != calib_.cameras.at(cam).height)
+      throw Error(std::string("the ") + cam + " image is " + std::to_string(img->cols) + "x" + std::to_string(img->rows) + ", not the " +
+                  cam + " camera's size");
+  FusedFrame f;
+  cv::Mat right_rect;
+  cv::remap(left, f.left_rect, lm1_, lm2_, cv::INTER_LINEAR);
+  cv::remap(right, right_rect, rm1_, rm2_, cv::INTER_LINEAR);
+  f.stereo = MatchStereo(f.left_rect, right_rect, stereo_);
+  f.sensor_noise_mm_at_1m = noise_;
+  if (noise_ == 0) {
+    f.sensor_noise_mm_at_1m = DepthNoiseAt1m(CorrectedDepthMm(*calib_.depth, raw));
+    if (!(f.sensor_noise_mm_at_1m > 0)) throw Error("too few depth pixels to estimate the sensor's noise from; give it");
+  }
+  const Rectification& rect = reg_.rect();
+  f.sensor = SensorDisparity(reg_.Register(raw), rect.FocalPx(), rect.BaselineMm(), f.sensor_noise_mm_at_1m, &f.sensor_sigma);
+  f.fused = FuseDisparities(f.stereo.disparity, f.stereo.sigma, f.sensor, f.sensor_sigma, fusion_);
+  return f;
+}
+
 }  // namespace rigcal

@@ -11,6 +11,10 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
 
+#include "io/calibration.h"
+#include "io/rectification.h"
+#include "solver/apply/apply.h"
+
 namespace rigcal {
 
 struct StereoOptions {
@@ -67,5 +71,34 @@ double DepthNoiseAt1m(const cv::Mat1f& depth_mm);
 // through d = f B / Z, sigma_d = f B sigma_Z / Z^2 = f B noise_mm_at_1m / (1 m)^2: one value for
 // every pixel that has depth. Returns the disparity and writes the sigma.
 cv::Mat1f SensorDisparity(const cv::Mat1f& registered_mm, double focal_px, double baseline_mm, double noise_mm_at_1m, cv::Mat1f* sigma);
+
+// One frame through the whole chain, as `rigcal fuse` and bench_fuse run it: the pair rectified with
+// `rect` and matched, the raw depth map corrected, registered and turned into disparity, both fused.
+struct FusedFrame {
+  cv::Mat left_rect;         // the rectified left image
+  StereoDisparity stereo;
+  cv::Mat1f sensor, sensor_sigma;  // the sensor's disparity and its sigma (px)
+  double sensor_noise_mm_at_1m = 0;
+  FusedDisparity fused;
+};
+class FusionPipeline {
+ public:
+  // Throws rigcal::Error naming what the calibration lacks (depth, right, ir, T_left_ir) or a bad
+  // option. noise_mm_at_1m = 0: estimated from each depth map (DepthNoiseAt1m).
+  FusionPipeline(const RigCalibration& calib, const Rectification& rect, const RegistrationOptions& registration,
+                 const StereoOptions& stereo, const FusionOptions& fusion, double noise_mm_at_1m);
+  const Rectification& rect() const { return reg_.rect(); }
+  // Images of the calibration's left and right sizes, a raw depth map of the sensor's; throws
+  // rigcal::Error on a size that does not fit or a map too sparse to estimate the noise from.
+  FusedFrame Run(const cv::Mat& left, const cv::Mat& right, const cv::Mat1w& raw) const;
+
+ private:
+  RigCalibration calib_;
+  DepthRegistration reg_;
+  StereoOptions stereo_;
+  FusionOptions fusion_;
+  double noise_;
+  cv::Mat lm1_, lm2_, rm1_, rm2_;
+};
 
 }  // namespace rigcal

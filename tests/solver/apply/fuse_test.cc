@@ -155,30 +155,23 @@ TEST(Fuse, OnTheDefaultRigNoWorseThanEitherAndFlagsWhatWasMadeWrong) {
   so.view_truth = true;
   const SimulatedDataset sim = Simulate(sc, 5, so);
   const Rectification& rect = *sim.truth_rectification;
+  const FusionPipeline pipeline(sim.truth, rect, RegistrationOptions(), StereoOptions(), FusionOptions(), sc.depth.noise_mm_at_1m);
   const DepthRegistration reg(sim.truth, rect);
-  cv::Mat lm1, lm2, rm1, rm2;
-  RectificationMaps(sim.truth.cameras.at("left"), rect.R1, rect.P1, rect.size, &lm1, &lm2);
-  RectificationMaps(sim.truth.cameras.at("right"), rect.R2, rect.P2, rect.size, &rm1, &rm2);
   const double fb = rect.FocalPx() * rect.BaselineMm();
-  StereoOptions st_o;
   int frames = 0;
   for (const auto& [stem, raw] : sim.images.at("depth")) {
     if (!sim.images.at("left").count(stem) || !sim.images.at("right").count(stem)) continue;
-    cv::Mat lr, rr;
-    cv::remap(sim.images.at("left").at(stem), lr, lm1, lm2, cv::INTER_LINEAR);
-    cv::remap(sim.images.at("right").at(stem), rr, rm1, rm2, cv::INTER_LINEAR);
-    const StereoDisparity st = MatchStereo(lr, rr, st_o);
     cv::Mat1w bad = raw.clone();
     const cv::Rect wrong(bad.cols / 2 - 40, bad.rows / 2 - 40, 80, 80);
     for (int y = wrong.y; y < wrong.br().y; ++y)
       for (int x = wrong.x; x < wrong.br().x; ++x)
         if (bad(y, x) > 0) bad(y, x) = cv::saturate_cast<uint16_t>(bad(y, x) * 1.1);
+    const FusedFrame good = pipeline.Run(sim.images.at("left").at(stem), sim.images.at("right").at(stem), raw);
+    const FusedFrame made_bad = pipeline.Run(sim.images.at("left").at(stem), sim.images.at("right").at(stem), bad);
+    const StereoDisparity& st = good.stereo;
+    const cv::Mat1f& sensor = good.sensor;
+    const FusedDisparity &f = good.fused, &fb_bad = made_bad.fused;
     const cv::Mat1f z = reg.Register(raw), z_bad = reg.Register(bad);
-    cv::Mat1f ss, ss_bad;
-    const cv::Mat1f sensor = SensorDisparity(z, rect.FocalPx(), rect.BaselineMm(), sc.depth.noise_mm_at_1m, &ss);
-    const cv::Mat1f sensor_bad = SensorDisparity(z_bad, rect.FocalPx(), rect.BaselineMm(), sc.depth.noise_mm_at_1m, &ss_bad);
-    const FusedDisparity f = FuseDisparities(st.disparity, st.sigma, sensor, ss, FusionOptions());
-    const FusedDisparity fb_bad = FuseDisparities(st.disparity, st.sigma, sensor_bad, ss_bad, FusionOptions());
     const ViewDepthTruth& vt = sim.view_truth.at("rectified_left").at(stem);
     const cv::Mat1f& truth = vt.depth_mm;
     double ef = 0, es = 0, ed = 0;
