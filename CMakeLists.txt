@@ -40,6 +40,7 @@ add_library(rigcal_core
   residuals/geometry.cc
   residuals/depth_model.cc
   residuals/depth_residual.cc
+  residuals/sphere.cc
   io/atomic_file.cc
   io/calibration_file.cc
   io/corners_file.cc

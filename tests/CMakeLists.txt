@@ -34,7 +34,8 @@ rigcal_test(residuals_test
   residuals/depth_model_test.cc
   residuals/depth_residual_test.cc
   residuals/geometry_test.cc
-  residuals/cost_functions_test.cc)
+  residuals/cost_functions_test.cc
+  residuals/sphere_test.cc)
 rigcal_test(io_test
   test_util.cc
   io/calibration_file_test.cc
