@@ -44,6 +44,7 @@ add_library(rigcal_core
   io/atomic_file.cc
   io/calibration_file.cc
   io/corners_file.cc
+  io/spheres_file.cc
   io/dataset.cc
   io/depth_rays.cc
   io/rectification.cc
@@ -73,6 +74,8 @@ add_library(rigcal_core
   solver/evaluate/check.cc
   solver/apply/apply.cc
   solver/apply/fuse.cc
+  solver/sphere/sphere_features.cc
+  solver/sphere/dcct.cc
   solver/staged/rig_geometry.cc
   solver/staged/staged.cc
   solver/start/fast_start.cc
@@ -99,6 +102,7 @@ add_library(rigcal_core
   solver/calibrate_html.cc
   io/scenario.cc
   io/simulate.cc
+  io/simulate_sphere.cc
   io/study_spec.cc
   io/csv.cc
   io/plot.cc

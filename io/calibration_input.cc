@@ -138,6 +138,9 @@ CalibrationInput InputFromDataset(const Dataset& ds, const InputOptions& options
     KeepCompleteBoards(&in, det.corners, cache);
   }
   for (const auto& n : AgreeBoardNumbering(in.spec.board, in.image_sizes, &in.corners)) in.notes.push_back(n);
+  // A sphere frame's depth map is the ball's (its stem in spheres.yaml), not a board's.
+  std::set<std::string> sphere_stems;
+  for (const auto& s : ds.spheres) sphere_stems.insert(s.stem);
   for (const char* sensor : {"depth", "wall"}) {
     const SensorFrames* s = ds.Sensor(sensor);
     if (!s) continue;
@@ -158,12 +161,14 @@ CalibrationInput InputFromDataset(const Dataset& ds, const InputOptions& options
         in.problems.push_back(errors[i] + "; frame skipped");
         continue;
       }
-      (std::string(sensor) == "depth" ? in.board_depth : in.wall_depth).emplace_back(files[i].first, maps[i]);
+      const bool ball = std::string(sensor) == "depth" && sphere_stems.count(files[i].first);
+      (ball ? in.sphere_depth : std::string(sensor) == "depth" ? in.board_depth : in.wall_depth).emplace_back(files[i].first, maps[i]);
     }
   }
+  in.spheres = ds.spheres;
   // Depth was given, but none of it is depth: an error, not a calibration with an empty depth model.
   const size_t files = (ds.Sensor("depth") ? ds.Sensor("depth")->files.size() : 0) + (ds.Sensor("wall") ? ds.Sensor("wall")->files.size() : 0);
-  if (files > 0 && in.board_depth.empty() && in.wall_depth.empty())
+  if (files > 0 && in.board_depth.empty() && in.wall_depth.empty() && in.sphere_depth.empty())
     throw Error(ds.root, "none of the " + std::to_string(files) + " depth maps carries depth (for example " +
                              (in.problems.empty() ? std::string("?") : in.problems.back()) + ")");
   return in;
@@ -204,8 +209,11 @@ CalibrationInput InputFromSimulation(const SimulatedDataset& sim, const InputOpt
     KeepCompleteBoards(&in, obs, in.source);
   }
   for (const auto& n : AgreeBoardNumbering(in.spec.board, in.image_sizes, &in.corners)) in.notes.push_back(n);
+  const std::set<std::string> sphere_stems(sim.sphere_stems.begin(), sim.sphere_stems.end());
   if (sim.images.count("depth"))
-    for (const auto& [stem, m] : sim.images.at("depth")) in.board_depth.emplace_back(stem, cv::Mat1w(m));
+    for (const auto& [stem, m] : sim.images.at("depth"))
+      (sphere_stems.count(stem) ? in.sphere_depth : in.board_depth).emplace_back(stem, cv::Mat1w(m));
+  in.spheres = sim.spheres;
   if (sim.images.count("wall"))
     for (const auto& [stem, m] : sim.images.at("wall")) in.wall_depth.emplace_back(stem, cv::Mat1w(m));
   return in;

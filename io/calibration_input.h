@@ -14,6 +14,7 @@
 #include "io/corners_file.h"
 #include "io/dataset.h"
 #include "io/detect.h"
+#include "io/spheres_file.h"
 
 namespace rigcal {
 
@@ -25,6 +26,10 @@ struct CalibrationInput {
   std::vector<CornerObservation> corners;       // complete boards (partial observations are dropped)
   std::vector<std::pair<std::string, cv::Mat1w>> board_depth;  // (stem, raw depth map)
   std::vector<std::pair<std::string, cv::Mat1w>> wall_depth;
+  // A sphere target (spec.sphere_radius_mm > 0): outline points per camera and stem, and the depth
+  // map of each sphere frame.
+  std::vector<SphereObservation> spheres;
+  std::vector<std::pair<std::string, cv::Mat1w>> sphere_depth;
   std::vector<std::string> problems;             // frames left out, each naming its file and why
   std::vector<std::string> notes;                // what was done to the data (images stretched, boards renumbered)
   std::string source;                            // dataset folder or "simulation <scenario> seed N"

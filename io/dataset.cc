@@ -35,7 +35,7 @@ DatasetSpec ReadDatasetSpec(const std::string& path) {
     cv::FileStorage store = OpenForReading(path, "a dataset folder needs dataset.yaml");
     const cv::FileNode root = store.root();
     if (!root.isMap()) throw Error(path, "top level is not a map");
-    CheckKeys(root, {"board", "cameras", "depth"}, path, "");
+    CheckKeys(root, {"board", "cameras", "depth", "sphere"}, path, "");
     DatasetSpec spec;
 
     const cv::FileNode b = root["board"];
@@ -101,6 +101,15 @@ DatasetSpec ReadDatasetSpec(const std::string& path) {
           throw Error(path, "'depth.invalid' must be a whole number in 0..65535");
         m.invalid = static_cast<int>(inv);
       }
+    }
+    const cv::FileNode sp = root["sphere"];
+    if (!sp.empty()) {
+      if (!sp.isMap()) throw Error(path, "'sphere' is not a map");
+      CheckKeys(sp, {"radius_mm"}, path, "sphere.");
+      spec.sphere_radius_mm = ReadNumber(sp["radius_mm"], path, "sphere.radius_mm");
+      if (!(spec.sphere_radius_mm > 0) || !std::isfinite(spec.sphere_radius_mm))
+        throw Error(path, "'sphere.radius_mm' must be positive and finite");
+      if (!spec.has_depth) throw Error(path, "'sphere' needs 'depth' (the ball's surface is found in the depth maps)");
     }
     return spec;
   });
@@ -287,6 +296,14 @@ Dataset LoadDataset(const std::string& root, const LoadOptions& options) {
     for (const auto& [name, c] : ds.spec.cameras) cams.push_back(name);
     ds.corners = ReadCorners(corners_path, ds.spec.board, cams, &ds.problems);
   }
+  if (ds.spec.sphere_radius_mm > 0) {
+    const std::string spheres_path = (fs::path(root) / "spheres.yaml").string();
+    if (!fs::exists(spheres_path))
+      throw Error(spheres_path, "dataset.yaml declares a sphere target, but its outlines (spheres.yaml) are missing");
+    std::vector<std::string> cams;
+    for (const auto& [name, c] : ds.spec.cameras) cams.push_back(name);
+    ds.spheres = ReadSpheres(spheres_path, cams, &ds.problems);
+  }
   for (const auto& [name, cam] : ds.spec.cameras) {
     if (ds.ImageSize(name).width <= 0)
       throw Error((fs::path(root) / "dataset.yaml").string(),
@@ -343,7 +360,8 @@ std::string Dataset::Summary() const {
 
 std::vector<std::string> DatasetFiles(const Dataset& ds) {
   namespace fs = std::filesystem;
-  std::vector<std::string> files = {(fs::path(ds.root) / "dataset.yaml").string(), (fs::path(ds.root) / "corners.yaml").string()};
+  std::vector<std::string> files = {(fs::path(ds.root) / "dataset.yaml").string(), (fs::path(ds.root) / "corners.yaml").string(),
+                                    (fs::path(ds.root) / "spheres.yaml").string()};
   for (const auto& [sensor, frames] : ds.sensors)
     for (const auto& [stem, path] : frames.files) files.push_back(path);
   return files;

@@ -12,6 +12,7 @@
 #include <opencv2/core.hpp>
 
 #include "io/corners_file.h"
+#include "io/spheres_file.h"
 #include "residuals/board.h"
 #include "residuals/camera_models.h"
 #include "residuals/depth_model.h"
@@ -30,6 +31,7 @@ struct DatasetSpec {
   std::map<std::string, CameraSpec> cameras;  // "left", "right", "ir"
   bool has_depth = false;
   DepthMeasurement depth;  // depth: { unit_mm, encoding, invalid } (residuals/depth_model.h)
+  double sphere_radius_mm = 0.0;  // a sphere target's radius (issue 28); 0: no sphere frames
 };
 
 // Reads and checks dataset.yaml alone.
@@ -52,6 +54,7 @@ struct Dataset {
   std::map<std::string, int> skipped;
   bool has_corners_file = false;
   std::vector<CornerObservation> corners;
+  std::vector<SphereObservation> spheres;  // spheres.yaml (a sphere target); its stems are sphere frames
   std::vector<std::string> board_stems;  // every stem of a board sensor or of corners.yaml, sorted
   std::vector<std::string> problems;     // skipped frames and observations, each naming its file
 

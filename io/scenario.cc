@@ -45,6 +45,27 @@ void ReadRange(const cv::FileNode& n, const std::string& file, const std::string
   *hi = r[1];
 }
 
+void ReadSphereFrames(const cv::FileNode& n, const std::string& path, Scenario* sc) {
+  if (n.empty()) return;
+  CheckKeys(n, {"count", "radius_mm", "layout", "distance_mm", "side_mm", "distance_mm_range", "outline_points", "outline_noise_px"},
+            path, "sphere_frames.");
+  SphereFrameSettings& s = sc->sphere_frames;
+  s.count = ReadIntOr(n["count"], s.count, path, "sphere_frames.count", 0, kMaxFrames);
+  s.radius_mm = ReadNumberOr(n["radius_mm"], s.radius_mm, path, "sphere_frames.radius_mm");
+  if (!(s.radius_mm > 0)) throw Error(path, "'sphere_frames.radius_mm' must be positive");
+  s.layout = ReadStringOr(n["layout"], s.layout, path, "sphere_frames.layout");
+  if (s.layout != "cube" && s.layout != "random")
+    throw Error(path, "'sphere_frames.layout' is '" + s.layout + "', expected cube or random");
+  s.distance_mm = ReadNumberOr(n["distance_mm"], s.distance_mm, path, "sphere_frames.distance_mm");
+  s.side_mm = ReadNumberOr(n["side_mm"], s.side_mm, path, "sphere_frames.side_mm");
+  if (!(s.side_mm >= 0) || !(s.distance_mm - 0.5 * s.side_mm > 2 * s.radius_mm))
+    throw Error(path, "'sphere_frames': the cube (distance_mm, side_mm) must lie ahead of the camera by more than the ball's diameter");
+  ReadRange(n["distance_mm_range"], path, "sphere_frames.distance_mm_range", &s.min_mm, &s.max_mm);
+  s.outline_points = ReadIntOr(n["outline_points"], s.outline_points, path, "sphere_frames.outline_points", 5, 100000);
+  s.outline_noise_px = ReadNumberOr(n["outline_noise_px"], s.outline_noise_px, path, "sphere_frames.outline_noise_px");
+  if (s.count > 0 && !sc->rig.depth) throw Error(path, "'sphere_frames' needs 'depth' (the ball's surface is seen in the depth map)");
+}
+
 }  // namespace
 
 Scenario ReadScenario(const std::string& path) {
@@ -52,7 +73,7 @@ Scenario ReadScenario(const std::string& path) {
     cv::FileStorage fs = OpenForReading(path, "scenario file");
     const cv::FileNode root = fs.root();
     CheckKeys(root, {"name", "level", "board", "cameras", "T_left_right", "T_left_ir", "depth", "board_frames",
-                     "wall_frames", "image", "observations", "inconsistent_frames"},
+                     "wall_frames", "sphere_frames", "image", "observations", "inconsistent_frames"},
               path, "");
     Scenario sc;
     sc.path = path;
@@ -198,6 +219,7 @@ Scenario ReadScenario(const std::string& path) {
       sc.wall_frames.max_tilt_deg = ReadNumberOr(w["max_tilt_deg"], 8.0, path, "wall_frames.max_tilt_deg");
       if (sc.wall_frames.count > 0 && !sc.rig.depth) throw Error(path, "'wall_frames' needs 'depth'");
     }
+    ReadSphereFrames(root["sphere_frames"], path, &sc);
     const cv::FileNode im = root["image"];
     if (!im.empty()) {
       CheckKeys(im, {"supersample", "blur_px", "noise_grey", "black", "white", "background", "panel", "ir_bits", "ir_scale", "ir_offset",

@@ -58,6 +58,20 @@ struct BoardFrameSettings {
   double spread_deg = 40.0;       // planes lie within this angle of the hemisphere's axis
 };
 
+// Frames of a sphere target (issue 28, docs/spheres.md): one ball per frame, fully inside the left
+// camera's view and the depth map. layout "cube": centres uniform in an axis-aligned cube of side
+// `side_mm` centred `distance_mm` ahead of the left camera (the second seed's DCCT simulation);
+// "random": along random rays of the left view at `distance_mm_range`.
+struct SphereFrameSettings {
+  int count = 0;
+  double radius_mm = 120.0;
+  std::string layout = "cube";
+  double distance_mm = 2000.0, side_mm = 1500.0;
+  double min_mm = 1000.0, max_mm = 4000.0;
+  int outline_points = 100;        // observation level: outline points per camera and frame
+  double outline_noise_px = -1.0;  // their Gaussian noise; < 0: observations.pixel_noise_px
+};
+
 struct WallFrameSettings {
   int count = 0;
   double min_mm = 1000.0, max_mm = 3000.0;
@@ -102,6 +116,7 @@ struct Scenario {
   DepthSimulation depth;
   BoardFrameSettings board_frames;
   WallFrameSettings wall_frames;
+  SphereFrameSettings sphere_frames;
   ImageSettings image;
   InconsistentFrames inconsistent;
   double pixel_noise_px = 0.3;  // observation level: Gaussian noise of corner observations

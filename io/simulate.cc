@@ -668,6 +668,7 @@ SimulatedDataset Simulate(const Scenario& sc, uint64_t seed, const SimulateOptio
     sim.images[jobs[j].sensor][jobs[j].stem] = results[j];
     for (auto& [view, truth] : view_results[j]) sim.view_truth[view][jobs[j].stem] = std::move(truth);
   }
+  SimulateSphereFrames(sc, seed, &sim);
   return sim;
 }
 
@@ -734,7 +735,7 @@ void WriteSimulatedDataset(const SimulatedDataset& sim, const std::string& dir, 
   if (fs::is_directory(dir) && !fs::is_empty(dir)) {
     if (!overwrite) throw Error(dir, "exists and is not empty (use --overwrite to replace the dataset in it)");
     for (const char* sub : {"left", "right", "ir", "depth", "wall", "ground_truth"}) fs::remove_all(fs::path(dir) / sub);
-    for (const char* file : {"dataset.yaml", "corners.yaml", "ground_truth.yaml"}) fs::remove(fs::path(dir) / file);
+    for (const char* file : {"dataset.yaml", "corners.yaml", "spheres.yaml", "ground_truth.yaml"}) fs::remove(fs::path(dir) / file);
   }
   MakeDirectories(dir);
   {
@@ -752,6 +753,7 @@ void WriteSimulatedDataset(const SimulatedDataset& sim, const std::string& dir, 
       if (m.invalid != 0) out << "invalid" << m.invalid;
       out << "}";
     }
+    if (sim.spec.sphere_radius_mm > 0) out << "sphere" << "{" << "radius_mm" << sim.spec.sphere_radius_mm << "}";
     WriteFileAtomically((fs::path(dir) / "dataset.yaml").string(), out.releaseAndGetString());
   }
   std::vector<std::pair<std::string, const cv::Mat*>> files;
@@ -775,6 +777,7 @@ void WriteSimulatedDataset(const SimulatedDataset& sim, const std::string& dir, 
   if (sim.truth_rectification) WriteRectification((fs::path(dir) / "ground_truth" / "rectification.yaml").string(), *sim.truth_rectification);
   ParallelFor(static_cast<int>(files.size()), [&](int i) { WriteImageAtomically(files[i].first, *files[i].second); });
   if (!sim.corners.empty()) WriteCorners((fs::path(dir) / "corners.yaml").string(), sim.spec.board, sim.corners);
+  if (sim.spec.sphere_radius_mm > 0) WriteSpheres((fs::path(dir) / "spheres.yaml").string(), sim.spheres);
   WriteGroundTruth(sim, (fs::path(dir) / "ground_truth.yaml").string());
 }
 

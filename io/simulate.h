@@ -18,6 +18,7 @@
 #include "io/dataset.h"
 #include "io/rectification.h"
 #include "io/scenario.h"
+#include "io/spheres_file.h"
 
 namespace rigcal {
 
@@ -45,6 +46,11 @@ struct SimulatedDataset {
   // true calibration's rectification (default balance and fov_scale).
   std::map<std::string, std::map<std::string, ViewDepthTruth>> view_truth;
   std::optional<Rectification> truth_rectification;
+  // Scenario::sphere_frames: stems "s000"..., the ball's centre in the left frame (mm), outline points
+  // (observation level); each frame's depth map is images["depth"][stem].
+  std::vector<std::string> sphere_stems;
+  std::vector<Eigen::Vector3d> sphere_centres;
+  std::vector<SphereObservation> spheres;
   // Scenario::inconsistent: board stem -> how it was made inconsistent (moved_depth, right_pose, foreground).
   std::map<std::string, std::string> inconsistent;
 };
@@ -78,6 +84,10 @@ struct GroundTruth {
 GroundTruth ReadGroundTruth(const std::string& path);
 
 // --- pieces, exposed for tests and for later steps ---
+
+// Adds the scenario's sphere frames (io/simulate_sphere.cc); throws rigcal::Error when a ball cannot
+// be placed inside both views, or at image level (not rendered yet).
+void SimulateSphereFrames(const Scenario& scenario, uint64_t seed, SimulatedDataset* sim);
 
 // Renders the board as `cam` sees it with the board at T_cam_board (8-bit grey).
 cv::Mat RenderBoardImage(const Camera& cam, const Eigen::Matrix4d& T_cam_board, const BoardSpec& board,

@@ -41,6 +41,7 @@ rigcal_test(io_test
   io/calibration_file_test.cc
   io/dataset_test.cc
   io/simulate_test.cc
+  io/spheres_file_test.cc
   io/export_test.cc
   io/import_test.cc
   io/fuzz_findings_test.cc
@@ -71,6 +72,7 @@ rigcal_test(solver_test
   solver/options_test.cc
   solver/apply/apply_test.cc
   solver/apply/fuse_test.cc
+  solver/sphere/dcct_test.cc
   solver/evaluate/compare_test.cc
   solver/evaluate/check_test.cc
   solver/evaluate/study_test.cc)

@@ -14,6 +14,7 @@
 #include "io/error.h"
 #include "solver/calibrate.h"
 #include "solver/calibrate_html.h"
+#include "solver/sphere/dcct.h"
 #include "solver/staged/staged.h"
 #include "solver/start/fast_start.h"
 #include "solver/start/initial_start.h"
@@ -47,6 +48,7 @@ DEFINE_bool(compare_staged, false, "also run the staged procedure for the report
 DEFINE_bool(table1_models, false, "also run the staged procedure with the other stereo model for the paper's Table 1 comparison (rigcal staged does by default; about 5 s on the default scenario)");
 DEFINE_bool(full_report, false, "log Ceres' full report");
 DEFINE_bool(detail, false, "every log line on the console (by default the console shows progress, warnings and a summary, and the whole log goes to CALIB.log)");
+DEFINE_string(method, "joint", "joint (the board joint refinement) or dcct (a sphere target: the second seed's DCCT, docs/spheres.md)");
 DEFINE_string(depth_model, "", "depth model: polynomial (the paper's), herrera (Kinect disparity only) or linear (Zhang & Zhang); default herrera for kinect_disparity depth, polynomial for depth in mm");
 DECLARE_string(out);
 DECLARE_string(report);
@@ -56,6 +58,32 @@ DECLARE_int32(threads);
 
 namespace rigcal {
 namespace {
+
+// --method dcct: the sphere target's own method (solver/sphere/dcct.h); CALIB and a short report.
+int CalibrateWithDcct(const CalibrationInput& in, std::optional<LogRouting>* routing) {
+  DcctOptions o;
+  o.threads = std::max(1, FLAGS_threads);
+  o.max_iterations = FLAGS_max_iterations;
+  LOG(INFO) << "calibrate: DCCT on " << in.sphere_depth.size() << " sphere frames";
+  const DcctResult r = RunDcct(in, o);
+  for (const auto& p : r.problems) LOG(WARNING) << p;
+  LOG(INFO) << r.log;
+  WriteCalibration(FLAGS_out, r.calib);
+  std::ostringstream md;
+  md << "# DCCT calibration of " << in.source << "\n\n" << r.frames.size() << " sphere frames used, " << r.problems.size()
+     << " left out.\n\n```\n" << r.log << "```\n";
+  if (!r.problems.empty()) {
+    md << "\n## Frames left out\n\n";
+    for (const auto& p : r.problems) md << "- " << p << "\n";
+  }
+  md << "\nDCCT models both cameras as undistorted pinholes, the depth as exact (no depth model, no shift) and\n"
+        "reports no uncertainty (docs/spheres.md).\n";
+  const std::string report_path = FLAGS_report.empty() ? FLAGS_out + ".report.md" : FLAGS_report;
+  WriteFileAtomically(report_path, md.str());
+  std::cout << "\n" << DescribeCalibration(r.calib) << "\nwrote " << FLAGS_out << ", " << report_path << "\n";
+  if (*routing) (*routing)->Commit();
+  return 0;
+}
 
 int RunCalibrate(const std::vector<std::string>& args) {
   if (args.size() != 1) return UsageError("calibrate", "expects exactly one DATASET folder");
@@ -94,6 +122,7 @@ int RunCalibrate(const std::vector<std::string>& args) {
   io.threads = FLAGS_threads;
   io.use_corner_cache = !FLAGS_redetect;
   if (FLAGS_start != "fast" && FLAGS_start != "staged") return UsageError("calibrate", "--start must be fast or staged");
+  if (FLAGS_method != "joint" && FLAGS_method != "dcct") return UsageError("calibrate", "--method must be joint or dcct");
   if (!ParseDetector(FLAGS_detector, &io.detect.detector)) return UsageError("calibrate", "--detector must be sb or classic");
   const Dataset ds = LoadDataset(args[0]);
   {
@@ -109,6 +138,7 @@ int RunCalibrate(const std::vector<std::string>& args) {
   const CalibrationInput in = InputFromDataset(ds, io);
   for (const auto& p : in.problems) LOG(WARNING) << p;
   for (const auto& n : in.notes) LOG(INFO) << n;
+  if (FLAGS_method == "dcct") return CalibrateWithDcct(in, &routing);
   StagedOptions so;
   so.threads = FLAGS_threads;
   so.compare_models = FLAGS_table1_models;
@@ -199,10 +229,12 @@ const CommandRegistrar kRegister({"calibrate", "detect, start (fast or staged), 
                                   "its log (CALIB.log). It starts from a closed-form guess refined\n"
                                   "per camera (--start fast), from the staged OpenCV procedure (--start staged) or from a\n"
                                   "calibration made elsewhere (--initial CALIB, e.g. from rigcal import);\n"
-                                  "--compare_staged puts the staged result beside the joint's in the report.",
+                                  "--compare_staged puts the staged result beside the joint's in the report.\n"
+                                  "--method dcct calibrates a colour and a depth camera from a sphere target instead\n"
+                                  "(the second seed's DCCT; docs/spheres.md).",
                                   {"corner_loss", "corner_loss_scale_px", "depth_loss", "depth_loss_scale_mm", "corner_sigma_px",
                                    "depth_sigma_mm", "depth_sigma_mm_at_1m", "depth_step_px", "d_cell_px", "hold", "estimate_noise", "d_regularisation", "hold_undetermined", "max_iterations",
-                                   "covariance", "start", "initial", "compare_staged", "detail", "reject_frames", "keep", "d_without_walls", "strict", "consider_held", "depth_only_distortion", "table1_models", "full_report", "depth_model", "out", "report", "detector", "redetect", "threads"},
+                                   "covariance", "start", "initial", "compare_staged", "detail", "reject_frames", "keep", "d_without_walls", "strict", "consider_held", "depth_only_distortion", "table1_models", "full_report", "method", "depth_model", "out", "report", "detector", "redetect", "threads"},
                                   RunCalibrate});
 
 }  // namespace

@@ -13,6 +13,7 @@
 #include "io/simulate.h"
 #include "residuals/rigid.h"
 #include "solver/evaluate/compare.h"
+#include "solver/sphere/dcct.h"
 
 namespace rigcal {
 
@@ -52,7 +53,7 @@ LossType ParseLossOrThrow(const std::string& name, const std::string& value) {
 
 std::vector<std::pair<std::string, std::string>> StudySettingHelp() {
   return {
-      {"method", "staged or joint (joint starts from staged)"},
+      {"method", "staged, joint (joint starts from staged) or dcct (sphere frames: the second seed's DCCT, docs/spheres.md)"},
       {"level", "observations (noisy corners, the default) or image (rendered images, detection)"},
       {"pixel_noise_px", "observation level: corner noise sigma, px"},
       {"image_noise_grey", "image level: sensor noise sigma, grey levels"},
@@ -86,7 +87,7 @@ void ApplyStudySetting(const std::string& name, const std::string& value, StudyR
   Scenario& sc = c->scenario;
   JointOptions& jo = c->joint;
   if (name == "method") {
-    if (value != "staged" && value != "joint") throw Error(name + ": '" + value + "' is not staged or joint");
+    if (value != "staged" && value != "joint" && value != "dcct") throw Error(name + ": '" + value + "' is not staged, joint or dcct");
     c->method = value;
   } else if (name == "level") {
     if (value == "image") sc.level = SimulationLevel::kImage;
@@ -315,12 +316,19 @@ StudyOutcome RunOnThisThread(const StudySpec& spec, const Settings& combination,
     io.threads = 1;
     io.use_corner_cache = io.write_corner_cache = false;
     const CalibrationInput in = InputFromSimulation(sim, io);
-    const StagedResult staged = RunStaged(in, c.staged);
-    RigCalibration est = staged.calib;
-    if (c.method == "joint") {
-      const JointResult j = RunJoint(in, staged, c.joint);
-      est = j.calib;
-      out.iterations = j.iterations;
+    RigCalibration est;
+    if (c.method == "dcct") {
+      const DcctResult d = RunDcct(in);
+      est = d.calib;
+      out.iterations = d.iterations;
+    } else {
+      const StagedResult staged = RunStaged(in, c.staged);
+      est = staged.calib;
+      if (c.method == "joint") {
+        const JointResult j = RunJoint(in, staged, c.joint);
+        est = j.calib;
+        out.iterations = j.iterations;
+      }
     }
     out.values = ErrorValues(sim.truth, est);
     PredictedSigmas(est, &out.values);

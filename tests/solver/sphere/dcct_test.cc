@@ -1,0 +1,131 @@
+// DCCT on the sphere target (issue 28): the outline ellipse against the cone's section worked out by
+// hand, the ball found in a simulated depth map, and the whole method against the truth of the
+// dcct-spheres scenario (the second seed's simulation).
+#include "solver/sphere/dcct.h"
+
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "io/error.h"
+#include "io/scenario.h"
+#include "io/simulate.h"
+#include "residuals/rigid.h"
+#include "solver/sphere/sphere_features.h"
+#include "tests/test_util.h"
+
+namespace rigcal {
+namespace {
+
+// The ball at (400, 0, 2000), r = 100, f = 500 (tests/residuals/sphere_test.cc): its ellipse spans
+// u = 394.725 .. 445.778 on row 240, centre u = 420.2506, and is the cone's conic.
+TEST(Dcct, OutlineEllipseIsTheConesSection) {
+  const Camera cam = Camera::Make(CameraModelType::kPinhole, 640, 480, 500, 500, 320, 240, {0, 0, 0, 0, 0});
+  OutlineEllipse e;
+  ASSERT_EQ(FitOutlineEllipse(SphereOutline(cam, Eigen::Vector3d(400, 0, 2000), 100, 60), &e), "");
+  EXPECT_NEAR(e.centre.x(), 420.2506, 2e-3);
+  EXPECT_NEAR(e.centre.y(), 240.0, 2e-3);
+  EXPECT_LT(e.rms_px, 5e-3);  // float points in cv::fitEllipseDirect
+  const double k[4] = {500, 500, 320, 240}, c[3] = {400, 0, 2000};
+  double E[9];
+  SphereImageConic(k, c, 100.0, E);
+  Eigen::Matrix3d Eh;
+  for (int i = 0; i < 9; ++i) Eh(i / 3, i % 3) = E[i];
+  Eh /= Eh.norm();
+  EXPECT_LT((e.conic - Eh).norm(), 1e-4) << e.conic << "\n" << Eh;
+  // Too few points, points on a line: named.
+  EXPECT_NE(FitOutlineEllipse({{1, 1}, {2, 2}, {3, 3}}, &e), "");
+  EXPECT_NE(FitOutlineEllipse({{1, 1}, {2, 2}, {3, 3}, {4, 4}, {5, 5}, {6, 6}}, &e), "");
+}
+
+TEST(Dcct, FindsTheBallInTheDepthMap) {
+  const Scenario sc = ReadScenario(test::ScenarioPath("dcct-spheres"));
+  const SimulatedDataset sim = Simulate(sc, 5);
+  ASSERT_EQ(sim.sphere_stems.size(), 64u);
+  const Camera& ir = sim.truth.cameras.at("ir");
+  double worst = 0;
+  for (size_t k = 0; k < 8; ++k) {
+    const BallInDepth b = FindBallInDepth(sim.images.at("depth").at(sim.sphere_stems[k]), sim.spec.depth, ir, 120.0);
+    ASSERT_EQ(b.problem, "") << sim.sphere_stems[k];
+    const Eigen::Vector3d truth = ApplyTransform(sim.truth.CameraFromLeft("ir"), sim.sphere_centres[k]);
+    worst = std::max(worst, (b.fit.centre - truth).norm());
+    EXPECT_GT(b.pixels.size(), 1000u);
+  }
+  // 1 mm depth noise over thousands of points: the centre to a fraction of a millimetre.
+  EXPECT_LT(worst, 1.0);
+  // An empty map and a flat wall: no ball, and said so.
+  cv::Mat1w none(480, 640, uint16_t(0)), wall(480, 640, uint16_t(2000));
+  EXPECT_NE(FindBallInDepth(none, sim.spec.depth, ir, 120.0).problem, "");
+  EXPECT_NE(FindBallInDepth(wall, sim.spec.depth, ir, 120.0).problem, "");
+}
+
+// Tolerances: the 50 realizations of datasets/studies/dcct-spheres.yaml (docs/spheres.md) put the
+// errors' mean + 3 sigma at 1.46 mm, 0.047 deg (roll), 0.77 px (fu) and 2.8 px (u0); these are a
+// little wider. A centre fit with the wrong sign of the ellipse-centre correction, conics compared
+// in the image's normalised pixels, or a depth camera that does not move from its start (576 px)
+// each fail one of them.
+TEST(Dcct, RecoversTheRigOfTheSecondSeedsSimulation) {
+  const Scenario sc = ReadScenario(test::ScenarioPath("dcct-spheres"));
+  const SimulatedDataset sim = Simulate(sc, 1);
+  CalibrationInput in = InputFromSimulation(sim);
+  ASSERT_EQ(in.sphere_depth.size(), 64u);
+  ASSERT_EQ(in.board_depth.size(), 0u);
+  const DcctResult r = RunDcct(in);
+  std::cout << r.log;
+  EXPECT_EQ(r.frames.size(), 64u);
+  EXPECT_TRUE(r.problems.empty());
+  const Eigen::Matrix4d& T = *sim.truth.T_left_ir;
+  const double t_err = (r.calib.T_left_ir->topRightCorner<3, 1>() - T.topRightCorner<3, 1>()).norm();
+  const double rot_err = RotationDifferenceDeg(*r.calib.T_left_ir, T);
+  const double t0_err = (r.closed_form.T_left_ir->topRightCorner<3, 1>() - T.topRightCorner<3, 1>()).norm();
+  const Camera& d = r.calib.cameras.at("ir");
+  const Camera& dt = sim.truth.cameras.at("ir");
+  const Camera& c = r.calib.cameras.at("left");
+  const Camera& ct = sim.truth.cameras.at("left");
+  std::cout << "t " << t_err << " mm (closed form " << t0_err << "), rot " << rot_err << " deg, depth f " << d.fx() - dt.fx() << ", "
+            << d.fy() - dt.fy() << " c " << d.cx() - dt.cx() << ", " << d.cy() - dt.cy() << "; colour f " << c.fx() - ct.fx() << ", "
+            << c.fy() - ct.fy() << " c " << c.cx() - ct.cx() << ", " << c.cy() - ct.cy() << "\n";
+  EXPECT_LT(t_err, 2.0);
+  EXPECT_LT(rot_err, 0.1);
+  EXPECT_NEAR(d.fx(), dt.fx(), 1.0);
+  EXPECT_NEAR(d.fy(), dt.fy(), 1.0);
+  EXPECT_NEAR(d.cx(), dt.cx(), 4.0);
+  EXPECT_NEAR(d.cy(), dt.cy(), 4.0);
+  EXPECT_NEAR(c.fx(), ct.fx(), 1.0);
+  EXPECT_NEAR(c.fy(), ct.fy(), 1.0);
+  EXPECT_NEAR(c.cx(), ct.cx(), 4.0);
+  EXPECT_NEAR(c.cy(), ct.cy(), 4.0);
+  EXPECT_LT(r.centre_rms_px, 0.5);
+}
+
+// A frame whose ball is not found (an empty depth map, an outline of three points) is named and
+// left out; the rest still calibrate. No sphere target at all is an error naming the input.
+TEST(Dcct, AFrameWithoutTheBallIsNamedAndSkipped) {
+  const Scenario sc = ReadScenario(test::ScenarioPath("dcct-spheres"));
+  const SimulatedDataset sim = Simulate(sc, 2);
+  CalibrationInput in = InputFromSimulation(sim);
+  in.sphere_depth[3].second.setTo(0);
+  for (auto& s : in.spheres)
+    if (s.stem == in.sphere_depth[7].first) s.points.resize(3);
+  const DcctResult r = RunDcct(in);
+  EXPECT_EQ(r.frames.size(), 62u);
+  ASSERT_EQ(r.problems.size(), 2u);
+  EXPECT_NE(r.problems[0].find(in.sphere_depth[3].first), std::string::npos) << r.problems[0];
+  EXPECT_NE(r.problems[0].find("depth/"), std::string::npos);
+  EXPECT_NE(r.problems[1].find("left/" + in.sphere_depth[7].first), std::string::npos) << r.problems[1];
+  EXPECT_LT((r.calib.T_left_ir->topRightCorner<3, 1>() - sim.truth.T_left_ir->topRightCorner<3, 1>()).norm(), 2.0);
+  CalibrationInput none = in;
+  none.spec.sphere_radius_mm = 0;
+  EXPECT_THROW(RunDcct(none), Error);
+  CalibrationInput few = in;
+  few.sphere_depth.resize(5);
+  try {
+    RunDcct(few);
+    ADD_FAILURE() << "five frames calibrated";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("at least 6"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace rigcal
