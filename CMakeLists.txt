@@ -76,6 +76,7 @@ add_library(rigcal_core
   solver/apply/fuse.cc
   solver/sphere/sphere_features.cc
   solver/sphere/dcct.cc
+  solver/sphere/sphere_refine.cc
   solver/staged/rig_geometry.cc
   solver/staged/staged.cc
   solver/start/fast_start.cc

@@ -15,6 +15,7 @@
 #include "solver/calibrate.h"
 #include "solver/calibrate_html.h"
 #include "solver/sphere/dcct.h"
+#include "solver/sphere/sphere_refine.h"
 #include "solver/staged/staged.h"
 #include "solver/start/fast_start.h"
 #include "solver/start/initial_start.h"
@@ -59,28 +60,44 @@ DECLARE_int32(threads);
 namespace rigcal {
 namespace {
 
-// --method dcct: the sphere target's own method (solver/sphere/dcct.h); CALIB and a short report.
-int CalibrateWithDcct(const CalibrationInput& in, std::optional<LogRouting>* routing) {
+// A sphere target (docs/spheres.md): --method dcct, or the joint on sphere frames alone (DCCT's start,
+// then rigcal's refinement of the outline and depth points, solver/sphere/sphere_refine.h). Writes
+// CALIB and a short report.
+int CalibrateOnSphereFrames(const CalibrationInput& in, bool refine, std::optional<LogRouting>* routing) {
+  LOG(INFO) << "calibrate: " << (refine ? "the sphere refinement from DCCT's start" : "DCCT") << " on " << in.sphere_depth.size()
+            << " sphere frames";
   DcctOptions o;
   o.threads = std::max(1, FLAGS_threads);
   o.max_iterations = FLAGS_max_iterations;
-  LOG(INFO) << "calibrate: DCCT on " << in.sphere_depth.size() << " sphere frames";
-  const DcctResult r = RunDcct(in, o);
-  for (const auto& p : r.problems) LOG(WARNING) << p;
-  LOG(INFO) << r.log;
-  WriteCalibration(FLAGS_out, r.calib);
-  std::ostringstream md;
-  md << "# DCCT calibration of " << in.source << "\n\n" << r.frames.size() << " sphere frames used, " << r.problems.size()
-     << " left out.\n\n```\n" << r.log << "```\n";
-  if (!r.problems.empty()) {
-    md << "\n## Frames left out\n\n";
-    for (const auto& p : r.problems) md << "- " << p << "\n";
+  const DcctResult d = RunDcct(in, o);
+  for (const auto& p : d.problems) LOG(WARNING) << p;
+  std::string log = d.log;
+  RigCalibration calib = d.calib;
+  if (refine) {
+    SphereRefineOptions so;
+    so.threads = o.threads;
+    so.max_iterations = FLAGS_max_iterations;
+    so.covariance = FLAGS_covariance;
+    const SphereRefineResult r = RefineOnSpheres(in, d, so);
+    log += r.log;
+    calib = r.calib;
   }
-  md << "\nDCCT models both cameras as undistorted pinholes, the depth as exact (no depth model, no shift) and\n"
-        "reports no uncertainty (docs/spheres.md).\n";
+  LOG(INFO) << log;
+  WriteCalibration(FLAGS_out, calib);
+  std::ostringstream md;
+  md << "# " << (refine ? "Sphere refinement" : "DCCT calibration") << " of " << in.source << "\n\n" << d.frames.size()
+     << " sphere frames used, " << d.problems.size() << " left out.\n\n```\n" << log << "```\n";
+  if (!d.problems.empty()) {
+    md << "\n## Frames left out\n\n";
+    for (const auto& p : d.problems) md << "- " << p << "\n";
+  }
+  md << (refine ? "\nThe depth is taken as exact (no depth model, no shift) and the depth camera's distortion is held at zero\n"
+                  "(docs/spheres.md, \"Not modelled yet\").\n"
+                : "\nDCCT models both cameras as undistorted pinholes, the depth as exact (no depth model, no shift) and\n"
+                  "reports no uncertainty (docs/spheres.md).\n");
   const std::string report_path = FLAGS_report.empty() ? FLAGS_out + ".report.md" : FLAGS_report;
   WriteFileAtomically(report_path, md.str());
-  std::cout << "\n" << DescribeCalibration(r.calib) << "\nwrote " << FLAGS_out << ", " << report_path << "\n";
+  std::cout << "\n" << DescribeCalibration(calib) << "\nwrote " << FLAGS_out << ", " << report_path << "\n";
   if (*routing) (*routing)->Commit();
   return 0;
 }
@@ -138,7 +155,11 @@ int RunCalibrate(const std::vector<std::string>& args) {
   const CalibrationInput in = InputFromDataset(ds, io);
   for (const auto& p : in.problems) LOG(WARNING) << p;
   for (const auto& n : in.notes) LOG(INFO) << n;
-  if (FLAGS_method == "dcct") return CalibrateWithDcct(in, &routing);
+  if (FLAGS_method == "dcct") return CalibrateOnSphereFrames(in, false, &routing);
+  if (in.corners.empty() && !in.sphere_depth.empty()) return CalibrateOnSphereFrames(in, true, &routing);
+  if (!in.sphere_depth.empty())
+    LOG(WARNING) << "calibrate: " << in.sphere_depth.size()
+                 << " sphere frames are not used: the board joint does not take spheres yet (docs/spheres.md); --method dcct uses them alone";
   StagedOptions so;
   so.threads = FLAGS_threads;
   so.compare_models = FLAGS_table1_models;
@@ -230,8 +251,8 @@ const CommandRegistrar kRegister({"calibrate", "detect, start (fast or staged), 
                                   "per camera (--start fast), from the staged OpenCV procedure (--start staged) or from a\n"
                                   "calibration made elsewhere (--initial CALIB, e.g. from rigcal import);\n"
                                   "--compare_staged puts the staged result beside the joint's in the report.\n"
-                                  "--method dcct calibrates a colour and a depth camera from a sphere target instead\n"
-                                  "(the second seed's DCCT; docs/spheres.md).",
+                                  "On a dataset of sphere frames alone it refines the outline and depth points from\n"
+                                  "DCCT's start; --method dcct runs the second seed's DCCT itself (docs/spheres.md).",
                                   {"corner_loss", "corner_loss_scale_px", "depth_loss", "depth_loss_scale_mm", "corner_sigma_px",
                                    "depth_sigma_mm", "depth_sigma_mm_at_1m", "depth_step_px", "d_cell_px", "hold", "estimate_noise", "d_regularisation", "hold_undetermined", "max_iterations",
                                    "covariance", "start", "initial", "compare_staged", "detail", "reject_frames", "keep", "d_without_walls", "strict", "consider_held", "depth_only_distortion", "table1_models", "full_report", "method", "depth_model", "out", "report", "detector", "redetect", "threads"},

@@ -9,5 +9,7 @@ name: dcct-spheres
 scenario: ../scenarios/dcct-spheres.yaml
 realizations: 50
 seed: 28
-set:
-   method: dcct
+sweep:
+   # dcct: the method as the second seed describes it; joint: rigcal's refinement of the outline points
+   # and depth points themselves, started from dcct (docs/spheres.md).
+   method: [ dcct, joint ]

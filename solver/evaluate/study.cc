@@ -14,6 +14,7 @@
 #include "residuals/rigid.h"
 #include "solver/evaluate/compare.h"
 #include "solver/sphere/dcct.h"
+#include "solver/sphere/sphere_refine.h"
 
 namespace rigcal {
 
@@ -53,7 +54,7 @@ LossType ParseLossOrThrow(const std::string& name, const std::string& value) {
 
 std::vector<std::pair<std::string, std::string>> StudySettingHelp() {
   return {
-      {"method", "staged, joint (joint starts from staged) or dcct (sphere frames: the second seed's DCCT, docs/spheres.md)"},
+      {"method", "staged, joint (joint starts from staged) or dcct (sphere frames: the second seed's DCCT, docs/spheres.md; joint on sphere frames alone is rigcal's sphere refinement)"},
       {"level", "observations (noisy corners, the default) or image (rendered images, detection)"},
       {"pixel_noise_px", "observation level: corner noise sigma, px"},
       {"image_noise_grey", "image level: sensor noise sigma, grey levels"},
@@ -321,6 +322,11 @@ StudyOutcome RunOnThisThread(const StudySpec& spec, const Settings& combination,
       const DcctResult d = RunDcct(in);
       est = d.calib;
       out.iterations = d.iterations;
+    } else if (in.corners.empty() && !in.sphere_depth.empty()) {
+      // Sphere frames alone: rigcal's joint is the sphere refinement from DCCT's start.
+      const SphereRefineResult r = CalibrateOnSpheres(in);
+      est = r.calib;
+      out.iterations = r.iterations;
     } else {
       const StagedResult staged = RunStaged(in, c.staged);
       est = staged.calib;

@@ -56,7 +56,7 @@ std::vector<DcctFrame> ExtractFrames(const CalibrationInput& in, const DcctOptio
       problems->push_back("depth/" + stem + ": " + ball.problem + "; frame left out");
       continue;
     }
-    DcctFrame f{stem, e.centre, e.conic, e.rms_px, e.radius_px, {}, ball.fit.centre};
+    DcctFrame f{stem, e.centre, e.conic, e.rms_px, e.radius_px, {}, ball.pixels, ball.fit.centre};
     const size_t step = std::max<size_t>(1, ball.pixels.size() / std::max(1, o.depth_points));
     for (size_t i = 0; i < ball.pixels.size(); i += step) f.depth_pixels.push_back(ball.pixels[i]);
     frames.push_back(std::move(f));

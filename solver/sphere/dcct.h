@@ -40,6 +40,7 @@ struct DcctFrame {
   double outline_rms_px = 0.0;
   double ellipse_radius_px = 0.0;           // sqrt of the semi-axes' product
   std::vector<Eigen::Vector3d> depth_pixels;  // (u, v, Z mm) of the ball, at most DcctOptions::depth_points
+  std::vector<Eigen::Vector3d> ball_pixels;   // every inlier (what rigcal's own refinement uses)
   Eigen::Vector3d centre_depth;             // the ball's centre in the depth frame (start intrinsics)
 };
 

@@ -12,6 +12,7 @@
 #include "io/simulate.h"
 #include "residuals/rigid.h"
 #include "solver/sphere/sphere_features.h"
+#include "solver/sphere/sphere_refine.h"
 #include "tests/test_util.h"
 
 namespace rigcal {
@@ -125,6 +126,41 @@ TEST(Dcct, AFrameWithoutTheBallIsNamedAndSkipped) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("at least 6"), std::string::npos) << e.what();
   }
+}
+
+// rigcal's refinement on the same balls: every intrinsic and T_left_ir's translation within 3.5 of
+// its reported sigmas, the depth camera's principal point far closer than DCCT's (whose u0, v0 the
+// ellipses alone decide: docs/spheres.md), and the noise it estimates the simulation's (0.5 px on the
+// outline; 1 mm on the depth plus the 1 mm quantisation's 0.29). Caught: grazing rays chosen by
+// their measured depth (this seed's depth fy 4 sigmas off), the outline residual as angle x fx (noise 0.46 px).
+TEST(SphereRefine, ImprovesOnDcctWithSigmasThatHold) {
+  const Scenario sc = ReadScenario(test::ScenarioPath("dcct-spheres"));
+  const SimulatedDataset sim = Simulate(sc, 1);
+  const CalibrationInput in = InputFromSimulation(sim);
+  const DcctResult d = RunDcct(in);
+  const SphereRefineResult r = RefineOnSpheres(in, d);
+  std::cout << r.log;
+  EXPECT_NEAR(r.outline_sigma_px, 0.5, 0.03);
+  EXPECT_NEAR(r.depth_sigma_mm, std::hypot(1.0, 1.0 / std::sqrt(12.0)), 0.05);
+  for (const std::string cam : {"left", "ir"}) {
+    const Camera& e = r.calib.cameras.at(cam);
+    const Camera& t = sim.truth.cameras.at(cam);
+    const Uncertainty& u = r.calib.uncertainty.at(cam);
+    for (int k = 0; k < 4; ++k) {
+      ASSERT_GT(u.stddev[k], 0.0) << cam << " " << u.names[k];
+      EXPECT_LT(std::abs(e.params[k] - t.params[k]), 3.5 * u.stddev[k]) << cam << " " << u.names[k];
+    }
+  }
+  const Eigen::Vector3d dt = InverseTransform(*r.calib.T_left_ir).topRightCorner<3, 1>() -
+                             InverseTransform(*sim.truth.T_left_ir).topRightCorner<3, 1>();
+  const Uncertainty& ut = r.calib.uncertainty.at("T_left_ir");
+  for (int k = 0; k < 3; ++k) EXPECT_LT(std::abs(dt(k)), 3.5 * ut.stddev[k]) << ut.names[k];
+  const Camera& de = d.calib.cameras.at("ir");
+  const Camera& re = r.calib.cameras.at("ir");
+  const Camera& tr = sim.truth.cameras.at("ir");
+  EXPECT_LT(std::abs(re.cx() - tr.cx()), 0.4);
+  EXPECT_LT(std::abs(re.cy() - tr.cy()), 0.4);
+  EXPECT_LT(std::abs(re.cx() - tr.cx()), std::abs(de.cx() - tr.cx()));
 }
 
 }  // namespace
