@@ -30,7 +30,7 @@ fi
 findings=$BUILD/fuzz-findings
 mkdir -p "$findings"
 status=0
-for reader in dataset corners calibration scenario study kalibr ros; do
+for reader in dataset corners calibration scenario study kalibr ros spheres; do
   work=$(mktemp -d)
   cp -r "tests/fuzz/corpus/$reader/." "$work/"
   log=$BUILD/fuzz_$reader.log

@@ -93,7 +93,7 @@ set_tests_properties(ReportHtml.LoadsAndDrawsEveryPlotInChromium PROPERTIES TIME
 
 # libFuzzer harnesses, one per file reader (scripts/sanitize.sh runs them on tests/fuzz/corpus/<name>).
 if(RIGCAL_FUZZ)
-  foreach(reader dataset corners calibration scenario study kalibr ros)
+  foreach(reader dataset corners calibration scenario study kalibr ros spheres)
     add_executable(fuzz_${reader} fuzz/fuzz_reader.cc)
     target_link_libraries(fuzz_${reader} PRIVATE rigcal_core)
     target_compile_definitions(fuzz_${reader} PRIVATE RIGCAL_FUZZ_TARGET="${reader}")

@@ -12,12 +12,13 @@
 #include "io/dataset.h"
 #include "io/import_format.h"
 #include "io/scenario.h"
+#include "io/spheres_file.h"
 #include "io/study_spec.h"
 
 namespace rigcal::fuzz {
 
 inline const std::vector<std::string>& Readers() {
-  static const std::vector<std::string> r = {"dataset", "corners", "calibration", "scenario", "study", "kalibr", "ros"};
+  static const std::vector<std::string> r = {"dataset", "corners", "calibration", "scenario", "study", "kalibr", "ros", "spheres"};
   return r;
 }
 
@@ -29,6 +30,9 @@ inline void Read(const std::string& reader, const std::string& file) {
     BoardSpec board;
     board.cols = 9, board.rows = 6, board.square_mm = 30;
     ReadCorners(file, board, {"left", "right", "ir"}, &problems);
+  } else if (reader == "spheres") {
+    std::vector<std::string> problems;
+    ReadSpheres(file, {"left", "right", "ir"}, &problems);
   } else if (reader == "calibration") {
     ReadCalibration(file);
   } else if (reader == "scenario") {

@@ -172,6 +172,41 @@ TEST(Cli, FuseWritesEveryMapAndCoversTheUnion) {
   EXPECT_NE(r.output.find("has no folder left/"), std::string::npos) << r.output;
 }
 
+// A dataset of sphere frames (docs/spheres.md): `calibrate --method dcct` and the default (the
+// refinement from DCCT's start), each written whole with its report; the refinement with sigmas and
+// within them of the truth's translation. DCCT on a board dataset is refused, nothing written.
+TEST(Cli, CalibratesASphereDatasetWithDcctOrTheRefinement) {
+  test::TempDir dir;
+  const std::string rc = test::RigcalBinary();
+  auto r = test::Run(rc + " simulate --scenario " + test::ScenarioPath("dcct-spheres") + " --seed 3 --out " + (dir / "ds"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("64 sphere frames"), std::string::npos) << r.output;
+  const RigCalibration truth = ReadCalibration(dir / "ds/ground_truth.yaml");
+  auto t_err = [&](const RigCalibration& c) {
+    return (c.T_left_ir->topRightCorner<3, 1>() - truth.T_left_ir->topRightCorner<3, 1>()).norm();
+  };
+  r = test::Run(rc + " calibrate " + (dir / "ds") + " --out " + (dir / "dcct.yaml") + " --method dcct");
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_TRUE(std::filesystem::exists(dir / "dcct.yaml.report.md"));
+  const RigCalibration d = ReadCalibration(dir / "dcct.yaml");
+  EXPECT_EQ(d.provenance.at("method"), "dcct");
+  EXPECT_LT(t_err(d), 2.0);
+  r = test::Run(rc + " calibrate " + (dir / "ds") + " --out " + (dir / "refined.yaml"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  const RigCalibration j = ReadCalibration(dir / "refined.yaml");
+  ASSERT_TRUE(j.uncertainty.count("T_left_ir"));
+  const auto& u = j.uncertainty.at("T_left_ir");
+  const double sigma_t = std::sqrt(u.stddev[0] * u.stddev[0] + u.stddev[1] * u.stddev[1] + u.stddev[2] * u.stddev[2]);
+  EXPECT_GT(sigma_t, 0.05);
+  EXPECT_LT(t_err(j), 3.5 * sigma_t);
+  r = test::Run(rc + " simulate --scenario " + test::ScenarioPath("kinect-comparison") + " --seed 1 --out " + (dir / "boards"));
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  r = test::Run(rc + " calibrate " + (dir / "boards") + " --out " + (dir / "no.yaml") + " --method dcct");
+  EXPECT_NE(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("DCCT needs a sphere target"), std::string::npos) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(dir / "no.yaml"));
+}
+
 TEST(Cli, CalibrateStartsAndStagedComparison) {
   test::TempDir dir;
   const std::string scenario = std::string(RIGCAL_SOURCE_DIR) + "/datasets/scenarios/pinhole-rgbd.yaml";
