@@ -104,6 +104,7 @@ add_library(rigcal_core
   io/scenario.cc
   io/simulate.cc
   io/simulate_sphere.cc
+  io/detect_sphere.cc
   io/study_spec.cc
   io/csv.cc
   io/plot.cc

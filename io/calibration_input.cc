@@ -1,6 +1,7 @@
 #include "io/calibration_input.h"
 
 #include "io/progress.h"
+#include "io/detect_sphere.h"
 
 #include <algorithm>
 #include <sstream>
@@ -106,6 +107,64 @@ void CommitCornerCache(const CalibrationInput& in) {
             << " (--redetect detects again)";
 }
 
+namespace {
+
+// The ball's outline in every camera's image of every sphere frame (io/detect_sphere.h); a frame
+// whose ball is not found is named in `problems`.
+void DetectBalls(const std::map<std::string, std::map<std::string, cv::Mat>>& images, const std::vector<std::string>& stems,
+                 int threads, CalibrationInput* in) {
+  struct Job {
+    std::string camera, stem;
+    const cv::Mat* image;
+  };
+  std::vector<Job> jobs;
+  for (const auto& [name, cam] : in->spec.cameras) {
+    auto it = images.find(name);
+    if (it == images.end()) continue;
+    for (const auto& stem : stems)
+      if (it->second.count(stem)) jobs.push_back({name, stem, &it->second.at(stem)});
+  }
+  std::vector<BallOutline> found(jobs.size());
+  ParallelFor(static_cast<int>(jobs.size()), [&](int i) { found[i] = DetectBall(*jobs[i].image); }, threads);
+  for (size_t i = 0; i < jobs.size(); ++i) {
+    if (!found[i].problem.empty()) {
+      in->problems.push_back(jobs[i].camera + "/" + jobs[i].stem + ": " + found[i].problem + "; left out of the sphere steps");
+      continue;
+    }
+    in->spheres.push_back({jobs[i].camera, jobs[i].stem, found[i].points});
+  }
+}
+
+// A dataset that declares a sphere target but has no spheres.yaml: the stems with a depth map and no
+// board in any camera are looked at for a ball in their images.
+void DetectBallsInDataset(const Dataset& ds, int threads, CalibrationInput* in) {
+  const SensorFrames* depth = ds.Sensor("depth");
+  if (!depth) return;
+  std::set<std::string> boards;
+  for (const auto& c : in->corners) boards.insert(c.stem);
+  std::vector<std::string> stems;
+  for (const auto& [stem, file] : depth->files)
+    if (!boards.count(stem)) stems.push_back(stem);
+  std::map<std::string, std::map<std::string, cv::Mat>> images;
+  for (const auto& [name, cam] : ds.spec.cameras) {
+    const SensorFrames* s = ds.Sensor(name);
+    if (!s) continue;
+    for (const auto& stem : stems)
+      if (s->files.count(stem)) {
+        try {
+          images[name][stem] = ReadGreyImage(s->files.at(stem));
+        } catch (const Error& e) {
+          in->problems.push_back(std::string(e.what()) + "; left out of the sphere steps");
+        }
+      }
+  }
+  DetectBalls(images, stems, threads, in);
+  if (!stems.empty()) in->notes.push_back("spheres: no spheres.yaml; the ball was looked for in the images of " + std::to_string(stems.size()) +
+                                          " frames without a board, and found in " + std::to_string(in->spheres.size()) + " images");
+}
+
+}  // namespace
+
 CalibrationInput InputFromDataset(const Dataset& ds, const InputOptions& options) {
   CalibrationInput in;
   in.spec = ds.spec;
@@ -138,9 +197,12 @@ CalibrationInput InputFromDataset(const Dataset& ds, const InputOptions& options
     KeepCompleteBoards(&in, det.corners, cache);
   }
   for (const auto& n : AgreeBoardNumbering(in.spec.board, in.image_sizes, &in.corners)) in.notes.push_back(n);
-  // A sphere frame's depth map is the ball's (its stem in spheres.yaml), not a board's.
+  // A sphere frame's depth map is the ball's (its stem in spheres.yaml, or the ball found in its
+  // images), not a board's.
+  if (ds.spec.sphere_radius_mm > 0 && !ds.has_spheres_file) DetectBallsInDataset(ds, options.threads, &in);
+  else in.spheres = ds.spheres;
   std::set<std::string> sphere_stems;
-  for (const auto& s : ds.spheres) sphere_stems.insert(s.stem);
+  for (const auto& s : in.spheres) sphere_stems.insert(s.stem);
   for (const char* sensor : {"depth", "wall"}) {
     const SensorFrames* s = ds.Sensor(sensor);
     if (!s) continue;
@@ -165,7 +227,6 @@ CalibrationInput InputFromDataset(const Dataset& ds, const InputOptions& options
       (ball ? in.sphere_depth : std::string(sensor) == "depth" ? in.board_depth : in.wall_depth).emplace_back(files[i].first, maps[i]);
     }
   }
-  in.spheres = ds.spheres;
   // Depth was given, but none of it is depth: an error, not a calibration with an empty depth model.
   const size_t files = (ds.Sensor("depth") ? ds.Sensor("depth")->files.size() : 0) + (ds.Sensor("wall") ? ds.Sensor("wall")->files.size() : 0);
   if (files > 0 && in.board_depth.empty() && in.wall_depth.empty() && in.sphere_depth.empty())
@@ -187,9 +248,11 @@ CalibrationInput InputFromSimulation(const SimulatedDataset& sim, const InputOpt
       const cv::Mat* image;
     };
     std::vector<Job> jobs;
+    const std::set<std::string> balls(sim.sphere_stems.begin(), sim.sphere_stems.end());
     for (const auto& [name, cam] : sim.spec.cameras)
       if (sim.images.count(name))
-        for (const auto& [stem, img] : sim.images.at(name)) jobs.push_back({name, stem, &img});
+        for (const auto& [stem, img] : sim.images.at(name))
+          if (!balls.count(stem)) jobs.push_back({name, stem, &img});
     std::vector<Detection> det(jobs.size());
     ParallelFor(static_cast<int>(jobs.size()), [&](int i) { det[i] = DetectChessboard(*jobs[i].image, sim.spec.board, options.detect); },
                 options.threads);
@@ -214,6 +277,7 @@ CalibrationInput InputFromSimulation(const SimulatedDataset& sim, const InputOpt
     for (const auto& [stem, m] : sim.images.at("depth"))
       (sphere_stems.count(stem) ? in.sphere_depth : in.board_depth).emplace_back(stem, cv::Mat1w(m));
   in.spheres = sim.spheres;
+  if (sim.scenario.level == SimulationLevel::kImage) DetectBalls(sim.images, sim.sphere_stems, options.threads, &in);
   if (sim.images.count("wall"))
     for (const auto& [stem, m] : sim.images.at("wall")) in.wall_depth.emplace_back(stem, cv::Mat1w(m));
   return in;

@@ -298,11 +298,16 @@ Dataset LoadDataset(const std::string& root, const LoadOptions& options) {
   }
   if (ds.spec.sphere_radius_mm > 0) {
     const std::string spheres_path = (fs::path(root) / "spheres.yaml").string();
-    if (!fs::exists(spheres_path))
-      throw Error(spheres_path, "dataset.yaml declares a sphere target, but its outlines (spheres.yaml) are missing");
-    std::vector<std::string> cams;
-    for (const auto& [name, c] : ds.spec.cameras) cams.push_back(name);
-    ds.spheres = ReadSpheres(spheres_path, cams, &ds.problems);
+    bool images = false;
+    for (const auto& [name, c] : ds.spec.cameras) images = images || ds.Sensor(name) != nullptr;
+    if (fs::exists(spheres_path)) {
+      std::vector<std::string> cams;
+      for (const auto& [name, c] : ds.spec.cameras) cams.push_back(name);
+      ds.spheres = ReadSpheres(spheres_path, cams, &ds.problems);
+      ds.has_spheres_file = true;
+    } else if (!images) {
+      throw Error(spheres_path, "dataset.yaml declares a sphere target, but there are neither outlines (spheres.yaml) nor camera images to find the ball in");
+    }
   }
   for (const auto& [name, cam] : ds.spec.cameras) {
     if (ds.ImageSize(name).width <= 0)

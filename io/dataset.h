@@ -54,6 +54,7 @@ struct Dataset {
   std::map<std::string, int> skipped;
   bool has_corners_file = false;
   std::vector<CornerObservation> corners;
+  bool has_spheres_file = false;
   std::vector<SphereObservation> spheres;  // spheres.yaml (a sphere target); its stems are sphere frames
   std::vector<std::string> board_stems;  // every stem of a board sensor or of corners.yaml, sorted
   std::vector<std::string> problems;     // skipped frames and observations, each naming its file

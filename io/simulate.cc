@@ -777,7 +777,8 @@ void WriteSimulatedDataset(const SimulatedDataset& sim, const std::string& dir, 
   if (sim.truth_rectification) WriteRectification((fs::path(dir) / "ground_truth" / "rectification.yaml").string(), *sim.truth_rectification);
   ParallelFor(static_cast<int>(files.size()), [&](int i) { WriteImageAtomically(files[i].first, *files[i].second); });
   if (!sim.corners.empty()) WriteCorners((fs::path(dir) / "corners.yaml").string(), sim.spec.board, sim.corners);
-  if (sim.spec.sphere_radius_mm > 0) WriteSpheres((fs::path(dir) / "spheres.yaml").string(), sim.spheres);
+  // At image level the outlines are found in the images (no spheres.yaml: io/calibration_input.h).
+  if (sim.spec.sphere_radius_mm > 0 && !sim.spheres.empty()) WriteSpheres((fs::path(dir) / "spheres.yaml").string(), sim.spheres);
   WriteGroundTruth(sim, (fs::path(dir) / "ground_truth.yaml").string());
 }
 

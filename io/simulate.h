@@ -47,7 +47,8 @@ struct SimulatedDataset {
   std::map<std::string, std::map<std::string, ViewDepthTruth>> view_truth;
   std::optional<Rectification> truth_rectification;
   // Scenario::sphere_frames: stems "s000"..., the ball's centre in the left frame (mm), outline points
-  // (observation level); each frame's depth map is images["depth"][stem].
+  // (observation level; at image level each camera's image of the ball is images[camera][stem]);
+  // each frame's depth map is images["depth"][stem].
   std::vector<std::string> sphere_stems;
   std::vector<Eigen::Vector3d> sphere_centres;
   std::vector<SphereObservation> spheres;
@@ -86,8 +87,11 @@ GroundTruth ReadGroundTruth(const std::string& path);
 // --- pieces, exposed for tests and for later steps ---
 
 // Adds the scenario's sphere frames (io/simulate_sphere.cc); throws rigcal::Error when a ball cannot
-// be placed inside both views, or at image level (not rendered yet).
+// be placed inside both views.
 void SimulateSphereFrames(const Scenario& scenario, uint64_t seed, SimulatedDataset* sim);
+// A ball of radius r at `c` (camera frame) as `cam` sees it (8-bit grey): evenly lit, ImageSettings'
+// white on its background; supersampled, blurred, noisy.
+cv::Mat RenderBallImage(const Camera& cam, const Eigen::Vector3d& c, double r, const ImageSettings& settings, uint64_t noise_seed);
 
 // Renders the board as `cam` sees it with the board at T_cam_board (8-bit grey).
 cv::Mat RenderBoardImage(const Camera& cam, const Eigen::Matrix4d& T_cam_board, const BoardSpec& board,

@@ -1,7 +1,10 @@
 // Sphere frames of the simulator (Scenario::sphere_frames, issue 28): ball centres, outline points at
-// observation level and the ball's surface in the depth map, measured as the board frames' depth is.
+// observation level or the ball rendered into every camera's image at image level, and the ball's
+// surface in the depth map, measured as the board frames' depth is.
 #include <cmath>
 #include <random>
+
+#include <opencv2/imgproc.hpp>
 
 #include "io/depth_rays.h"
 #include "io/error.h"
@@ -64,11 +67,51 @@ cv::Mat1d BallDepth(const cv::Mat3d& rays, const Eigen::Vector3d& c, double r, c
 
 }  // namespace
 
+cv::Mat RenderBallImage(const Camera& cam, const Eigen::Vector3d& c, double r, const ImageSettings& is, uint64_t noise_seed) {
+  cv::Mat1f img(cam.height, cam.width, static_cast<float>(is.background));
+  // Only pixels near the ball are supersampled: its outline's bounding box and a margin.
+  const auto outline = SphereOutline(cam, c, r, 360);
+  double u0 = cam.width, v0 = cam.height, u1 = -1, v1 = -1;
+  for (const auto& p : outline) u0 = std::min(u0, p.x()), v0 = std::min(v0, p.y()), u1 = std::max(u1, p.x()), v1 = std::max(v1, p.y());
+  const int ss = std::max(1, is.supersample);
+  // Evenly lit, one grey level (ImageSettings::white) on the background. Lit from the camera, a matte
+  // ball darkens towards its rim, and the detector's gradient peak moved inwards: 0.28 px on an
+  // outline of 25.5 px (1.1% of the ball's size, so 1.1% of its distance) with brightness
+  // 0.7 + 0.3 cos(incidence) (tests/io/detect_sphere_test.cc). Not modelled yet (docs/spheres.md).
+  for (int v = std::max(0, static_cast<int>(v0) - 3); v <= std::min(cam.height - 1, static_cast<int>(v1) + 3); ++v)
+    for (int u = std::max(0, static_cast<int>(u0) - 3); u <= std::min(cam.width - 1, static_cast<int>(u1) + 3); ++u) {
+      double sum = 0;
+      for (int j = 0; j < ss; ++j)
+        for (int i = 0; i < ss; ++i) {
+          Eigen::Vector3d d;
+          if (!cam.Unproject(Eigen::Vector2d(u - 0.5 + (i + 0.5) / ss, v - 0.5 + (j + 0.5) / ss), &d)) {
+            sum += is.background;
+            continue;
+          }
+          const double a = d.squaredNorm(), b = d.dot(c), disc = b * b - a * (c.squaredNorm() - r * r);
+          if (disc < 0) {
+            sum += is.background;
+            continue;
+          }
+          sum += is.white;
+        }
+      img(v, u) = static_cast<float>(sum / (ss * ss));
+    }
+  if (is.blur_px > 0) cv::GaussianBlur(img, img, cv::Size(0, 0), is.blur_px);
+  if (is.noise_grey > 0) {
+    cv::Mat1f noise(img.size());
+    cv::RNG rng(noise_seed);
+    rng.fill(noise, cv::RNG::NORMAL, 0.0, is.noise_grey);
+    img += noise;
+  }
+  cv::Mat out;
+  img.convertTo(out, CV_8U);
+  return out;
+}
+
 void SimulateSphereFrames(const Scenario& sc, uint64_t seed, SimulatedDataset* sim) {
   const SphereFrameSettings& s = sc.sphere_frames;
   if (s.count <= 0) return;
-  if (sc.level != SimulationLevel::kObservations)
-    throw Error(sc.path, "'sphere_frames' are simulated at 'level: observations' only (the ball is not rendered into images yet)");
   const Camera& left = sc.rig.cameras.at("left");
   const Camera& ir = sc.rig.cameras.at("ir");
   const Eigen::Matrix4d T_ir_left = sc.rig.CameraFromLeft("ir");
@@ -96,6 +139,11 @@ void SimulateSphereFrames(const Scenario& sc, uint64_t seed, SimulatedDataset* s
     std::normal_distribution<double> normal(0.0, noise);
     for (const auto& [name, cam] : sc.rig.cameras) {
       if (name == "ir" && !sc.ir_images) continue;
+      const Eigen::Vector3d c_cam = ApplyTransform(sc.rig.CameraFromLeft(name), sim->sphere_centres[k]);
+      if (sc.level == SimulationLevel::kImage) {
+        sim->images[name][sim->sphere_stems[k]] = RenderBallImage(cam, c_cam, s.radius_mm, sc.image, g());
+        continue;
+      }
       SphereObservation o{name, sim->sphere_stems[k], SphereOutline(cam, ApplyTransform(sc.rig.CameraFromLeft(name), sim->sphere_centres[k]),
                                                                    s.radius_mm, s.outline_points)};
       for (auto& p : o.points) {

@@ -42,6 +42,7 @@ rigcal_test(io_test
   io/dataset_test.cc
   io/simulate_test.cc
   io/spheres_file_test.cc
+  io/detect_sphere_test.cc
   io/export_test.cc
   io/import_test.cc
   io/fuzz_findings_test.cc

@@ -1,6 +1,6 @@
 // The sphere target's files (docs/spheres.md): spheres.yaml written and read back, the dataset's
-// `sphere` key, and bad input named (a malformed observation skipped, spheres.yaml missing, a sphere
-// without depth, sphere frames asked for at image level).
+// `sphere` key, and bad input named (a malformed observation skipped, spheres.yaml missing with no
+// images to find the ball in, a sphere without depth or with a negative radius).
 #include "io/spheres_file.h"
 
 #include <filesystem>
@@ -73,20 +73,6 @@ TEST(SpheresFile, BadSphereDeclarationsAreNamed) {
   EXPECT_THROW(ReadDatasetSpec(dir / "a.yaml"), Error);  // no depth
   test::WriteText(dir / "b.yaml", head + "sphere: { radius_mm: -3. }\n");
   EXPECT_THROW(ReadDatasetSpec(dir / "b.yaml"), Error);
-  // Sphere frames at image level: refused, naming the scenario file.
-  std::string text;
-  {
-    std::ifstream f(test::ScenarioPath("dcct-spheres"));
-    text.assign(std::istreambuf_iterator<char>(f), {});
-  }
-  text.replace(text.find("level: observations"), 19, "level: image");
-  test::WriteText(dir / "img.yaml", text);
-  try {
-    Simulate(ReadScenario(dir / "img.yaml"), 1);
-    ADD_FAILURE() << "simulated sphere frames at image level";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("img.yaml"), std::string::npos) << e.what();
-  }
 }
 
 }  // namespace
