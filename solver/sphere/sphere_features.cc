@@ -95,6 +95,33 @@ std::vector<int> Inliers(const std::vector<Eigen::Vector3d>& pts, const Eigen::V
 
 }  // namespace
 
+bool FitSphereRansac(const std::vector<Eigen::Vector3d>& points, double radius_mm, uint64_t seed, SphereFit* fit,
+                     std::vector<int>* inliers) {
+  if (points.size() < 10) return false;
+  std::mt19937_64 gen(seed);
+  std::uniform_int_distribution<size_t> pick(0, points.size() - 1);
+  std::vector<int> best_in;
+  for (int it = 0; it < 200; ++it) {
+    std::vector<Eigen::Vector3d> sample;
+    for (int k = 0; k < 4; ++k) sample.push_back(points[pick(gen)]);
+    SphereFit f;
+    if (!FitSphere(sample, 0.0, &f) || std::abs(f.radius_mm - radius_mm) > 0.25 * radius_mm) continue;
+    std::vector<int> in = Inliers(points, f.centre, radius_mm);
+    if (in.size() > best_in.size()) best_in = std::move(in);
+  }
+  // Refit with the radius held, twice (inliers of the refined sphere).
+  bool ok = best_in.size() >= 10;
+  for (int round = 0; round < 2 && ok; ++round) {
+    std::vector<Eigen::Vector3d> pts;
+    for (int i : best_in) pts.push_back(points[i]);
+    ok = FitSphere(pts, radius_mm, fit);
+    if (ok) best_in = Inliers(points, fit->centre, radius_mm);
+    ok = ok && best_in.size() >= 10;
+  }
+  if (ok) *inliers = best_in;
+  return ok;
+}
+
 BallInDepth FindBallInDepth(const cv::Mat1w& raw, const DepthMeasurement& m, const Camera& depth_camera, double radius_mm,
                             uint64_t seed) {
   BallInDepth out;
@@ -115,34 +142,16 @@ BallInDepth FindBallInDepth(const cv::Mat1w& raw, const DepthMeasurement& m, con
     out.problem = "no region of the depth map has the size of a ball of radius " + std::to_string(static_cast<int>(radius_mm)) + " mm";
     return out;
   }
-  std::mt19937_64 gen(seed);
   size_t best = 0;
   for (const Region& reg : regions) {
-    std::uniform_int_distribution<size_t> pick(0, reg.points.size() - 1);
-    std::vector<int> best_in;
-    for (int it = 0; it < 200; ++it) {
-      std::vector<Eigen::Vector3d> sample;
-      for (int k = 0; k < 4; ++k) sample.push_back(reg.points[pick(gen)]);
-      SphereFit f;
-      if (!FitSphere(sample, 0.0, &f) || std::abs(f.radius_mm - radius_mm) > 0.25 * radius_mm) continue;
-      std::vector<int> in = Inliers(reg.points, f.centre, radius_mm);
-      if (in.size() > best_in.size()) best_in = std::move(in);
-    }
-    // Refit with the radius held, twice (inliers of the refined sphere).
     SphereFit fit;
-    bool ok = best_in.size() >= 10;
-    for (int round = 0; round < 2 && ok; ++round) {
-      std::vector<Eigen::Vector3d> pts;
-      for (int i : best_in) pts.push_back(reg.points[i]);
-      ok = FitSphere(pts, radius_mm, &fit);
-      if (ok) best_in = Inliers(reg.points, fit.centre, radius_mm);
-      ok = ok && best_in.size() >= 10;
-    }
-    if (!ok || best_in.size() <= best || best_in.size() < 0.5 * reg.points.size()) continue;
-    best = best_in.size();
+    std::vector<int> in;
+    if (!FitSphereRansac(reg.points, radius_mm, seed, &fit, &in)) continue;
+    if (in.size() <= best || in.size() < 0.5 * reg.points.size()) continue;
+    best = in.size();
     out.fit = fit;
     out.pixels.clear();
-    for (int i : best_in) out.pixels.push_back(reg.pixels[i]);
+    for (int i : in) out.pixels.push_back(reg.pixels[i]);
   }
   if (best == 0) out.problem = "no region of the depth map fits a sphere of radius " + std::to_string(static_cast<int>(radius_mm)) + " mm";
   return out;

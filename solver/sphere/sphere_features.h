@@ -31,6 +31,12 @@ struct BallInDepth {
   SphereFit fit;                       // in the depth camera's frame (the camera given)
 };
 
+// A sphere of the known radius through points with outliers: RANSAC over 4-point spheres whose radius
+// is within 25% of the known one (inliers within max(5 mm, 1% of z) of the surface), then two fits
+// with the radius held on the inliers. False when fewer than 10 inliers remain.
+bool FitSphereRansac(const std::vector<Eigen::Vector3d>& points, double radius_mm, uint64_t seed, SphereFit* fit,
+                     std::vector<int>* inliers);
+
 // The ball of radius `radius_mm` in a depth map (depth in mm; a Kinect disparity map is refused):
 // the valid pixels split at depth edges (neighbours more than 30 mm or 3% apart), each region of a
 // plausible size back-projected through `depth_camera` and fitted by RANSAC (4-point spheres whose

@@ -212,8 +212,9 @@ ceres::Solver::Summary Solve(ceres::Problem* P, const SphereRefineOptions& o) {
   return s;
 }
 
-// Ceres' covariance of the intrinsics (fx fy cx cy and the freed distortion) and T_ir_left.
-void WriteUncertainty(ceres::Problem& P, Unknowns& x, RigCalibration* calib) {
+// Ceres' covariance of the intrinsics (fx fy cx cy and the freed distortion) and T_ir_left; false
+// when Ceres cannot compute it (a rank-deficient problem: the calibration then has no sigmas).
+bool WriteUncertainty(ceres::Problem& P, Unknowns& x, RigCalibration* calib) {
   ceres::Covariance::Options co;
   // Sparse QR (SuiteSparse): the problem is of full rank (the left camera is the frame); a dense SVD
   // would hold the whole Jacobian (about 140 000 rows here).
@@ -225,7 +226,7 @@ void WriteUncertainty(ceres::Problem& P, Unknowns& x, RigCalibration* calib) {
   list.push_back(x.dr);
   list.push_back(x.t);
   for (const double* a : list) blocks.emplace_back(a, a);
-  if (!cov.Compute(blocks, &P)) return;
+  if (!cov.Compute(blocks, &P)) return false;
   for (auto& [name, v] : x.intr) {
     const int n = static_cast<int>(v.size());
     std::vector<double> C(n * n);
@@ -245,6 +246,7 @@ void WriteUncertainty(ceres::Problem& P, Unknowns& x, RigCalibration* calib) {
   for (int i = 0; i < 3; ++i) u.stddev.push_back(std::sqrt(std::max(0.0, Cr[4 * i])) * 180.0 / M_PI);
   u.note = "1 sigma of T_ir_left: translation mm, rotation vector deg (sphere refinement)";
   calib->uncertainty["T_left_ir"] = u;
+  return true;
 }
 
 }  // namespace
@@ -279,7 +281,8 @@ SphereRefineResult RefineOnSpheres(const CalibrationInput& in, const DcctResult&
   if (o.covariance) {
     // With the noise the residuals show: the last solve's weights were the pass before's estimate.
     b = BuildProblem(in, start, o, sigma_px, sigma_mm, &x);
-    WriteUncertainty(*b.problem, x, &out.calib);
+    if (!WriteUncertainty(*b.problem, x, &out.calib))
+      log << "sphere refinement: the covariance could not be computed (the problem is rank deficient): no sigmas written\n";
   }
   out.log = log.str();
   return out;

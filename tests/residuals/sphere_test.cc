@@ -66,6 +66,11 @@ TEST(Sphere, OutlineAngleIsZeroOnTheOutlineForAFisheyeToo) {
   }
   const double expected = -std::asin(120.0 / c.norm());
   EXPECT_NEAR(OutlineAngle(c.data(), c.data(), 120.0), expected, 1e-9);
+  // The sign follows the radius: the 120 mm outline is outside a 110 mm ball's cone, inside a 130 mm one's.
+  Eigen::Vector3d ray;
+  ASSERT_TRUE(fish.Unproject(pts[7], &ray));
+  EXPECT_GT(OutlineAngle(ray.data(), c.data(), 110.0), 1e-4);
+  EXPECT_LT(OutlineAngle(ray.data(), c.data(), 130.0), -1e-4);
 }
 
 std::vector<Eigen::Vector3d> CapPoints(const Eigen::Vector3d& c, double r) {

@@ -33,7 +33,7 @@ TEST(Study, SettingsAreCheckedByName) {
   EXPECT_NE(test::ErrorOf([&] { ApplyStudySetting("pixel_noize_px", "1", &c); }).find("unknown setting 'pixel_noize_px'"), std::string::npos);
   EXPECT_NE(test::ErrorOf([&] { ApplyStudySetting("pixel_noise_px", "-1", &c); }).find("pixel_noise_px: -1 is outside"), std::string::npos);
   EXPECT_NE(test::ErrorOf([&] { ApplyStudySetting("pixel_noise_px", "lots", &c); }).find("is not a number"), std::string::npos);
-  EXPECT_NE(test::ErrorOf([&] { ApplyStudySetting("method", "both", &c); }).find("not staged or joint"), std::string::npos);
+  EXPECT_NE(test::ErrorOf([&] { ApplyStudySetting("method", "both", &c); }).find("not staged, joint or dcct"), std::string::npos);
   EXPECT_NE(test::ErrorOf([&] { ApplyStudySetting("board_frames", "12.5", &c); }).find("not a whole number"), std::string::npos);
   EXPECT_NE(test::ErrorOf([&] { ApplyStudySetting("hold", "nonsense", &c); }).find("unknown block to hold"), std::string::npos);
   EXPECT_NE(test::ErrorOf([&] { ApplyStudySetting("hemisphere_planes", "5", &c); }).find("not on a hemisphere"), std::string::npos);

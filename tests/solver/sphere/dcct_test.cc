@@ -4,6 +4,7 @@
 #include "solver/sphere/dcct.h"
 
 #include <cmath>
+#include <random>
 
 #include <gtest/gtest.h>
 
@@ -37,6 +38,34 @@ TEST(Dcct, OutlineEllipseIsTheConesSection) {
   // Too few points, points on a line: named.
   EXPECT_NE(FitOutlineEllipse({{1, 1}, {2, 2}, {3, 3}}, &e), "");
   EXPECT_NE(FitOutlineEllipse({{1, 1}, {2, 2}, {3, 3}, {4, 4}, {5, 5}, {6, 6}}, &e), "");
+}
+
+// A cap of a known ball (centre (150, -80, 1800), r 120) with 1 mm noise and 30% outliers spread
+// 20-100 mm off the surface (within the radius: further in, a point can land near the far side): the
+// centre within 0.5 mm, the outliers out.
+TEST(Dcct, RansacSphereFitIgnoresThirtyPercentOutliers) {
+  std::mt19937_64 g(5);
+  std::normal_distribution<double> n(0, 1);
+  std::uniform_real_distribution<double> u(0, 1);
+  const Eigen::Vector3d c(150, -80, 1800);
+  std::vector<Eigen::Vector3d> pts;
+  int outliers = 0;
+  for (int i = 0; i < 1000; ++i) {
+    const double t = std::acos(1 - u(g) * 0.5), p = 2 * M_PI * u(g);  // within 60 deg of -z (the near cap)
+    const Eigen::Vector3d d(std::sin(t) * std::cos(p), std::sin(t) * std::sin(p), -std::cos(t));
+    double off = n(g);
+    if (u(g) < 0.3) off = (u(g) < 0.5 ? -1 : 1) * (20 + 80 * u(g)), ++outliers;
+    pts.push_back(c + (120 + off) * d);
+  }
+  SphereFit fit;
+  std::vector<int> in;
+  ASSERT_TRUE(FitSphereRansac(pts, 120, 1, &fit, &in));
+  EXPECT_LT((fit.centre - c).norm(), 0.5);
+  EXPECT_NEAR(static_cast<double>(in.size()), 1000.0 - outliers, 15.0);
+  // The plain least-squares fit is dragged by them.
+  SphereFit ls;
+  ASSERT_TRUE(FitSphere(pts, 120, &ls));
+  EXPECT_GT((ls.centre - c).norm(), 5.0);
 }
 
 TEST(Dcct, FindsTheBallInTheDepthMap) {
