@@ -39,7 +39,9 @@ std::vector<DcctFrame> ExtractFrames(const CalibrationInput& in, const DcctOptio
                                      std::vector<std::string>* problems) {
   std::vector<DcctFrame> frames;
   const double r = in.spec.sphere_radius_mm;
-  for (const auto& [stem, raw] : in.sphere_depth) {
+  for (const auto& frame : in.sphere_depth) {
+    const std::string& stem = frame.first;
+    const cv::Mat1w& raw = frame.second;
     const auto obs = std::find_if(in.spheres.begin(), in.spheres.end(),
                                   [&](const SphereObservation& s) { return s.camera == o.colour && s.stem == stem; });
     if (obs == in.spheres.end()) {
