@@ -291,16 +291,7 @@ cv::Mat RenderWithRays(const cv::Mat3d& corner_rays, const Eigen::Matrix4d& T_ca
       img(v, u) = static_cast<float>(sum / (ss * ss));
     }
   }
-  if (is.blur_px > 0) cv::GaussianBlur(img, img, cv::Size(0, 0), is.blur_px);
-  if (is.noise_grey > 0) {
-    cv::Mat1f noise(img.size());
-    cv::RNG rng(noise_seed);
-    rng.fill(noise, cv::RNG::NORMAL, 0.0, is.noise_grey);
-    img += noise;
-  }
-  cv::Mat out;
-  img.convertTo(out, CV_8U);  // rounds and saturates
-  return out;
+  return FinishImage(img, is, noise_seed);
 }
 
 // An 8-bit IR rendering as a 16-bit IR stream writes it (ImageSettings::ir_bits): offset + scale g, a
@@ -780,6 +771,19 @@ void WriteSimulatedDataset(const SimulatedDataset& sim, const std::string& dir, 
   // At image level the outlines are found in the images (no spheres.yaml: io/calibration_input.h).
   if (sim.spec.sphere_radius_mm > 0 && !sim.spheres.empty()) WriteSpheres((fs::path(dir) / "spheres.yaml").string(), sim.spheres);
   WriteGroundTruth(sim, (fs::path(dir) / "ground_truth.yaml").string());
+}
+
+cv::Mat FinishImage(cv::Mat1f img, const ImageSettings& is, uint64_t noise_seed) {
+  if (is.blur_px > 0) cv::GaussianBlur(img, img, cv::Size(0, 0), is.blur_px);
+  if (is.noise_grey > 0) {
+    cv::Mat1f noise(img.size());
+    cv::RNG rng(noise_seed);
+    rng.fill(noise, cv::RNG::NORMAL, 0.0, is.noise_grey);
+    img += noise;
+  }
+  cv::Mat out;
+  img.convertTo(out, CV_8U);  // rounds and saturates
+  return out;
 }
 
 }  // namespace rigcal

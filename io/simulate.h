@@ -89,6 +89,9 @@ GroundTruth ReadGroundTruth(const std::string& path);
 // Adds the scenario's sphere frames (io/simulate_sphere.cc); throws rigcal::Error when a ball cannot
 // be placed inside both views.
 void SimulateSphereFrames(const Scenario& scenario, uint64_t seed, SimulatedDataset* sim);
+// A rendering's last steps: ImageSettings' blur and grey-level noise, then 8 bits (rounded, saturated).
+cv::Mat FinishImage(cv::Mat1f img, const ImageSettings& settings, uint64_t noise_seed);
+
 // A ball of radius r at `c` (camera frame) as `cam` sees it (8-bit grey): evenly lit, ImageSettings'
 // white on its background; supersampled, blurred, noisy.
 cv::Mat RenderBallImage(const Camera& cam, const Eigen::Vector3d& c, double r, const ImageSettings& settings, uint64_t noise_seed);

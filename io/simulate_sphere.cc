@@ -97,16 +97,7 @@ cv::Mat RenderBallImage(const Camera& cam, const Eigen::Vector3d& c, double r, c
         }
       img(v, u) = static_cast<float>(sum / (ss * ss));
     }
-  if (is.blur_px > 0) cv::GaussianBlur(img, img, cv::Size(0, 0), is.blur_px);
-  if (is.noise_grey > 0) {
-    cv::Mat1f noise(img.size());
-    cv::RNG rng(noise_seed);
-    rng.fill(noise, cv::RNG::NORMAL, 0.0, is.noise_grey);
-    img += noise;
-  }
-  cv::Mat out;
-  img.convertTo(out, CV_8U);
-  return out;
+  return FinishImage(img, is, noise_seed);
 }
 
 void SimulateSphereFrames(const Scenario& sc, uint64_t seed, SimulatedDataset* sim) {
