@@ -45,6 +45,7 @@ add_library(rigcal_core
   io/calibration_file.cc
   io/corners_file.cc
   io/spheres_file.cc
+  io/point_list.cc
   io/dataset.cc
   io/depth_rays.cc
   io/rectification.cc

@@ -10,18 +10,9 @@
 
 #include "io/atomic_file.h"
 #include "io/error.h"
+#include "io/point_list.h"
 
 namespace rigcal {
-
-namespace {
-
-std::string NodeString(const cv::FileNode& n) {
-  if (n.isString()) return static_cast<std::string>(n);
-  if (n.isInt()) return std::to_string(static_cast<int>(n));
-  return "";
-}
-
-}  // namespace
 
 std::vector<CornerObservation> ReadCorners(const std::string& path, const BoardSpec& board,
                                            const std::vector<std::string>& cameras,
@@ -54,20 +45,11 @@ std::vector<CornerObservation> ReadCorners(const std::string& path, const BoardS
         skip("no stem");
         continue;
       }
-      cv::Mat pts;
-      try {
-        if (!node["points"].empty()) CheckMatrixNode(node["points"], path, "points");
-        node["points"] >> pts;
-      } catch (const cv::Exception&) {
-        pts.release();
-      } catch (const Error&) {
-        pts.release();  // rows x cols not backed by its data: this observation only is malformed
-      }
-      if (pts.empty() || pts.cols != 2) {
+      const cv::Mat pts = ReadPointMatrix(node["points"], path);
+      if (pts.empty()) {
         skip("(" + o.camera + ", " + o.stem + ") points must be an N x 2 matrix");
         continue;
       }
-      pts.convertTo(pts, CV_64F);
       if (!node["ids"].empty()) {
         for (const auto& id : node["ids"]) o.ids.push_back(static_cast<int>(id));
       } else {
@@ -87,12 +69,7 @@ std::vector<CornerObservation> ReadCorners(const std::string& path, const BoardS
         skip("(" + o.camera + ", " + o.stem + ") corner ids out of range or repeated");
         continue;
       }
-      for (int r = 0; r < pts.rows; ++r) {
-        const double u = pts.at<double>(r, 0), v = pts.at<double>(r, 1);
-        if (!std::isfinite(u) || !std::isfinite(v)) ok = false;
-        o.points.emplace_back(u, v);
-      }
-      if (!ok) {
+      if (!AppendPoints(pts, &o.points)) {
         skip("(" + o.camera + ", " + o.stem + ") has non-finite points");
         continue;
       }
@@ -118,12 +95,7 @@ void WriteCorners(const std::string& path, const BoardSpec& board, const std::ve
         for (int id : o.ids) fs << id;
         fs << "]";
       }
-      cv::Mat pts(static_cast<int>(o.points.size()), 2, CV_64F);
-      for (size_t i = 0; i < o.points.size(); ++i) {
-        pts.at<double>(static_cast<int>(i), 0) = o.points[i].x();
-        pts.at<double>(static_cast<int>(i), 1) = o.points[i].y();
-      }
-      fs << "points" << pts << "}";
+      fs << "points" << PointMatrix(o.points) << "}";
     }
     fs << "]";
     text = fs.releaseAndGetString();

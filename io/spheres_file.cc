@@ -9,6 +9,7 @@
 
 #include "io/atomic_file.h"
 #include "io/error.h"
+#include "io/point_list.h"
 #include "io/yaml_util.h"
 
 namespace rigcal {
@@ -33,9 +34,8 @@ std::vector<SphereObservation> ReadSpheres(const std::string& path, const std::v
         continue;
       }
       SphereObservation o;
-      o.camera = node["camera"].isString() ? static_cast<std::string>(node["camera"]) : "";
-      o.stem = node["stem"].isString() ? static_cast<std::string>(node["stem"])
-                                       : node["stem"].isInt() ? std::to_string(static_cast<int>(node["stem"])) : "";
+      o.camera = NodeString(node["camera"]);
+      o.stem = NodeString(node["stem"]);
       if (std::find(cameras.begin(), cameras.end(), o.camera) == cameras.end()) {
         skip("camera '" + o.camera + "' is not part of the rig");
         continue;
@@ -44,27 +44,12 @@ std::vector<SphereObservation> ReadSpheres(const std::string& path, const std::v
         skip("no stem");
         continue;
       }
-      cv::Mat pts;
-      try {
-        if (!node["points"].empty()) CheckMatrixNode(node["points"], path, "points");
-        node["points"] >> pts;
-      } catch (const cv::Exception&) {
-        pts.release();
-      } catch (const Error&) {
-        pts.release();
-      }
-      if (pts.empty() || pts.cols != 2 || pts.rows < 5) {
+      const cv::Mat pts = ReadPointMatrix(node["points"], path);
+      if (pts.rows < 5) {
         skip("(" + o.camera + ", " + o.stem + ") points must be an N x 2 matrix with N >= 5 (an ellipse needs five)");
         continue;
       }
-      pts.convertTo(pts, CV_64F);
-      bool finite = true;
-      for (int r = 0; r < pts.rows; ++r) {
-        const double u = pts.at<double>(r, 0), v = pts.at<double>(r, 1);
-        finite = finite && std::isfinite(u) && std::isfinite(v);
-        o.points.emplace_back(u, v);
-      }
-      if (!finite) {
+      if (!AppendPoints(pts, &o.points)) {
         skip("(" + o.camera + ", " + o.stem + ") has non-finite points");
         continue;
       }
@@ -83,12 +68,7 @@ void WriteSpheres(const std::string& path, const std::vector<SphereObservation>&
   fs << "observations" << "[";
   for (const auto& o : obs) {
     fs << "{" << "camera" << o.camera << "stem" << o.stem;
-    cv::Mat pts(static_cast<int>(o.points.size()), 2, CV_64F);
-    for (size_t i = 0; i < o.points.size(); ++i) {
-      pts.at<double>(static_cast<int>(i), 0) = o.points[i].x();
-      pts.at<double>(static_cast<int>(i), 1) = o.points[i].y();
-    }
-    fs << "points" << pts << "}";
+    fs << "points" << PointMatrix(o.points) << "}";
   }
   fs << "]";
   WriteFileAtomically(path, fs.releaseAndGetString());
