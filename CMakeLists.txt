@@ -41,6 +41,7 @@ add_library(rigcal_core
   residuals/depth_model.cc
   residuals/depth_residual.cc
   residuals/sphere.cc
+  residuals/sphere_depth_residual.cc
   io/atomic_file.cc
   io/calibration_file.cc
   io/corners_file.cc

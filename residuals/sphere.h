@@ -39,6 +39,22 @@ T OutlineAngle(const T* ray, const T* c, const T& radius) {
   return atan2(sin_part, cos_part) - asin(radius / L);
 }
 
+// The depth (the z of t d for d = (x, y, 1)) where the ray d first meets the sphere (c, r), true;
+// where it misses, the depth of the ray's closest approach to c, false (continuous at the rim).
+template <typename T>
+bool BallDepthAlongRay(const T* d, const T* c, const T& radius, T* depth) {
+  using std::sqrt;
+  const T a = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+  const T b = d[0] * c[0] + d[1] * c[1] + d[2] * c[2];
+  const T disc = b * b - a * (c[0] * c[0] + c[1] * c[1] + c[2] * c[2] - radius * radius);
+  if (disc > T(0)) {
+    *depth = d[2] * (b - sqrt(disc)) / a;
+    return true;
+  }
+  *depth = d[2] * b / a;
+  return false;
+}
+
 // The image conic of the sphere under an undistorted pinhole camera k = (fx, fy, cx, cy), in pixels:
 // x^T E x = 0 on the outline (x = (u, v, 1)), positive inside. Row-major 3x3 into `E`.
 template <typename T>

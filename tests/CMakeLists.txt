@@ -35,7 +35,8 @@ rigcal_test(residuals_test
   residuals/depth_residual_test.cc
   residuals/geometry_test.cc
   residuals/cost_functions_test.cc
-  residuals/sphere_test.cc)
+  residuals/sphere_test.cc
+  residuals/sphere_depth_residual_test.cc)
 rigcal_test(io_test
   test_util.cc
   io/calibration_file_test.cc
