@@ -77,6 +77,7 @@ add_library(rigcal_core
   solver/apply/apply.cc
   solver/apply/fuse.cc
   solver/sphere/sphere_features.cc
+  solver/sphere/disparity_start.cc
   solver/sphere/dcct.cc
   solver/sphere/sphere_refine.cc
   solver/staged/rig_geometry.cc

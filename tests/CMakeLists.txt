@@ -75,6 +75,7 @@ rigcal_test(solver_test
   solver/apply/apply_test.cc
   solver/apply/fuse_test.cc
   solver/sphere/dcct_test.cc
+  solver/sphere/disparity_start_test.cc
   solver/evaluate/compare_test.cc
   solver/evaluate/check_test.cc
   solver/evaluate/study_test.cc)

@@ -12,6 +12,7 @@
 #include "io/error.h"
 #include "residuals/rigid.h"
 #include "residuals/sphere.h"
+#include "solver/sphere/disparity_start.h"
 #include "solver/sphere/sphere_features.h"
 
 namespace rigcal {
@@ -36,7 +37,7 @@ Camera StartDepthCamera(const CalibrationInput& in, const std::string& name) {
 // Step 1: per sphere frame, the outline ellipse and the ball in the depth map; a frame without
 // either is named and left out.
 std::vector<DcctFrame> ExtractFrames(const CalibrationInput& in, const DcctOptions& o, const Camera& depth_cam,
-                                     std::vector<std::string>* problems) {
+                                     const DepthCorrector* to_mm, std::vector<std::string>* problems) {
   std::vector<DcctFrame> frames;
   const double r = in.spec.sphere_radius_mm;
   for (const auto& frame : in.sphere_depth) {
@@ -53,7 +54,7 @@ std::vector<DcctFrame> ExtractFrames(const CalibrationInput& in, const DcctOptio
       problems->push_back(o.colour + "/" + stem + ": " + why + "; frame left out");
       continue;
     }
-    const BallInDepth ball = FindBallInDepth(raw, in.spec.depth, depth_cam, r, std::hash<std::string>{}(stem));
+    const BallInDepth ball = FindBallInDepth(raw, in.spec.depth, depth_cam, r, std::hash<std::string>{}(stem), to_mm);
     if (!ball.problem.empty()) {
       problems->push_back("depth/" + stem + ": " + ball.problem + "; frame left out");
       continue;
@@ -242,14 +243,13 @@ ceres::Solver::Summary Refine(const std::vector<DcctFrame>& frames, double r, co
   return summary;
 }
 
-RigCalibration Assemble(const CalibrationInput& in, const DcctOptions& o, const Estimate& x) {
+RigCalibration Assemble(const CalibrationInput& in, const DcctOptions& o, const Estimate& x, const DepthCalibration& depth) {
   RigCalibration rig;
   const cv::Size cs = in.image_sizes.at(o.colour), ds = in.image_sizes.at(o.depth);
   rig.cameras[o.colour] = Camera::Make(CameraModelType::kPinhole, cs.width, cs.height, x.rk[0], x.rk[1], x.rk[2], x.rk[3], {0, 0, 0, 0, 0});
   rig.cameras[o.depth] = Camera::Make(CameraModelType::kPinhole, ds.width, ds.height, x.dk[0], x.dk[1], x.dk[2], x.dk[3], {0, 0, 0, 0, 0});
   rig.T_left_ir = MakeTransform(RotationFromAxisAngle(Eigen::Vector3d(x.aa[0], x.aa[1], x.aa[2])), Eigen::Vector3d(x.t[0], x.t[1], x.t[2]));
-  DepthCalibration d;
-  d.measurement = in.spec.depth;
+  DepthCalibration d = depth;
   d.distortion_map = cv::Mat1f::zeros(ds.height, ds.width);
   rig.depth = d;
   rig.provenance["method"] = "dcct";
@@ -275,12 +275,22 @@ DcctResult RunDcct(const CalibrationInput& in, const DcctOptions& o) {
   if (!(in.spec.sphere_radius_mm > 0)) throw Error(src, "DCCT needs a sphere target (no sphere frames in the input)");
   if (!in.HasCamera(o.colour) || !in.HasCamera(o.depth) || !in.spec.has_depth)
     throw Error(src, "DCCT needs a colour camera '" + o.colour + "', a depth camera '" + o.depth + "' and its depth maps");
-  if (in.spec.depth.encoding != DepthEncoding::kDepthMm)
-    throw Error(src, "DCCT works on depth in mm; this sensor gives Kinect disparity (convert it with a depth model first)");
   DcctResult out;
   std::ostringstream log;
   const Camera depth_start = StartDepthCamera(in, o.depth);
-  out.frames = ExtractFrames(in, o, depth_start, &out.problems);
+  // DCCT works on depth in mm. Raw Kinect disparity goes through the default disparity model from
+  // the balls' own scales (disparity_start.h); DCCT keeps that conversion, rigcal's refinement
+  // estimates it with the rest.
+  DepthCalibration depth;
+  depth.measurement = in.spec.depth;
+  if (in.spec.depth.encoding != DepthEncoding::kDepthMm) {
+    depth.model = DefaultDepthModelName(in.spec.depth.encoding);
+    const DisparityStart ds = StartDisparityModel(in, depth_start, depth.Model());
+    depth.params = ds.params;
+    log << ds.log;
+  }
+  const DepthCorrector to_mm = depth.Corrector();
+  out.frames = ExtractFrames(in, o, depth_start, in.spec.depth.encoding == DepthEncoding::kDepthMm ? nullptr : &to_mm, &out.problems);
   log << "dcct: " << out.frames.size() << " of " << in.sphere_depth.size() << " sphere frames have an outline ellipse and a ball in the depth map\n";
   if (static_cast<int>(out.frames.size()) < kMinFrames)
     throw Error(src, "DCCT needs at least " + std::to_string(kMinFrames) + " frames with the ball in both views, got " +
@@ -290,13 +300,13 @@ DcctResult RunDcct(const CalibrationInput& in, const DcctOptions& o) {
   Eigen::Matrix4d T;
   if (!ClosedForm(out.frames, r, &K, &T)) throw Error(src, "DCCT's closed form failed: the ball centres are degenerate (e.g. on a plane)");
   Estimate x = FromCameras(K, depth_start, T);
-  out.closed_form = Assemble(in, o, x);
+  out.closed_form = Assemble(in, o, x, depth);
   log << "dcct: closed form colour f " << K(0, 0) << ", " << K(1, 1) << " c " << K(0, 2) << ", " << K(1, 2)
       << ", |t| " << T.topRightCorner<3, 1>().norm() << " mm\n";
   const ceres::Solver::Summary s = Refine(out.frames, r, o, &x, &out.centre_rms_px, &out.conic_rms);
   if (s.termination_type == ceres::FAILURE) throw Error(src, "DCCT's refinement failed: " + s.message);
   out.iterations = static_cast<int>(s.iterations.size());
-  out.calib = Assemble(in, o, x);
+  out.calib = Assemble(in, o, x, depth);
   log << "dcct: refined in " << out.iterations << " iterations (" << ceres::TerminationTypeToString(s.termination_type)
       << "), centre reprojection " << out.centre_rms_px << " px, conic difference " << out.conic_rms << "\n";
   out.log = log.str();

@@ -56,7 +56,7 @@ struct DcctResult {
 };
 
 // Throws rigcal::Error when the input cannot be calibrated so (no sphere target, fewer than 6 usable
-// frames, a rig without the two cameras or without depth in mm).
+// frames, a rig without the two cameras; raw disparity whose conversion cannot be started from the balls).
 DcctResult RunDcct(const CalibrationInput& in, const DcctOptions& options = {});
 
 }  // namespace rigcal

@@ -45,7 +45,7 @@ struct Region {
   std::vector<Eigen::Vector3d> points;  // back-projected, mm
 };
 
-std::vector<Region> DepthRegions(const cv::Mat1d& z, const Camera& cam, double radius_mm) {
+std::vector<Region> DepthRegions(const cv::Mat1d& z, const Camera& cam, double radius_mm, double max_area_factor) {
   cv::Mat1b ok(z.size(), uchar(0));
   auto near = [&](double a, double b) { return std::abs(a - b) <= std::max(30.0, 0.03 * std::min(a, b)); };
   for (int v = 0; v < z.rows; ++v)
@@ -81,7 +81,7 @@ std::vector<Region> DepthRegions(const cv::Mat1d& z, const Camera& cam, double r
     for (const auto& p : r.pixels) zs.push_back(p.z());
     std::nth_element(zs.begin(), zs.begin() + zs.size() / 2, zs.end());
     const double expected = M_PI * std::pow(cam.fx() * radius_mm / zs[zs.size() / 2], 2);
-    if (r.pixels.size() > 0.15 * expected && r.pixels.size() < 3.0 * expected) plausible.push_back(std::move(r));
+    if (r.pixels.size() > 0.15 * expected && r.pixels.size() < max_area_factor * expected) plausible.push_back(std::move(r));
   }
   return plausible;
 }
@@ -95,9 +95,10 @@ std::vector<int> Inliers(const std::vector<Eigen::Vector3d>& pts, const Eigen::V
 
 }  // namespace
 
-bool FitSphereRansac(const std::vector<Eigen::Vector3d>& points, double radius_mm, uint64_t seed, SphereFit* fit,
+bool FitSphereRansac(const std::vector<Eigen::Vector3d>& points, const BallSearch& s, uint64_t seed, SphereFit* fit,
                      std::vector<int>* inliers) {
   if (points.size() < 10) return false;
+  const double radius_mm = s.radius_mm;
   std::mt19937_64 gen(seed);
   std::uniform_int_distribution<size_t> pick(0, points.size() - 1);
   std::vector<int> best_in;
@@ -105,56 +106,74 @@ bool FitSphereRansac(const std::vector<Eigen::Vector3d>& points, double radius_m
     std::vector<Eigen::Vector3d> sample;
     for (int k = 0; k < 4; ++k) sample.push_back(points[pick(gen)]);
     SphereFit f;
-    if (!FitSphere(sample, 0.0, &f) || std::abs(f.radius_mm - radius_mm) > 0.25 * radius_mm) continue;
-    std::vector<int> in = Inliers(points, f.centre, radius_mm);
+    if (!FitSphere(sample, 0.0, &f) || std::abs(f.radius_mm - radius_mm) > s.radius_tolerance * radius_mm) continue;
+    std::vector<int> in = Inliers(points, f.centre, s.hold_radius ? radius_mm : f.radius_mm);
     if (in.size() > best_in.size()) best_in = std::move(in);
   }
-  // Refit with the radius held, twice (inliers of the refined sphere).
+  // Refit on the inliers, twice (inliers of the refined sphere).
   bool ok = best_in.size() >= 10;
   for (int round = 0; round < 2 && ok; ++round) {
     std::vector<Eigen::Vector3d> pts;
     for (int i : best_in) pts.push_back(points[i]);
-    ok = FitSphere(pts, radius_mm, fit);
-    if (ok) best_in = Inliers(points, fit->centre, radius_mm);
+    ok = FitSphere(pts, s.hold_radius ? radius_mm : 0.0, fit);
+    if (ok) best_in = Inliers(points, fit->centre, fit->radius_mm);
     ok = ok && best_in.size() >= 10;
   }
   if (ok) *inliers = best_in;
   return ok;
 }
 
-BallInDepth FindBallInDepth(const cv::Mat1w& raw, const DepthMeasurement& m, const Camera& depth_camera, double radius_mm,
-                            uint64_t seed) {
-  BallInDepth out;
-  if (m.encoding != DepthEncoding::kDepthMm) {
-    out.problem = "the ball is found in depth in mm; this map holds Kinect disparity";
-    return out;
-  }
+cv::Mat1d DepthMapMm(const cv::Mat1w& raw, const DepthMeasurement& m, const DepthCorrector* to_mm, std::string* why) {
   if (raw.empty()) {
-    out.problem = "empty depth map";
-    return out;
+    *why = "empty depth map";
+    return {};
+  }
+  if (m.encoding != DepthEncoding::kDepthMm && !to_mm) {
+    *why = "this map holds Kinect disparity and no depth model to turn it into mm was given";
+    return {};
   }
   cv::Mat1d z(raw.size(), 0.0);
   for (int v = 0; v < raw.rows; ++v)
-    for (int u = 0; u < raw.cols; ++u)
-      if (m.IsMeasurement(raw(v, u))) z(v, u) = m.Value(raw(v, u));
-  const std::vector<Region> regions = DepthRegions(z, depth_camera, radius_mm);
+    for (int u = 0; u < raw.cols; ++u) {
+      if (!m.IsMeasurement(raw(v, u))) continue;
+      double zz = m.Value(raw(v, u));
+      if (m.encoding != DepthEncoding::kDepthMm && !to_mm->Corrected(0.0, zz, &zz)) continue;
+      if (std::isfinite(zz) && zz > 0) z(v, u) = zz;
+    }
+  return z;
+}
+
+BallInDepth FindBallInDepthMm(const cv::Mat1d& z, const Camera& depth_camera, const BallSearch& s, uint64_t seed) {
+  BallInDepth out;
+  const std::string r = std::to_string(static_cast<int>(s.radius_mm));
+  const std::vector<Region> regions = DepthRegions(z, depth_camera, s.radius_mm, s.max_area_factor);
   if (regions.empty()) {
-    out.problem = "no region of the depth map has the size of a ball of radius " + std::to_string(static_cast<int>(radius_mm)) + " mm";
+    out.problem = "no region of the depth map has the size of a ball of radius " + r + " mm";
     return out;
   }
   size_t best = 0;
   for (const Region& reg : regions) {
     SphereFit fit;
     std::vector<int> in;
-    if (!FitSphereRansac(reg.points, radius_mm, seed, &fit, &in)) continue;
+    if (!FitSphereRansac(reg.points, s, seed, &fit, &in)) continue;
     if (in.size() <= best || in.size() < 0.5 * reg.points.size()) continue;
     best = in.size();
     out.fit = fit;
     out.pixels.clear();
     for (int i : in) out.pixels.push_back(reg.pixels[i]);
   }
-  if (best == 0) out.problem = "no region of the depth map fits a sphere of radius " + std::to_string(static_cast<int>(radius_mm)) + " mm";
+  if (best == 0) out.problem = "no region of the depth map fits a sphere of radius " + r + " mm";
   return out;
+}
+
+BallInDepth FindBallInDepth(const cv::Mat1w& raw, const DepthMeasurement& m, const Camera& depth_camera, double radius_mm,
+                            uint64_t seed, const DepthCorrector* to_mm) {
+  BallInDepth out;
+  const cv::Mat1d z = DepthMapMm(raw, m, to_mm, &out.problem);
+  if (z.empty()) return out;
+  BallSearch s;
+  s.radius_mm = radius_mm;
+  return FindBallInDepthMm(z, depth_camera, s, seed);
 }
 
 }  // namespace rigcal
