@@ -91,10 +91,13 @@ int CalibrateOnSphereFrames(const CalibrationInput& in, bool refine, std::option
     md << "\n## Frames left out\n\n";
     for (const auto& p : d.problems) md << "- " << p << "\n";
   }
-  md << (refine ? "\nThe depth is taken as exact (no depth model, no shift) and the depth camera's distortion is held at zero\n"
-                  "(docs/spheres.md, \"Not modelled yet\").\n"
-                : "\nDCCT models both cameras as undistorted pinholes, the depth as exact (no depth model, no shift) and\n"
-                  "reports no uncertainty (docs/spheres.md).\n");
+  const bool disparity = in.spec.depth.encoding != DepthEncoding::kDepthMm;
+  const std::string depth_line = disparity ? "the raw disparity through the conversion (c0, c1) started from the balls (docs/spheres.md, \"Raw disparity\")"
+                                           : "the depth as exact (no depth model)";
+  md << (refine ? "\nThe refinement takes " + depth_line + (disparity ? " and estimated with the rest, its pattern D held at zero" : "") +
+                      ", no depth shift, and holds the depth camera's distortion at zero (docs/spheres.md, \"Not built yet\").\n"
+                : "\nDCCT models both cameras as undistorted pinholes, takes " + depth_line + ", no depth shift, and reports no\n"
+                  "uncertainty (docs/spheres.md).\n");
   const std::string report_path = FLAGS_report.empty() ? FLAGS_out + ".report.md" : FLAGS_report;
   WriteFileAtomically(report_path, md.str());
   std::cout << "\n" << DescribeCalibration(calib) << "\nwrote " << FLAGS_out << ", " << report_path << "\n";

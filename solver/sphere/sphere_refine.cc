@@ -10,6 +10,7 @@
 #include "io/error.h"
 #include "residuals/rigid.h"
 #include "residuals/sphere.h"
+#include "residuals/sphere_depth_residual.h"
 
 namespace rigcal {
 
@@ -23,6 +24,11 @@ struct Unknowns {
   double dr[3] = {0, 0, 0};
   double t[3] = {0, 0, 0};
   std::vector<Eigen::Vector3d> centres;  // per frame, left frame, mm
+  // Raw disparity: the depth model's solve parameters (residuals/depth_model.h), estimated with the
+  // rest; depth in mm is taken as exact, as DCCT takes it (model null).
+  const DepthModel* model = nullptr;
+  DepthGauge gauge;
+  std::vector<double> solve;
 };
 
 // One outline point of camera `model` seeing the ball; residual = OutlineAngle / angle_per_px / sigma,
@@ -69,12 +75,9 @@ struct DepthPointCost {
     for (int i = 0; i < 3; ++i) c0[i] = T(R0(i, 0)) * centre[0] + T(R0(i, 1)) * centre[1] + T(R0(i, 2)) * centre[2];
     ceres::AngleAxisRotatePoint(dr, c0, c);
     for (int i = 0; i < 3; ++i) c[i] += t[i];
-    const T a = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
-    const T b = d[0] * c[0] + d[1] * c[1] + d[2] * c[2];
-    const T cc = c[0] * c[0] + c[1] * c[1] + c[2] * c[2] - T(radius * radius);
-    const T disc = b * b - a * cc;
-    if (disc > T(0)) {
-      res[0] = (T(p.z()) - (b - sqrt(disc)) / a) / T(sigma);
+    T z;
+    if (BallDepthAlongRay(d, c, T(radius), &z)) {
+      res[0] = (T(p.z()) - z) / T(sigma);
       return true;
     }
     T d2 = T(0);
@@ -107,6 +110,14 @@ Unknowns StartFrom(const CalibrationInput& in, const DcctResult& start) {
   const Eigen::Matrix4d T_ir_left = InverseTransform(*start.calib.T_left_ir);
   x.R0 = T_ir_left.topLeftCorner<3, 3>();
   for (int i = 0; i < 3; ++i) x.t[i] = T_ir_left(i, 3);
+  if (in.spec.depth.encoding != DepthEncoding::kDepthMm) {
+    const DepthCalibration& dc = *start.calib.depth;
+    x.model = &dc.Model();
+    x.gauge = x.model->MakeGauge(dc.params, dc.measurement.encoding);
+    x.solve.resize(x.model->NumSolveParams(dc.measurement.encoding));
+    double k = 1.0;
+    x.model->ToSolve(x.gauge, dc.params, x.solve.data(), &k);
+  }
   // Each ball's centre refitted through the refined depth camera, into the left frame.
   const Camera& d = start.calib.cameras.at("ir");
   for (const auto& f : start.frames) {
@@ -135,7 +146,7 @@ double AnglePerPixel(const Camera& cam, const Eigen::Vector2d& px, const Eigen::
 constexpr double kMinIncidenceCos = 0.3;  // rays within 72.5 deg of the ball's surface normal
 
 Built BuildProblem(const CalibrationInput& in, const DcctResult& start, const SphereRefineOptions& o, double sigma_px,
-                   double sigma_mm, Unknowns* x) {
+                   double sigma_depth, Unknowns* x) {
   Built b;
   b.problem = std::make_unique<ceres::Problem>();
   ceres::Problem& P = *b.problem;
@@ -161,7 +172,10 @@ Built BuildProblem(const CalibrationInput& in, const DcctResult& start, const Sp
       }
     }
     const size_t step = std::max<size_t>(1, f.ball_pixels.size() / std::max(1, o.depth_points));
-    const Camera& d = start.calib.cameras.at("ir");
+    const double* dk = x->intr.at("ir").data();  // the current depth camera: the rays' incidence at the current centres
+    const auto map = std::find_if(in.sphere_depth.begin(), in.sphere_depth.end(), [&](const auto& m) { return m.first == f.stem; });
+    const cv::Mat* raw = map == in.sphere_depth.end() ? nullptr : &map->second;
+    if (x->model && !raw) throw Error(in.source, "sphere frame " + f.stem + ": its depth map is missing");
     const Eigen::Vector3d c_ir = x->R0 * x->centres[k] + Eigen::Vector3d(x->t[0], x->t[1], x->t[2]);
     for (size_t i = 0; i < f.ball_pixels.size(); i += step) {
       // Grazing rays near the rim are left out: there the depth changes without bound with the
@@ -169,23 +183,48 @@ Built BuildProblem(const CalibrationInput& in, const DcctResult& start, const Sp
       // carry (dcct-spheres: colour cy and T_left_ir's rx scattered 3.5 and 3.1 times their sigmas).
       // Judged from the pixel's ray alone (the angle beta it makes with the centre's direction gives
       // the incidence, sin(theta) = |c| sin(beta) / r), never from its measured depth: a choice that
-      // depended on the noise biased the depth fx by 34 standard errors.
+      // depended on the noise biased the depth fx by 34 standard errors. The ray through the current
+      // depth camera, not the start's: through a start 1.7% off in f (the disparity start's), the
+      // rays kept depended on the start, and from DCCT's start and from the truth the colour fx came
+      // out 527.0 and 524.4 px (basketball without lens distortion or D, observation level, seed 1);
+      // through the current camera 524.3 from both.
       const Eigen::Vector3d& q = f.ball_pixels[i];
-      const Eigen::Vector3d ray((q.x() - d.cx()) / d.fx(), (q.y() - d.cy()) / d.fy(), 1.0);
+      const Eigen::Vector3d ray((q.x() - dk[2]) / dk[0], (q.y() - dk[3]) / dk[1], 1.0);
       const double sin_beta = ray.normalized().cross(c_ir.normalized()).norm();
       const double sin_inc = c_ir.norm() * sin_beta / r;
       if (!(sin_inc < std::sqrt(1.0 - kMinIncidenceCos * kMinIncidenceCos))) continue;
-      auto* cf = new ceres::AutoDiffCostFunction<DepthPointCost, 1, PinholeModel::kNumParams, 3, 3, 3>(new DepthPointCost{f.ball_pixels[i], r, sigma_mm, x->R0});
+      if (x->model) {
+        // Raw disparity: the residual in the sensor's measurement, through the depth model.
+        const BallPixel bp{q.x(), q.y(), in.spec.depth.Value(raw->at<uint16_t>(static_cast<int>(q.y()), static_cast<int>(q.x())))};
+        auto* cf = new BallMeasurementCost(bp, r, sigma_depth, x->R0, *x->model, x->gauge, PinholeModel::kNumParams);
+        b.depth.push_back(P.AddResidualBlock(cf, new ceres::HuberLoss(3.0), x->intr.at("ir").data(), x->dr, x->t, x->centres[k].data(),
+                                             x->solve.data()));
+        continue;
+      }
+      auto* cf = new ceres::AutoDiffCostFunction<DepthPointCost, 1, PinholeModel::kNumParams, 3, 3, 3>(new DepthPointCost{f.ball_pixels[i], r, sigma_depth, x->R0});
       b.depth.push_back(P.AddResidualBlock(cf, new ceres::HuberLoss(3.0), x->intr.at("ir").data(), x->dr, x->t, x->centres[k].data()));
     }
+  }
+  // The depth model: what shapes D's effect (D is zero here) and what the model always holds stay.
+  if (x->model && P.HasParameterBlock(x->solve.data())) {
+    std::vector<int> held = x->model->ShapeParams(x->gauge.encoding);
+    for (int i : x->model->AlwaysHeld(x->gauge.encoding)) held.push_back(i);
+    std::sort(held.begin(), held.end());
+    held.erase(std::unique(held.begin(), held.end()), held.end());
+    if (held.size() == x->solve.size()) P.SetParameterBlockConstant(x->solve.data());
+    else if (!held.empty()) P.SetManifold(x->solve.data(), new ceres::SubsetManifold(static_cast<int>(x->solve.size()), held));
   }
   // What is held: the depth camera's distortion (a pinhole here; the intrinsics block is 4 of 9), the
   // colour camera's distortion unless asked for.
   for (auto& [name, v] : x->intr) {
     const int n = static_cast<int>(v.size());
     std::vector<int> held;
-    if (name == "ir" || !o.colour_distortion)
-      for (int i = 4; i < n; ++i) held.push_back(i);
+    // Freed, the colour lens's radial coefficients only (a pinhole's k1 k2 k3; the other models'
+    // all): with all five freed on dcct-spheres (no distortion), roll and pitch scattered 2.2x and 4.3x
+    // wider; on basketball (seed 1) k1 k2 k3 left the colour f 1.2 px off, k1 k2 alone 1.95.
+    const bool pinhole = start.calib.cameras.at(name).model == CameraModelType::kPinhole;
+    for (int i = 4; i < n; ++i)
+      if (name == "ir" || !o.colour_distortion || (pinhole && (i == 6 || i == 7))) held.push_back(i);
     if (!held.empty() && P.HasParameterBlock(v.data())) P.SetManifold(v.data(), new ceres::SubsetManifold(n, held));
   }
   return b;
@@ -255,32 +294,33 @@ SphereRefineResult RefineOnSpheres(const CalibrationInput& in, const DcctResult&
   SphereRefineResult out;
   std::ostringstream log;
   Unknowns x = StartFrom(in, start);
-  double sigma_px = 0.5, sigma_mm = 1.0;
+  double sigma_px = 0.5, sigma_depth = 1.0;
   ceres::Solver::Summary s;
   Built b;
   for (int pass = 0; pass < 2; ++pass) {
-    b = BuildProblem(in, start, o, sigma_px, sigma_mm, &x);
+    b = BuildProblem(in, start, o, sigma_px, sigma_depth, &x);
     s = Solve(b.problem.get(), o);
     if (s.termination_type == ceres::FAILURE) throw Error(in.source, "the sphere refinement failed: " + s.message);
     out.iterations += static_cast<int>(s.iterations.size());
     sigma_px = RobustScale(*b.problem, b.outline, sigma_px);
-    sigma_mm = RobustScale(*b.problem, b.depth, sigma_mm);
+    sigma_depth = RobustScale(*b.problem, b.depth, sigma_depth);
     log << "sphere refinement pass " << pass + 1 << ": " << s.iterations.size() << " iterations ("
         << ceres::TerminationTypeToString(s.termination_type) << "), " << b.outline.size() << " outline and " << b.depth.size()
-        << " depth residuals; noise outline " << sigma_px << " px, depth " << sigma_mm << " mm\n";
+        << " depth residuals; noise outline " << sigma_px << " px, depth " << sigma_depth << " " << in.spec.depth.Unit() << "\n";
   }
   out.outline_sigma_px = sigma_px;
-  out.depth_sigma_mm = sigma_mm;
+  out.depth_sigma = sigma_depth;
   out.calib = start.calib;
   for (auto& [name, v] : x.intr) out.calib.cameras[name].params = v;
   Eigen::Matrix4d T_ir_left = Eigen::Matrix4d::Identity();
   T_ir_left.topLeftCorner<3, 3>() = RotationFromAxisAngle(Eigen::Vector3d(x.dr[0], x.dr[1], x.dr[2])) * x.R0;
   T_ir_left.topRightCorner<3, 1>() = Eigen::Vector3d(x.t[0], x.t[1], x.t[2]);
   out.calib.T_left_ir = InverseTransform(T_ir_left);
+  if (x.model) out.calib.depth->params = x.model->FromSolve(x.gauge, x.solve.data(), 1.0);
   out.calib.provenance["method"] = "sphere refinement from dcct";
   if (o.covariance) {
     // With the noise the residuals show: the last solve's weights were the pass before's estimate.
-    b = BuildProblem(in, start, o, sigma_px, sigma_mm, &x);
+    b = BuildProblem(in, start, o, sigma_px, sigma_depth, &x);
     if (!WriteUncertainty(*b.problem, x, &out.calib))
       log << "sphere refinement: the covariance could not be computed (the problem is rank deficient): no sigmas written\n";
   }

@@ -7,8 +7,11 @@
 //   BuildProblem      centres from the start, the residual blocks;
 //   Solve             twice, the second with the noise the first one's residuals show;
 //   Uncertainty       Ceres' covariance of the intrinsics and T_ir_left, in the file's blocks.
-// Not modelled yet: the depth model and the depth shift (the depth is taken as exact, as DCCT does),
-// board frames in the same problem (the board joint ignores sphere frames).
+// Depth in mm is taken as exact, as DCCT takes it; raw Kinect disparity goes through the depth model
+// (its conversion c0, c1 estimated with the rest, residuals in disparity units:
+// residuals/sphere_depth_residual.h). Not modelled yet: the depth pattern D and the depth shift (one
+// ball per frame does not determine them), board frames in the same problem (the board joint ignores
+// sphere frames).
 #pragma once
 
 #include <string>
@@ -23,7 +26,10 @@ namespace rigcal {
 struct SphereRefineOptions {
   int max_iterations = 100;
   int depth_points = 1500;         // per ball, evenly taken from its inliers
-  bool colour_distortion = false;  // estimate the colour camera's distortion (a lens DCCT's pinhole lacks)
+  // Estimate the colour camera's radial distortion (a lens DCCT's pinhole lacks; a pinhole's p1, p2
+  // stay at zero). On basketball (a Kinect colour lens, k1 0.19; seed 1), held at zero the depth
+  // camera's fx came out 20.9 px off, freed 1.6 px.
+  bool colour_distortion = true;
   bool covariance = true;
   int threads = 1;
 };
@@ -31,7 +37,7 @@ struct SphereRefineOptions {
 struct SphereRefineResult {
   RigCalibration calib;  // with uncertainty (1 sigma) of the intrinsics and T_left_ir
   double outline_sigma_px = 0.0;  // estimated noise of the outline points (angle x focal length)
-  double depth_sigma_mm = 0.0;    // estimated noise of the depth points against the ball's surface
+  double depth_sigma = 0.0;       // estimated noise of the depth points against the ball's surface (mm, or disparity units)
   int iterations = 0;
   std::string log;
 };

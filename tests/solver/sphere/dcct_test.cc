@@ -170,7 +170,7 @@ TEST(SphereRefine, ImprovesOnDcctWithSigmasThatHold) {
   const SphereRefineResult r = RefineOnSpheres(in, d);
   std::cout << r.log;
   EXPECT_NEAR(r.outline_sigma_px, 0.5, 0.03);
-  EXPECT_NEAR(r.depth_sigma_mm, std::hypot(1.0, 1.0 / std::sqrt(12.0)), 0.05);
+  EXPECT_NEAR(r.depth_sigma, std::hypot(1.0, 1.0 / std::sqrt(12.0)), 0.05);
   for (const std::string cam : {"left", "ir"}) {
     const Camera& e = r.calib.cameras.at(cam);
     const Camera& t = sim.truth.cameras.at(cam);
@@ -190,6 +190,42 @@ TEST(SphereRefine, ImprovesOnDcctWithSigmasThatHold) {
   EXPECT_LT(std::abs(re.cx() - tr.cx()), 0.4);
   EXPECT_LT(std::abs(re.cy() - tr.cy()), 0.4);
   EXPECT_LT(std::abs(re.cx() - tr.cx()), std::abs(de.cx() - tr.cx()));
+}
+
+// The second seed's real experiment as a simulation (basketball: one ball at 50 positions 1-4 m away,
+// a Kinect v1 with raw disparity, Herrera's distortion, a colour lens of k1 0.19; image level, seed 1):
+// the ball found in at least 48 of 50 colour images and depth maps, the depth camera's f within 2 px
+// (`rigcal compare` on the folder: 1.6, 0.9), the colour camera's within 2 px (1.2, 1.1), the
+// conversion at 2 m within 1%, T_left_ir's translation within 3.5 mm (2.69; the issue asks for 2 mm,
+// met on 3 of seeds 1-5: docs/spheres.md, with the depth camera's distortion and D held at zero).
+// Caught: the colour distortion held (depth fx 20.9 px off), the conversion held at the disparity
+// start (2% at 2 m).
+TEST(SphereRefine, CalibratesAKinectFromABasketballInRawDisparity) {
+  const Scenario sc = ReadScenario(test::ScenarioPath("basketball"));
+  const SimulatedDataset sim = Simulate(sc, 1);
+  const CalibrationInput in = InputFromSimulation(sim);
+  int outlines = 0;
+  for (const auto& s : in.spheres) outlines += s.camera == "left";
+  EXPECT_GE(outlines, 48);
+  const DcctResult d = RunDcct(in);
+  std::cout << d.log;
+  EXPECT_GE(d.frames.size(), 48u);
+  const SphereRefineResult r = RefineOnSpheres(in, d);
+  std::cout << r.log;
+  for (const std::string cam : {"left", "ir"}) {
+    const Camera& e = r.calib.cameras.at(cam);
+    const Camera& t = sim.truth.cameras.at(cam);
+    EXPECT_NEAR(e.fx(), t.fx(), 2.0) << cam;
+    EXPECT_NEAR(e.fy(), t.fy(), 2.0) << cam;
+  }
+  const double t_err = (r.calib.T_left_ir->topRightCorner<3, 1>() - sim.truth.T_left_ir->topRightCorner<3, 1>()).norm();
+  EXPECT_LT(t_err, 3.5);
+  const DepthCorrector got = r.calib.depth->Corrector(), truth(sim.truth.depth->Model(), DepthEncoding::kKinectDisparity, sim.truth.depth->params);
+  double m = 0, z = 0;
+  ASSERT_TRUE(truth.Measured(0.0, 2000.0, &m));
+  ASSERT_TRUE(got.Corrected(0.0, m, &z));
+  EXPECT_NEAR(z, 2000.0, 20.0);
+  EXPECT_NEAR(r.depth_sigma, 0.7, 0.1);  // disparity units, the scenario's noise
 }
 
 }  // namespace
