@@ -3,8 +3,8 @@
 //
 //   r = (m_measured - M(Z_ball(ray), D = 0, model)) / sigma,
 //
-// with the ray through the depth camera as an undistorted pinhole (its distortion held at zero, as
-// the sphere refinement holds it) and M the depth model's prediction (residuals/depth_model.h). The
+// with the ray through the depth camera's pinhole model, distortion included (its Newton unprojection
+// with Jets), and M the depth model's prediction (residuals/depth_model.h). The
 // same space as the board rows (docs/joint.md, "Depth residuals live in measurement space"): a Kinect's
 // disparity noise is the same at every distance, its noise in mm grows as Z^2.
 #pragma once
@@ -23,14 +23,14 @@ struct BallPixel {
   double measured = 0;   // the raw value as a measurement (mm or disparity units)
 };
 
-// Parameter blocks: the depth camera's intrinsics (n_intrinsics values, fx fy cx cy first), dr (3)
+// Parameter blocks: the depth camera's pinhole intrinsics (9: fx fy cx cy k1 k2 p1 p2 k3), dr (3)
 // and t (3) of T_ir_left = [exp(dr) R0 | t], the ball's centre in the left frame (3), the depth
 // model's solve parameters (its NumSolveParams). For a centre already in the depth camera's frame,
 // R0 = I with dr and t held at zero.
 class BallMeasurementCost : public ceres::CostFunction {
  public:
   BallMeasurementCost(const BallPixel& p, double radius_mm, double sigma, const Eigen::Matrix3d& R0, const DepthModel& model,
-                      const DepthGauge& gauge, int n_intrinsics);
+                      const DepthGauge& gauge);
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
 
  private:
@@ -39,7 +39,7 @@ class BallMeasurementCost : public ceres::CostFunction {
   Eigen::Matrix3d R0_;
   const DepthModel* model_;
   DepthGauge gauge_;
-  int n_intr_, n_model_;
+  int n_model_;
 };
 
 }  // namespace rigcal

@@ -95,7 +95,7 @@ int CalibrateOnSphereFrames(const CalibrationInput& in, bool refine, std::option
   const std::string depth_line = disparity ? "the raw disparity through the conversion (c0, c1) started from the balls (docs/spheres.md, \"Raw disparity\")"
                                            : "the depth as exact (no depth model)";
   md << (refine ? "\nThe refinement takes " + depth_line + (disparity ? " and estimated with the rest, its pattern D held at zero" : "") +
-                      ", no depth shift, and holds the depth camera's distortion at zero (docs/spheres.md, \"Not built yet\").\n"
+                      ", and no depth shift; both lenses' radial distortion is estimated (docs/spheres.md, \"Not built yet\").\n"
                 : "\nDCCT models both cameras as undistorted pinholes, takes " + depth_line + ", no depth shift, and reports no\n"
                   "uncertainty (docs/spheres.md).\n");
   const std::string report_path = FLAGS_report.empty() ? FLAGS_out + ".report.md" : FLAGS_report;

@@ -70,7 +70,7 @@ double Solve(const std::vector<Ball>& balls, std::vector<Ball>* centres, const C
     for (const BallPixel& p : balls[b].pixels) {
       const Eigen::Vector3d ray((p.u - cam.cx()) / cam.fx(), (p.v - cam.cy()) / cam.fy(), 1.0);
       if (!(C.norm() * ray.normalized().cross(C.normalized()).norm() / radius < kMaxSinIncidence)) continue;
-      auto* cf = new BallMeasurementCost(p, radius, sigma, Eigen::Matrix3d::Identity(), model, g, static_cast<int>(k.size()));
+      auto* cf = new BallMeasurementCost(p, radius, sigma, Eigen::Matrix3d::Identity(), model, g);
       ids.push_back(P.AddResidualBlock(cf, new ceres::HuberLoss(3.0), k.data(), dr, t, c, solve->data()));
     }
   }

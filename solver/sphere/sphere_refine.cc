@@ -70,7 +70,9 @@ struct DepthPointCost {
 
   template <typename T>
   bool operator()(const T* dk, const T* dr, const T* t, const T* centre, T* res) const {
-    const T d[3] = {(T(p.x()) - dk[2]) / dk[0], (T(p.y()) - dk[3]) / dk[1], T(1)};
+    const T px[2] = {T(p.x()), T(p.y())};
+    T d[3];
+    if (!PinholeModel::Unproject(dk, px, d)) return false;
     T c0[3], c[3];
     for (int i = 0; i < 3; ++i) c0[i] = T(R0(i, 0)) * centre[0] + T(R0(i, 1)) * centre[1] + T(R0(i, 2)) * centre[2];
     ceres::AngleAxisRotatePoint(dr, c0, c);
@@ -189,14 +191,16 @@ Built BuildProblem(const CalibrationInput& in, const DcctResult& start, const Sp
       // out 527.0 and 524.4 px (basketball without lens distortion or D, observation level, seed 1);
       // through the current camera 524.3 from both.
       const Eigen::Vector3d& q = f.ball_pixels[i];
-      const Eigen::Vector3d ray((q.x() - dk[2]) / dk[0], (q.y() - dk[3]) / dk[1], 1.0);
+      const double qpx[2] = {q.x(), q.y()};
+      Eigen::Vector3d ray;
+      if (!PinholeModel::Unproject(dk, qpx, ray.data())) continue;
       const double sin_beta = ray.normalized().cross(c_ir.normalized()).norm();
       const double sin_inc = c_ir.norm() * sin_beta / r;
       if (!(sin_inc < std::sqrt(1.0 - kMinIncidenceCos * kMinIncidenceCos))) continue;
       if (x->model) {
         // Raw disparity: the residual in the sensor's measurement, through the depth model.
         const BallPixel bp{q.x(), q.y(), in.spec.depth.Value(raw->at<uint16_t>(static_cast<int>(q.y()), static_cast<int>(q.x())))};
-        auto* cf = new BallMeasurementCost(bp, r, sigma_depth, x->R0, *x->model, x->gauge, PinholeModel::kNumParams);
+        auto* cf = new BallMeasurementCost(bp, r, sigma_depth, x->R0, *x->model, x->gauge);
         b.depth.push_back(P.AddResidualBlock(cf, new ceres::HuberLoss(3.0), x->intr.at("ir").data(), x->dr, x->t, x->centres[k].data(),
                                              x->solve.data()));
         continue;
@@ -214,8 +218,8 @@ Built BuildProblem(const CalibrationInput& in, const DcctResult& start, const Sp
     if (held.size() == x->solve.size()) P.SetParameterBlockConstant(x->solve.data());
     else if (!held.empty()) P.SetManifold(x->solve.data(), new ceres::SubsetManifold(static_cast<int>(x->solve.size()), held));
   }
-  // What is held: the depth camera's distortion (a pinhole here; the intrinsics block is 4 of 9), the
-  // colour camera's distortion unless asked for.
+  // What is held: each lens's tangential p1, p2 (a pinhole's), and a lens's whole distortion unless
+  // its option frees it (SphereRefineOptions).
   for (auto& [name, v] : x->intr) {
     const int n = static_cast<int>(v.size());
     std::vector<int> held;
@@ -223,8 +227,9 @@ Built BuildProblem(const CalibrationInput& in, const DcctResult& start, const Sp
     // all): with all five freed on dcct-spheres (no distortion), roll and pitch scattered 2.2x and 4.3x
     // wider; on basketball (seed 1) k1 k2 k3 left the colour f 1.2 px off, k1 k2 alone 1.95.
     const bool pinhole = start.calib.cameras.at(name).model == CameraModelType::kPinhole;
+    const bool free_lens = name == "ir" ? o.depth_distortion : o.colour_distortion;
     for (int i = 4; i < n; ++i)
-      if (name == "ir" || !o.colour_distortion || (pinhole && (i == 6 || i == 7))) held.push_back(i);
+      if (!free_lens || (pinhole && (i == 6 || i == 7))) held.push_back(i);
     if (!held.empty() && P.HasParameterBlock(v.data())) P.SetManifold(v.data(), new ceres::SubsetManifold(n, held));
   }
   return b;

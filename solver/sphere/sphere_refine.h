@@ -9,9 +9,9 @@
 //   Uncertainty       Ceres' covariance of the intrinsics and T_ir_left, in the file's blocks.
 // Depth in mm is taken as exact, as DCCT takes it; raw Kinect disparity goes through the depth model
 // (its conversion c0, c1 estimated with the rest, residuals in disparity units:
-// residuals/sphere_depth_residual.h). Not modelled yet: the depth pattern D and the depth shift (one
-// ball per frame does not determine them), board frames in the same problem (the board joint ignores
-// sphere frames).
+// residuals/sphere_depth_residual.h); both lenses' radial distortion is estimated. Not modelled yet:
+// the depth pattern D and the depth shift (one ball per frame does not determine them), board frames
+// in the same problem (the board joint ignores sphere frames).
 #pragma once
 
 #include <string>
@@ -30,6 +30,10 @@ struct SphereRefineOptions {
   // stay at zero). On basketball (a Kinect colour lens, k1 0.19; seed 1), held at zero the depth
   // camera's fx came out 20.9 px off, freed 1.6 px.
   bool colour_distortion = true;
+  // The same for the depth camera (its rays through the pinhole model, distortion included). On
+  // basketball (the depth lens k1 -0.05, k2 0.12, k3 -0.08) held at zero, T_left_ir came out 2.69,
+  // 0.85, 2.96 mm off on seeds 1-3, freed 0.36, 0.97, 1.86 mm.
+  bool depth_distortion = true;
   bool covariance = true;
   int threads = 1;
 };

@@ -46,7 +46,7 @@ struct Fixture {
 
 TEST(BallMeasurementCost, PredictsHerrerasDisparityAtTheBall) {
   Fixture f;
-  BallMeasurementCost cost({320, 240, 920.0}, 100.0, 0.7, Eigen::Matrix3d::Identity(), f.model, f.gauge, 9);
+  BallMeasurementCost cost({320, 240, 920.0}, 100.0, 0.7, Eigen::Matrix3d::Identity(), f.model, f.gauge);
   std::vector<double> k = {580, 580, 320, 240, 0, 0, 0, 0, 0};
   double dr[3] = {0, 0, 0}, t[3] = {0, 0, 0}, c[3] = {0, 0, 2000};
   const double* blocks[5] = {k.data(), dr, t, c, f.solve.data()};
@@ -59,14 +59,15 @@ TEST(BallMeasurementCost, PredictsHerrerasDisparityAtTheBall) {
   EXPECT_FALSE(cost.Evaluate(blocks, &r, nullptr));
 }
 
-// Off-axis, rotated and translated: every block's derivative (fx fy cx cy, dr, t, centre, the model's
-// c0 and c1) against central differences; the held distortion's columns are zero.
+// Off-axis (the pixel 0.33 of f from the principal point, where k3's r^6 shows), rotated and
+// translated, through a distorted lens: every block's derivative (the nine
+// pinhole intrinsics, dr, t, centre, the model's c0 and c1) against central differences.
 TEST(BallMeasurementCost, JacobiansMatchCentralDifferences) {
   Fixture f;
   const Eigen::Matrix3d R0 = Eigen::AngleAxisd(0.01, Eigen::Vector3d(0.3, 0.5, 0.8).normalized()).toRotationMatrix();
-  BallMeasurementCost cost({330, 250, 900}, 120.0, 0.7, R0, f.model, f.gauge, 9);
-  std::vector<double> k = {580, 581, 320, 240, 0.01, 0, 0, 0, 0};
-  double dr[3] = {0.001, -0.002, 0.003}, t[3] = {-25, 1, 2}, c[3] = {40, 30, 2000};
+  BallMeasurementCost cost({480, 350, 900}, 120.0, 0.7, R0, f.model, f.gauge);
+  std::vector<double> k = {580, 581, 320, 240, -0.05, 0.12, 0.001, -0.002, -0.08};
+  double dr[3] = {0.001, -0.002, 0.003}, t[3] = {-25, 1, 2}, c[3] = {575, 380, 2000};  // the ray meets the ball
   double* blocks[5] = {k.data(), dr, t, c, f.solve.data()};
   const int sizes[5] = {9, 3, 3, 3, 3};
   std::vector<std::vector<double>> J(5);
@@ -86,10 +87,9 @@ TEST(BallMeasurementCost, JacobiansMatchCentralDifferences) {
       blocks[b][i] = save;
       const double numeric = (rp - rm) / (2 * h);
       EXPECT_NEAR(J[b][i], numeric, 1e-5 * (1 + std::abs(numeric))) << "block " << b << " parameter " << i;
-      if (b == 0 && i >= 4) EXPECT_EQ(J[b][i], 0.0);
       compared += numeric != 0.0;
     }
-  EXPECT_GE(compared, 4 + 3 + 3 + 3 + 2);  // every block moves the residual (a1 does not: D is zero)
+  EXPECT_GE(compared, 9 + 3 + 3 + 3 + 2);  // every parameter moves the residual (a1 does not: D is zero)
 }
 
 }  // namespace

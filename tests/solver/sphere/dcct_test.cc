@@ -195,11 +195,10 @@ TEST(SphereRefine, ImprovesOnDcctWithSigmasThatHold) {
 // The second seed's real experiment as a simulation (basketball: one ball at 50 positions 1-4 m away,
 // a Kinect v1 with raw disparity, Herrera's distortion, a colour lens of k1 0.19; image level, seed 1):
 // the ball found in at least 48 of 50 colour images and depth maps, the depth camera's f within 2 px
-// (`rigcal compare` on the folder: 1.6, 0.9), the colour camera's within 2 px (1.2, 1.1), the
-// conversion at 2 m within 1%, T_left_ir's translation within 3.5 mm (2.69; the issue asks for 2 mm,
-// met on 3 of seeds 1-5: docs/spheres.md, with the depth camera's distortion and D held at zero).
-// Caught: the colour distortion held (depth fx 20.9 px off), the conversion held at the disparity
-// start (2% at 2 m).
+// and T_left_ir's translation within 2 mm (the issue's target; `rigcal compare` on the folder: 0.72,
+// 0.73 px and 0.35 mm; seeds 1-5 in docs/spheres.md), the colour camera's f within 2 px (0.07, 0.08),
+// the conversion at 2 m within 1%. Caught: the colour lens held (depth fx 20.9 px off), the depth lens
+// held (2.69 mm), the conversion held at the disparity start (2% at 2 m).
 TEST(SphereRefine, CalibratesAKinectFromABasketballInRawDisparity) {
   const Scenario sc = ReadScenario(test::ScenarioPath("basketball"));
   const SimulatedDataset sim = Simulate(sc, 1);
@@ -219,7 +218,7 @@ TEST(SphereRefine, CalibratesAKinectFromABasketballInRawDisparity) {
     EXPECT_NEAR(e.fy(), t.fy(), 2.0) << cam;
   }
   const double t_err = (r.calib.T_left_ir->topRightCorner<3, 1>() - sim.truth.T_left_ir->topRightCorner<3, 1>()).norm();
-  EXPECT_LT(t_err, 3.5);
+  EXPECT_LT(t_err, 2.0);
   const DepthCorrector got = r.calib.depth->Corrector(), truth(sim.truth.depth->Model(), DepthEncoding::kKinectDisparity, sim.truth.depth->params);
   double m = 0, z = 0;
   ASSERT_TRUE(truth.Measured(0.0, 2000.0, &m));
