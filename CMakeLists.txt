@@ -80,6 +80,7 @@ add_library(rigcal_core
   solver/sphere/disparity_start.cc
   solver/sphere/dcct.cc
   solver/sphere/sphere_refine.cc
+  solver/sphere/radius_check.cc
   solver/staged/rig_geometry.cc
   solver/staged/staged.cc
   solver/start/fast_start.cc

@@ -76,6 +76,7 @@ rigcal_test(solver_test
   solver/apply/fuse_test.cc
   solver/sphere/dcct_test.cc
   solver/sphere/disparity_start_test.cc
+  solver/sphere/radius_check_test.cc
   solver/evaluate/compare_test.cc
   solver/evaluate/check_test.cc
   solver/evaluate/study_test.cc)

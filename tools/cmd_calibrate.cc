@@ -73,6 +73,7 @@ int CalibrateOnSphereFrames(const CalibrationInput& in, bool refine, std::option
   for (const auto& p : d.problems) LOG(WARNING) << p;
   std::string log = d.log;
   RigCalibration calib = d.calib;
+  std::string radius_warning;  // a ball not of the declared size, at the top of the report
   if (refine) {
     SphereRefineOptions so;
     so.threads = o.threads;
@@ -81,11 +82,15 @@ int CalibrateOnSphereFrames(const CalibrationInput& in, bool refine, std::option
     const SphereRefineResult r = RefineOnSpheres(in, d, so);
     log += r.log;
     calib = r.calib;
+    if (!r.radius.consistent) {
+      LOG(WARNING) << r.radius.note;
+      radius_warning = "**" + r.radius.note + "**\n\n";
+    }
   }
   LOG(INFO) << log;
   WriteCalibration(FLAGS_out, calib);
   std::ostringstream md;
-  md << "# " << (refine ? "Sphere refinement" : "DCCT calibration") << " of " << in.source << "\n\n" << d.frames.size()
+  md << "# " << (refine ? "Sphere refinement" : "DCCT calibration") << " of " << in.source << "\n\n" << radius_warning << d.frames.size()
      << " sphere frames used, " << d.problems.size() << " left out.\n\n```\n" << log << "```\n";
   if (!d.problems.empty()) {
     md << "\n## Frames left out\n\n";
@@ -102,6 +107,10 @@ int CalibrateOnSphereFrames(const CalibrationInput& in, bool refine, std::option
   WriteFileAtomically(report_path, md.str());
   std::cout << "\n" << DescribeCalibration(calib) << "\nwrote " << FLAGS_out << ", " << report_path << "\n";
   if (*routing) (*routing)->Commit();
+  if (FLAGS_strict && !radius_warning.empty()) {
+    std::cerr << "rigcal calibrate: --strict: the ball is not of the declared radius\n";
+    return 5;
+  }
   return 0;
 }
 

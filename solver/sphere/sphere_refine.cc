@@ -323,6 +323,8 @@ SphereRefineResult RefineOnSpheres(const CalibrationInput& in, const DcctResult&
   out.calib.T_left_ir = InverseTransform(T_ir_left);
   if (x.model) out.calib.depth->params = x.model->FromSolve(x.gauge, x.solve.data(), 1.0);
   out.calib.provenance["method"] = "sphere refinement from dcct";
+  out.radius = CheckBallRadius(in, out.calib, start.frames);
+  log << out.radius.note << "\n";
   if (o.covariance) {
     // With the noise the residuals show: the last solve's weights were the pass before's estimate.
     b = BuildProblem(in, start, o, sigma_px, sigma_depth, &x);

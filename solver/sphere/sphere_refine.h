@@ -20,6 +20,7 @@
 #include "io/calibration.h"
 #include "io/calibration_input.h"
 #include "solver/sphere/dcct.h"
+#include "solver/sphere/radius_check.h"
 
 namespace rigcal {
 
@@ -43,6 +44,7 @@ struct SphereRefineResult {
   double outline_sigma_px = 0.0;  // estimated noise of the outline points (angle x focal length)
   double depth_sigma = 0.0;       // estimated noise of the depth points against the ball's surface (mm, or disparity units)
   int iterations = 0;
+  RadiusCheck radius;  // the declared radius against the one the depth measures (depth in mm)
   std::string log;
 };
 

@@ -199,6 +199,20 @@ TEST(Cli, CalibratesASphereDatasetWithDcctOrTheRefinement) {
   const double sigma_t = std::sqrt(u.stddev[0] * u.stddev[0] + u.stddev[1] * u.stddev[1] + u.stddev[2] * u.stddev[2]);
   EXPECT_GT(sigma_t, 0.05);
   EXPECT_LT(t_err(j), 3.5 * sigma_t);
+  EXPECT_NE(test::ReadText(dir / "refined.yaml.report.md").find("ball radius: the depth alone measures"), std::string::npos);
+  // A ball declared 6 mm larger than it is: a warning, the report's first line, and --strict's exit 5
+  // after the files are written.
+  std::string spec = test::ReadText(dir / "ds/dataset.yaml");
+  const size_t at = spec.find("radius_mm:");
+  ASSERT_NE(at, std::string::npos) << spec;
+  spec.replace(at, spec.find('\n', at) - at, "radius_mm: 126.");
+  test::WriteText(dir / "ds/dataset.yaml", spec);
+  r = test::Run(rc + " calibrate " + (dir / "ds") + " --out " + (dir / "wrong.yaml") + " --strict");
+  EXPECT_EQ(r.exit_code, 5) << r.output;
+  EXPECT_NE(r.output.find("INCONSISTENT"), std::string::npos) << r.output;
+  EXPECT_TRUE(std::filesystem::exists(dir / "wrong.yaml"));
+  const std::string report = test::ReadText(dir / "wrong.yaml.report.md");
+  EXPECT_LT(report.find("INCONSISTENT"), report.find("sphere frames used")) << report;
   r = test::Run(rc + " simulate --scenario " + test::ScenarioPath("kinect-comparison") + " --seed 1 --out " + (dir / "boards"));
   ASSERT_EQ(r.exit_code, 0) << r.output;
   r = test::Run(rc + " calibrate " + (dir / "boards") + " --out " + (dir / "no.yaml") + " --method dcct");
