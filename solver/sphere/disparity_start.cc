@@ -74,7 +74,7 @@ double Solve(const std::vector<Ball>& balls, std::vector<Ball>* centres, const C
       ids.push_back(P.AddResidualBlock(cf, new ceres::HuberLoss(3.0), k.data(), dr, t, c, solve->data()));
     }
   }
-  if (ids.empty()) return 0.0;
+  if (ids.empty()) return -1.0;  // every ray grazes its ball: nothing to fit
   P.SetParameterBlockConstant(k.data());
   P.SetParameterBlockConstant(dr);
   P.SetParameterBlockConstant(t);
@@ -121,6 +121,7 @@ DisparityStart StartDisparityModel(const CalibrationInput& in, const Camera& dep
   std::ostringstream log;
   for (int pass = 0; pass < 2; ++pass) {
     sigma = Solve(balls, &centres, depth_camera, in.spec.sphere_radius_mm, model, g, &solve, sigma);
+    if (!(sigma > 0)) throw Error(in.source, "the disparity conversion's start found no ray that meets a ball away from its rim");
     log << "disparity start pass " << pass + 1 << ": " << balls.size() << " balls, noise " << sigma << " " << in.spec.depth.Unit() << "\n";
   }
   out.params = model.FromSolve(g, solve.data(), 1.0);

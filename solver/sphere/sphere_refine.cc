@@ -223,9 +223,9 @@ Built BuildProblem(const CalibrationInput& in, const DcctResult& start, const Sp
   for (auto& [name, v] : x->intr) {
     const int n = static_cast<int>(v.size());
     std::vector<int> held;
-    // Freed, the colour lens's radial coefficients only (a pinhole's k1 k2 k3; the other models'
-    // all): with all five freed on dcct-spheres (no distortion), roll and pitch scattered 2.2x and 4.3x
-    // wider; on basketball (seed 1) k1 k2 k3 left the colour f 1.2 px off, k1 k2 alone 1.95.
+    // Freed, a lens's radial coefficients only (a pinhole's k1 k2 k3; the other models' all): with
+    // all five of the colour lens freed on dcct-spheres (no distortion), roll and pitch scattered 2.2x
+    // and 4.3x wider; on basketball (seed 1) k1 k2 k3 left the colour f 1.2 px off, k1 k2 alone 1.95.
     const bool pinhole = start.calib.cameras.at(name).model == CameraModelType::kPinhole;
     const bool free_lens = name == "ir" ? o.depth_distortion : o.colour_distortion;
     for (int i = 4; i < n; ++i)
@@ -269,6 +269,7 @@ bool WriteUncertainty(ceres::Problem& P, Unknowns& x, RigCalibration* calib) {
   for (auto& [name, v] : x.intr) list.push_back(v.data());
   list.push_back(x.dr);
   list.push_back(x.t);
+  if (x.model) list.push_back(x.solve.data());
   for (const double* a : list) blocks.emplace_back(a, a);
   if (!cov.Compute(blocks, &P)) return false;
   for (auto& [name, v] : x.intr) {
@@ -290,6 +291,21 @@ bool WriteUncertainty(ceres::Problem& P, Unknowns& x, RigCalibration* calib) {
   for (int i = 0; i < 3; ++i) u.stddev.push_back(std::sqrt(std::max(0.0, Cr[4 * i])) * 180.0 / M_PI);
   u.note = "1 sigma of T_ir_left: translation mm, rotation vector deg (sphere refinement)";
   calib->uncertainty["T_left_ir"] = u;
+  if (x.model) {
+    // The conversion's solve parameters, as the board joint writes them; those held (what shapes D's
+    // effect: D is zero here) NaN.
+    const int n = static_cast<int>(x.solve.size());
+    std::vector<double> C(n * n);
+    cov.GetCovarianceBlock(x.solve.data(), x.solve.data(), C.data());
+    Uncertainty m;
+    m.names = x.model->SolveParamNames(x.gauge.encoding);
+    std::vector<int> held = x.model->ShapeParams(x.gauge.encoding);
+    for (int i : x.model->AlwaysHeld(x.gauge.encoding)) held.push_back(i);
+    for (int i = 0; i < n; ++i) m.stddev.push_back(std::sqrt(std::max(0.0, C[i * n + i])));
+    for (int i : held) m.stddev[i] = NAN, m.determined = false;
+    m.note = std::string("1 sigma of the ") + x.model->Name() + " model's solve parameters (docs/joint.md, \"Gauge\"); NaN: held (sphere refinement)";
+    calib->uncertainty["depth_model"] = m;
+  }
   return true;
 }
 
