@@ -163,6 +163,25 @@ void DetectBallsInDataset(const Dataset& ds, int threads, CalibrationInput* in) 
                                           " frames without a board, and found in " + std::to_string(in->spheres.size()) + " images");
 }
 
+// An image in which the ball was found is a sphere frame's, not a board frame that failed: its
+// "no complete board found" warning (detection looks for a board in every image first) is dropped,
+// and one note counts them. On basketball every one of its 50 images warned.
+void DropBoardWarningsOfBallImages(const std::vector<SphereObservation>& spheres, CalibrationInput* in) {
+  std::set<std::string> ball_images;
+  for (const auto& s : spheres) ball_images.insert(s.camera + "/" + s.stem + ".");
+  std::vector<std::string> kept;
+  int dropped = 0;
+  for (const auto& p : in->problems) {
+    bool ball = false;
+    if (p.find("board found") != std::string::npos)
+      for (const auto& img : ball_images) ball = ball || p.find("/" + img) != std::string::npos;
+    if (ball) ++dropped;
+    else kept.push_back(p);
+  }
+  in->problems.swap(kept);
+  if (dropped > 0) in->notes.push_back("spheres: " + std::to_string(dropped) + " images that show the ball and no board are sphere frames, not failed board frames");
+}
+
 }  // namespace
 
 CalibrationInput InputFromDataset(const Dataset& ds, const InputOptions& options) {
@@ -203,6 +222,7 @@ CalibrationInput InputFromDataset(const Dataset& ds, const InputOptions& options
   else in.spheres = ds.spheres;
   std::set<std::string> sphere_stems;
   for (const auto& s : in.spheres) sphere_stems.insert(s.stem);
+  DropBoardWarningsOfBallImages(in.spheres, &in);
   for (const char* sensor : {"depth", "wall"}) {
     const SensorFrames* s = ds.Sensor(sensor);
     if (!s) continue;

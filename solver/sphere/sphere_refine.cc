@@ -292,8 +292,8 @@ bool WriteUncertainty(ceres::Problem& P, Unknowns& x, RigCalibration* calib) {
   u.note = "1 sigma of T_ir_left: translation mm, rotation vector deg (sphere refinement)";
   calib->uncertainty["T_left_ir"] = u;
   if (x.model) {
-    // The conversion's solve parameters, as the board joint writes them; those held (what shapes D's
-    // effect: D is zero here) NaN.
+    // The conversion's solve parameters, in the board joint's block; those held (what shapes D's
+    // effect: D is zero here) 0, as held intrinsics are.
     const int n = static_cast<int>(x.solve.size());
     std::vector<double> C(n * n);
     cov.GetCovarianceBlock(x.solve.data(), x.solve.data(), C.data());
@@ -302,8 +302,9 @@ bool WriteUncertainty(ceres::Problem& P, Unknowns& x, RigCalibration* calib) {
     std::vector<int> held = x.model->ShapeParams(x.gauge.encoding);
     for (int i : x.model->AlwaysHeld(x.gauge.encoding)) held.push_back(i);
     for (int i = 0; i < n; ++i) m.stddev.push_back(std::sqrt(std::max(0.0, C[i * n + i])));
-    for (int i : held) m.stddev[i] = NAN, m.determined = false;
-    m.note = std::string("1 sigma of the ") + x.model->Name() + " model's solve parameters (docs/joint.md, \"Gauge\"); NaN: held (sphere refinement)";
+    for (int i : held) m.stddev[i] = 0.0;
+    m.note = std::string("1 sigma of the ") + x.model->Name() +
+             " model's solve parameters (docs/joint.md, \"Gauge\"); 0: held constant, what shapes D's effect, D being zero (sphere refinement)";
     calib->uncertainty["depth_model"] = m;
   }
   return true;

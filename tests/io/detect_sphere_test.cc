@@ -80,6 +80,11 @@ TEST(DetectSphere, ImageLevelBallsAreFoundInMemoryAndInTheFolder) {
   const CalibrationInput from_folder = InputFromDataset(LoadDataset(dir / "ds"));
   EXPECT_EQ(from_folder.spheres.size(), 64u);
   EXPECT_EQ(from_folder.sphere_depth.size(), 64u);
+  // Their images show no board, and that is no problem of theirs: no "board found" warnings, one note.
+  for (const auto& p : from_folder.problems) EXPECT_EQ(p.find("board found"), std::string::npos) << p;
+  bool noted = false;
+  for (const auto& n : from_folder.notes) noted = noted || n.find("64 images that show the ball") != std::string::npos;
+  EXPECT_TRUE(noted);
   // A frame whose image shows no ball is named and left out.
   cv::imwrite(dir / "ds/left/s005.png", cv::Mat(480, 640, CV_8U, cv::Scalar(120)));
   const CalibrationInput blank = InputFromDataset(LoadDataset(dir / "ds"));

@@ -225,11 +225,12 @@ TEST(SphereRefine, CalibratesAKinectFromABasketballInRawDisparity) {
   ASSERT_TRUE(got.Corrected(0.0, m, &z));
   EXPECT_NEAR(z, 2000.0, 20.0);
   EXPECT_NEAR(r.depth_sigma, 0.7, 0.1);  // disparity units, the scenario's noise
-  // The conversion's sigmas written as the board joint writes them: a1 held (NaN), c0 and c1 solved.
+  // The conversion's sigmas in the board joint's block: a1 held (0, as a held intrinsic), c0 and c1 solved.
   ASSERT_TRUE(r.calib.uncertainty.count("depth_model"));
   const Uncertainty& um = r.calib.uncertainty.at("depth_model");
   ASSERT_EQ(um.names, (std::vector<std::string>{"a1", "c0", "c1"}));
-  EXPECT_TRUE(std::isnan(um.stddev[0]));
+  EXPECT_EQ(um.stddev[0], 0.0);
+  EXPECT_TRUE(um.determined);
   EXPECT_GT(um.stddev[1], 0.0);
   EXPECT_GT(um.stddev[2], 0.0);
 }
