@@ -10,8 +10,9 @@
 //                   then of norm 1: in one frame for all balls the ellipses' sizes hardly showed)
 //                   and the centre's reprojection, both weighted inversely with distance; the
 //                   depth centres are refitted from their points through the depth intrinsics.
-// Both cameras are undistorted pinholes, the depth model is the identity and the depth shift zero,
-// as in DCCT: what it does not model it does not estimate.
+// Both cameras are undistorted pinholes, depth in mm is taken as measured (raw Kinect disparity
+// through the conversion started from the balls: solver/sphere/disparity_start.h) and the depth shift
+// is zero, as in DCCT: what it does not model it does not estimate.
 #pragma once
 
 #include <string>
