@@ -36,7 +36,9 @@ TEST(RadiusCheck, TheDepthMeasuresTheBallWhateverIsDeclared) {
     EXPECT_NEAR(c.median_mm, 120.0, std::max(1.0, 3 * c.se_mm)) << declared;
     EXPECT_EQ(c.consistent, declared == 120.0) << c.note;
     EXPECT_EQ(c.note.find("INCONSISTENT") != std::string::npos, declared != 120.0) << c.note;
-    if (declared != 120.0) EXPECT_NE(c.note.find("sphere.radius_mm"), std::string::npos) << c.note;
+    if (declared != 120.0) {
+      EXPECT_NE(c.note.find("sphere.radius_mm"), std::string::npos) << c.note;
+    }
     EXPECT_NE(r.log.find(c.note), std::string::npos);  // in the log that the report carries
   }
 }
