@@ -94,6 +94,7 @@ double Solve(const std::vector<Ball>& balls, std::vector<Ball>* centres, const C
     double r = 0;
     if (P.EvaluateResidualBlock(id, false, nullptr, &r, nullptr)) e.push_back(std::abs(r) * sigma);
   }
+  if (e.empty()) return -1.0;
   std::nth_element(e.begin(), e.begin() + e.size() / 2, e.end());
   return std::max(1e-3, 1.4826 * e[e.size() / 2]);
 }

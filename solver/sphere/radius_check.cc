@@ -124,7 +124,7 @@ RadiusCheck CheckBallRadius(const CalibrationInput& in, const RigCalibration& ca
   double var = NAN;
   if (s.termination_type == ceres::CONVERGENCE && cov.Compute(block, &P)) cov.GetCovarianceBlock(&r, &r, &var);
   out.balls = static_cast<int>(centres.size());
-  out.median_mm = r;
+  out.radius_mm = r;
   out.se_mm = std::sqrt(std::max(0.0, var)) * rms;
   out.measured = std::isfinite(out.se_mm) && r > 0;
   if (!out.measured) {
@@ -132,10 +132,10 @@ RadiusCheck CheckBallRadius(const CalibrationInput& in, const RigCalibration& ca
     return out;
   }
   const double limit = std::max(3.0 * out.se_mm, 0.005 * out.declared_mm);
-  out.consistent = std::abs(out.median_mm - out.declared_mm) <= limit;
+  out.consistent = std::abs(out.radius_mm - out.declared_mm) <= limit;
   note.setf(std::ios::fixed);
   note.precision(1);
-  note << "ball radius: the depth alone measures " << out.median_mm << " +- " << out.se_mm << " mm (" << out.balls
+  note << "ball radius: the depth alone measures " << out.radius_mm << " +- " << out.se_mm << " mm (" << out.balls
        << " balls, the depth camera's f and lens free), the dataset declares " << out.declared_mm << " mm";
   if (!out.consistent)
     note << ": INCONSISTENT (beyond " << limit << " mm); every distance and the colour f scale with the radius: check "

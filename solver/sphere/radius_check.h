@@ -19,7 +19,7 @@ struct RadiusCheck {
   bool measured = false;     // false for raw disparity or too few balls (`note` says why)
   int balls = 0;
   double declared_mm = 0.0;
-  double median_mm = 0.0;    // the radius the depth alone gives
+  double radius_mm = 0.0;    // the radius the depth alone gives
   double se_mm = 0.0;        // its standard error (Ceres' covariance at the residuals' RMS)
   bool consistent = true;    // within max(3 standard errors, 0.5% of the radius) of the declared
   std::string note;          // one line for the log and the report

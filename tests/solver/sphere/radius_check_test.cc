@@ -33,7 +33,7 @@ TEST(RadiusCheck, TheDepthMeasuresTheBallWhateverIsDeclared) {
     EXPECT_EQ(c.balls, 64);
     EXPECT_GT(c.se_mm, 0.0);
     EXPECT_LT(c.se_mm, 0.5);
-    EXPECT_NEAR(c.median_mm, 120.0, std::max(1.0, 3 * c.se_mm)) << declared;
+    EXPECT_NEAR(c.radius_mm, 120.0, std::max(1.0, 3 * c.se_mm)) << declared;
     EXPECT_EQ(c.consistent, declared == 120.0) << c.note;
     EXPECT_EQ(c.note.find("INCONSISTENT") != std::string::npos, declared != 120.0) << c.note;
     if (declared != 120.0) {
