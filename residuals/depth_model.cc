@@ -1,5 +1,7 @@
 #include "residuals/depth_model.h"
 
+#include <algorithm>
+
 #include "residuals/depth_model_impl.h"
 #include "residuals/depth_model_herrera.h"
 #include "residuals/depth_model_linear.h"
@@ -60,6 +62,14 @@ DepthCorrector::DepthCorrector(const DepthModel& model, DepthEncoding encoding, 
   gauge_ = model.MakeGauge(params, encoding);
   solve_.assign(model.NumSolveParams(encoding), 0.0);
   model.ToSolve(gauge_, params, solve_.data(), &k_);
+}
+
+std::vector<int> HeldWithoutPattern(const DepthModel& model, DepthEncoding e) {
+  std::vector<int> held = model.ShapeParams(e);
+  for (int i : model.AlwaysHeld(e)) held.push_back(i);
+  std::sort(held.begin(), held.end());
+  held.erase(std::unique(held.begin(), held.end()), held.end());
+  return held;
 }
 
 }  // namespace rigcal

@@ -96,6 +96,10 @@ class DepthModel {
                         double* dm_dd, double* dm_dsolve) const = 0;
 };
 
+// The solve parameters that do nothing while D is zero (what shapes D's effect, ShapeParams) and those
+// the model always holds, sorted: what a solve without a pattern (a ball per frame) holds.
+std::vector<int> HeldWithoutPattern(const DepthModel& model, DepthEncoding e);
+
 // The registered models ("polynomial", "herrera", "linear"); nullptr for an unknown name.
 const DepthModel* FindDepthModel(const std::string& name);
 std::vector<std::string> DepthModelNames();

@@ -39,6 +39,14 @@ T OutlineAngle(const T* ray, const T* c, const T& radius) {
   return atan2(sin_part, cos_part) - asin(radius / L);
 }
 
+// Rays that meet a ball's surface more than 72.5 deg from its normal (sin > 0.954) graze it: there the
+// depth changes without bound with the ball's lateral position (docs/spheres.md). Judged from the ray
+// and the centre alone (sin(incidence) = |c| sin(angle(ray, c)) / r), never from a measurement.
+constexpr double kMaxBallSinIncidence = 0.9539;
+inline bool RayAwayFromRim(const Eigen::Vector3d& ray, const Eigen::Vector3d& c, double radius) {
+  return c.norm() * ray.normalized().cross(c.normalized()).norm() / radius < kMaxBallSinIncidence;
+}
+
 // The depth (the z of t d for d = (x, y, 1)) where the ray d first meets the sphere (c, r), true;
 // where it misses, the depth of the ray's closest approach to c, false (continuous at the rim).
 template <typename T>

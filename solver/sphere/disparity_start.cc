@@ -7,6 +7,7 @@
 #include <ceres/ceres.h>
 
 #include "io/error.h"
+#include "residuals/sphere.h"
 #include "residuals/sphere_depth_residual.h"
 #include "solver/sphere/sphere_features.h"
 
@@ -15,7 +16,6 @@ namespace rigcal {
 namespace {
 
 constexpr int kPixelsPerBall = 300;
-constexpr double kMaxSinIncidence = 0.95;  // rays within 72 deg of the surface normal
 
 struct Ball {
   std::vector<BallPixel> pixels;
@@ -69,7 +69,7 @@ double Solve(const std::vector<Ball>& balls, std::vector<Ball>* centres, const C
     const Eigen::Vector3d C(c[0], c[1], c[2]);
     for (const BallPixel& p : balls[b].pixels) {
       const Eigen::Vector3d ray((p.u - cam.cx()) / cam.fx(), (p.v - cam.cy()) / cam.fy(), 1.0);
-      if (!(C.norm() * ray.normalized().cross(C.normalized()).norm() / radius < kMaxSinIncidence)) continue;
+      if (!RayAwayFromRim(ray, C, radius)) continue;
       auto* cf = new BallMeasurementCost(p, radius, sigma, Eigen::Matrix3d::Identity(), model, g);
       ids.push_back(P.AddResidualBlock(cf, new ceres::HuberLoss(3.0), k.data(), dr, t, c, solve->data()));
     }
@@ -78,10 +78,7 @@ double Solve(const std::vector<Ball>& balls, std::vector<Ball>* centres, const C
   P.SetParameterBlockConstant(k.data());
   P.SetParameterBlockConstant(dr);
   P.SetParameterBlockConstant(t);
-  std::vector<int> held = model.ShapeParams(g.encoding);
-  for (int i : model.AlwaysHeld(g.encoding)) held.push_back(i);
-  std::sort(held.begin(), held.end());
-  held.erase(std::unique(held.begin(), held.end()), held.end());
+  const std::vector<int> held = HeldWithoutPattern(model, g.encoding);
   if (static_cast<int>(held.size()) == static_cast<int>(solve->size())) P.SetParameterBlockConstant(solve->data());
   else if (!held.empty()) P.SetManifold(solve->data(), new ceres::SubsetManifold(static_cast<int>(solve->size()), held));
   ceres::Solver::Options o;

@@ -16,7 +16,6 @@ namespace rigcal {
 namespace {
 
 constexpr int kMinBalls = 5;
-constexpr double kMaxSinIncidence = 0.95;  // rays within 72 deg of the surface normal
 
 // A depth point's depth against the ball's along its ray through the depth camera (9 pinhole
 // intrinsics), the radius a parameter.
@@ -83,7 +82,7 @@ RadiusCheck CheckBallRadius(const CalibrationInput& in, const RigCalibration& ca
     if (map == in.sphere_depth.end()) continue;
     const cv::Mat1w& raw = map->second;
     const Eigen::Vector3d C(c[0], c[1], c[2]);
-    const double L = C.norm(), sigma = std::max(1.0, 0.003 * C.z());
+    const double sigma = std::max(1.0, 0.003 * C.z());
     Eigen::Vector2d centre_px;
     if (!calib.cameras.at("ir").Project(C, &centre_px)) continue;
     const int half = static_cast<int>(std::ceil(1.5 * k[0] * r / C.z())) + 2;
@@ -95,7 +94,7 @@ RadiusCheck CheckBallRadius(const CalibrationInput& in, const RigCalibration& ca
         const double px[2] = {static_cast<double>(u), static_cast<double>(v)};
         Eigen::Vector3d ray;
         if (!PinholeModel::Unproject(k.data(), px, ray.data())) continue;
-        if (!(L * ray.normalized().cross(C.normalized()).norm() / r < kMaxSinIncidence)) continue;
+        if (!RayAwayFromRim(ray, C, r)) continue;
         if (!(z > C.z() - 2 * r && z < C.z() + r)) continue;
         P.AddResidualBlock(new ceres::AutoDiffCostFunction<RadiusCost, 1, PinholeModel::kNumParams, 3, 1>(new RadiusCost{px[0], px[1], z}),
                            new ceres::HuberLoss(3 * sigma), k.data(), c, &r);

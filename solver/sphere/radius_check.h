@@ -1,8 +1,9 @@
 // Is the ball as large as the dataset says? (issue 28, docs/spheres.md, "The declared radius".) The
 // radius is what gives a sphere calibration its scale: every solver here holds it at the declared
-// value, so a ball 5 mm larger than declared puts every ball 4% too far from the colour camera, and
-// the colour f with it. Depth in mm measures the radius independently: one fit of the depth points
-// alone along their rays, every ball's centre, the radius and the depth camera's focal lengths free.
+// value: declared 126 mm for a 120 mm ball (dcct-spheres seed 1), the refinement's colour fx came out
+// 16.5 px (3.2%) off, with nothing in its residuals to show it. Depth in mm measures the radius
+// independently: one fit of the depth points alone along their rays, every ball's centre, the radius,
+// and the depth camera's focal lengths and radial lens free.
 // Raw disparity cannot: its conversion's scale is itself set by the declared radius.
 #pragma once
 

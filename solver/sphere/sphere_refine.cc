@@ -145,7 +145,6 @@ double AnglePerPixel(const Camera& cam, const Eigen::Vector2d& px, const Eigen::
   return std::atan2(a.cross(b).norm(), a.dot(b));
 }
 
-constexpr double kMinIncidenceCos = 0.3;  // rays within 72.5 deg of the ball's surface normal
 
 Built BuildProblem(const CalibrationInput& in, const DcctResult& start, const SphereRefineOptions& o, double sigma_px,
                    double sigma_depth, Unknowns* x) {
@@ -194,9 +193,7 @@ Built BuildProblem(const CalibrationInput& in, const DcctResult& start, const Sp
       const double qpx[2] = {q.x(), q.y()};
       Eigen::Vector3d ray;
       if (!PinholeModel::Unproject(dk, qpx, ray.data())) continue;
-      const double sin_beta = ray.normalized().cross(c_ir.normalized()).norm();
-      const double sin_inc = c_ir.norm() * sin_beta / r;
-      if (!(sin_inc < std::sqrt(1.0 - kMinIncidenceCos * kMinIncidenceCos))) continue;
+      if (!RayAwayFromRim(ray, c_ir, r)) continue;
       if (x->model) {
         // Raw disparity: the residual in the sensor's measurement, through the depth model.
         const BallPixel bp{q.x(), q.y(), in.spec.depth.Value(raw->at<uint16_t>(static_cast<int>(q.y()), static_cast<int>(q.x())))};
@@ -211,10 +208,7 @@ Built BuildProblem(const CalibrationInput& in, const DcctResult& start, const Sp
   }
   // The depth model: what shapes D's effect (D is zero here) and what the model always holds stay.
   if (x->model && P.HasParameterBlock(x->solve.data())) {
-    std::vector<int> held = x->model->ShapeParams(x->gauge.encoding);
-    for (int i : x->model->AlwaysHeld(x->gauge.encoding)) held.push_back(i);
-    std::sort(held.begin(), held.end());
-    held.erase(std::unique(held.begin(), held.end()), held.end());
+    const std::vector<int> held = HeldWithoutPattern(*x->model, x->gauge.encoding);
     if (held.size() == x->solve.size()) P.SetParameterBlockConstant(x->solve.data());
     else if (!held.empty()) P.SetManifold(x->solve.data(), new ceres::SubsetManifold(static_cast<int>(x->solve.size()), held));
   }
@@ -299,10 +293,8 @@ bool WriteUncertainty(ceres::Problem& P, Unknowns& x, RigCalibration* calib) {
     cov.GetCovarianceBlock(x.solve.data(), x.solve.data(), C.data());
     Uncertainty m;
     m.names = x.model->SolveParamNames(x.gauge.encoding);
-    std::vector<int> held = x.model->ShapeParams(x.gauge.encoding);
-    for (int i : x.model->AlwaysHeld(x.gauge.encoding)) held.push_back(i);
     for (int i = 0; i < n; ++i) m.stddev.push_back(std::sqrt(std::max(0.0, C[i * n + i])));
-    for (int i : held) m.stddev[i] = 0.0;
+    for (int i : HeldWithoutPattern(*x.model, x.gauge.encoding)) m.stddev[i] = 0.0;
     m.note = std::string("1 sigma of the ") + x.model->Name() +
              " model's solve parameters (docs/joint.md, \"Gauge\"); 0: held constant, what shapes D's effect, D being zero (sphere refinement)";
     calib->uncertainty["depth_model"] = m;

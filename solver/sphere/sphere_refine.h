@@ -33,7 +33,7 @@ struct SphereRefineOptions {
   bool colour_distortion = true;
   // The same for the depth camera (its rays through the pinhole model, distortion included). On
   // basketball (the depth lens k1 -0.05, k2 0.12, k3 -0.08) held at zero, T_left_ir came out 2.69,
-  // 0.85, 2.96 mm off on seeds 1-3, freed 0.36, 0.97, 1.86 mm.
+  // 0.85, 2.96 mm off on seeds 1-3, freed 0.50, 0.94, 1.77 mm.
   bool depth_distortion = true;
   bool covariance = true;
   int threads = 1;

@@ -195,10 +195,10 @@ TEST(SphereRefine, ImprovesOnDcctWithSigmasThatHold) {
 // The second seed's real experiment as a simulation (basketball: one ball at 50 positions 1-4 m away,
 // a Kinect v1 with raw disparity, Herrera's distortion, a colour lens of k1 0.19; image level, seed 1):
 // the ball found in at least 48 of 50 colour images and depth maps, the depth camera's f within 2 px
-// and T_left_ir's translation within 2 mm (the target; `rigcal compare` on the folder: 0.72,
-// 0.73 px and 0.35 mm; seeds 1-5 in docs/spheres.md), the colour camera's f within 2 px (0.07, 0.08),
+// and T_left_ir's translation within 2 mm (the target; `rigcal compare` on the folder: 1.10,
+// 1.15 px and 0.50 mm; seeds 1-5 in docs/spheres.md), the colour camera's f within 2 px (0.44, 0.28),
 // the conversion at 2 m within 1%. Caught: the colour lens held (depth fx 20.9 px off), the depth lens
-// held (2.69 mm), the conversion held at the disparity start (2% at 2 m).
+// held (2.69 mm), the conversion held at the disparity start (1.5% at 2 m).
 TEST(SphereRefine, CalibratesAKinectFromABasketballInRawDisparity) {
   const Scenario sc = ReadScenario(test::ScenarioPath("basketball"));
   const SimulatedDataset sim = Simulate(sc, 1);

@@ -22,7 +22,7 @@ double ZOf(const std::vector<double>& params, double z_true_mm, const std::vecto
 }
 
 // Within 6% at 1, 2 and 3 m (the depth camera is held at its start, f 576 px against 585.8: its
-// 1.7% is a scale the start cannot see; measured 0.5%, 2.0%, 4.8%), where the neutral conversion is
+// 1.7% is a scale the start cannot see; measured 0.7%, 1.5%, 3.8%), where the neutral conversion is
 // 7%, 21% and 42% off. Caught: the neutral conversion kept, a fit that ignores the far balls' sizes.
 TEST(DisparityStart, FindsTheConversionFromTheBallsAlone) {
   Scenario sc = ReadScenario(test::ScenarioPath("basketball"));

@@ -16,7 +16,7 @@ namespace rigcal {
 namespace {
 
 // Declared right: consistent, within 3 standard errors of 120 mm (measured 119.9 +- 0.1). Declared
-// 126 mm: the refinement fits its cameras to the wrong radius (colour f 5% off), and the check, from
+// 126 mm: the refinement fits its cameras to the wrong radius (colour fx 16.5 px off), and the check, from
 // the depth alone with the depth camera's f and lens free again, still finds 120 (+-1 mm) and says
 // INCONSISTENT. Caught: the detection's inliers (gated at the declared radius: 121.0 for 126), the
 // refinement's depth lens held in the check (121.0), a check that reads the declared value back.
