@@ -74,6 +74,7 @@ add_library(rigcal_core
   io/yaml_util.cc
   solver/evaluate/compare.cc
   solver/evaluate/check.cc
+  solver/evaluate/scene_check.cc
   solver/apply/apply.cc
   solver/apply/fuse.cc
   solver/sphere/sphere_features.cc
@@ -108,6 +109,7 @@ add_library(rigcal_core
   io/scenario.cc
   io/simulate.cc
   io/simulate_sphere.cc
+  io/simulate_scene.cc
   io/detect_sphere.cc
   io/study_spec.cc
   io/csv.cc

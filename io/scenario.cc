@@ -66,6 +66,22 @@ void ReadSphereFrames(const cv::FileNode& n, const std::string& path, Scenario* 
   if (s.count > 0 && !sc->rig.depth) throw Error(path, "'sphere_frames' needs 'depth' (the ball's surface is seen in the depth map)");
 }
 
+void ReadSceneFrames(const cv::FileNode& n, const std::string& path, Scenario* sc) {
+  if (n.empty()) return;
+  CheckKeys(n, {"count", "distance_mm", "objects", "dark_share"}, path, "scene_frames.");
+  SceneFrameSettings& s = sc->scene_frames;
+  s.count = ReadIntOr(n["count"], s.count, path, "scene_frames.count", 0, kMaxFrames);
+  ReadRange(n["distance_mm"], path, "scene_frames.distance_mm", &s.min_mm, &s.max_mm);
+  if (!(s.min_mm >= 200) || !(s.max_mm >= 2 * s.min_mm))
+    throw Error(path, "'scene_frames.distance_mm' must be [near, far] with near >= 200 mm and far at least twice near");
+  s.objects = ReadIntOr(n["objects"], s.objects, path, "scene_frames.objects", 0, 50);
+  s.dark_share = ReadNumberOr(n["dark_share"], s.dark_share, path, "scene_frames.dark_share");
+  if (!(s.dark_share >= 0 && s.dark_share <= 1)) throw Error(path, "'scene_frames.dark_share' must be in 0..1");
+  if (s.count > 0 && (!sc->rig.depth || !sc->rig.Has("right") || !sc->rig.Has("ir")))
+    throw Error(path, "'scene_frames' needs a stereo pair (left, right) and a depth sensor (ir, depth)");
+  if (s.count > 0 && sc->level != SimulationLevel::kImage) throw Error(path, "'scene_frames' are rendered: they need 'level: image'");
+}
+
 }  // namespace
 
 Scenario ReadScenario(const std::string& path) {
@@ -73,7 +89,7 @@ Scenario ReadScenario(const std::string& path) {
     cv::FileStorage fs = OpenForReading(path, "scenario file");
     const cv::FileNode root = fs.root();
     CheckKeys(root, {"name", "level", "board", "cameras", "T_left_right", "T_left_ir", "depth", "board_frames",
-                     "wall_frames", "sphere_frames", "image", "observations", "inconsistent_frames"},
+                     "wall_frames", "sphere_frames", "scene_frames", "image", "observations", "inconsistent_frames"},
               path, "");
     Scenario sc;
     sc.path = path;
@@ -220,6 +236,7 @@ Scenario ReadScenario(const std::string& path) {
       if (sc.wall_frames.count > 0 && !sc.rig.depth) throw Error(path, "'wall_frames' needs 'depth'");
     }
     ReadSphereFrames(root["sphere_frames"], path, &sc);
+    ReadSceneFrames(root["scene_frames"], path, &sc);
     const cv::FileNode im = root["image"];
     if (!im.empty()) {
       CheckKeys(im, {"supersample", "blur_px", "noise_grey", "black", "white", "background", "panel", "ir_bits", "ir_scale", "ir_offset",

@@ -72,6 +72,20 @@ struct SphereFrameSettings {
   double outline_noise_px = -1.0;  // their Gaussian noise; < 0: observations.pixel_noise_px
 };
 
+// Frames of an ordinary scene for the stereo pair and the sensor (issue 29, docs/apply.md "Scene
+// frames"): a floor, a back wall and a side wall with textures, and `objects` textured panels in front
+// of them, every surface with its own noise texture (multi-scale, in mm on the surface, so a near
+// surface shows its fine grain and a far one averages it). Stems "v000"...; each has left, right and
+// depth images. A share `dark_share` of the panels is dark and returns no depth (a black or specular
+// surface); the back wall lies at up to `max_mm`, beyond the sensor's range (the sensor then has
+// nothing there, the stereo has).
+struct SceneFrameSettings {
+  int count = 0;
+  double min_mm = 500.0, max_mm = 10000.0;  // the nearest panel's and the back wall's distance range
+  int objects = 5;
+  double dark_share = 0.2;
+};
+
 struct WallFrameSettings {
   int count = 0;
   double min_mm = 1000.0, max_mm = 3000.0;
@@ -117,6 +131,7 @@ struct Scenario {
   BoardFrameSettings board_frames;
   WallFrameSettings wall_frames;
   SphereFrameSettings sphere_frames;
+  SceneFrameSettings scene_frames;
   ImageSettings image;
   InconsistentFrames inconsistent;
   double pixel_noise_px = 0.3;  // observation level: Gaussian noise of corner observations

@@ -367,7 +367,30 @@ ViewDepthTruth ViewTruthWithRays(const RigCalibration& rig, const DepthSimulatio
   ViewDepthTruth out;
   cv::Mat1d z = TrueDepthWithRays(rays, T_ir_view, sim, board, T_ir_board, wall, false, &out.surface_id);
   z.convertTo(out.depth_mm, CV_32F);
-  out.seen_by_depth = cv::Mat1b(z.size(), uchar(0));
+  out.seen_by_depth = SeenByDepth(rig, rays, T_ir_view, out.depth_mm, depth_rays, depth_truth);
+  return out;
+}
+
+}  // namespace
+
+TruthViews MakeTruthViews(const Scenario& sc, const SimulateOptions& options, SimulatedDataset* sim) {
+  TruthViews views;
+  if (!options.view_truth || !sc.rig.depth || !sc.rig.Has("left")) return views;
+  const Eigen::Matrix4d T_ir_left = sc.rig.CameraFromLeft("ir");
+  views["left"] = {CameraRayMap(sc.rig.cameras.at("left"), options.threads), T_ir_left};
+  if (sc.rig.Has("right")) {
+    if (!sim->truth_rectification) sim->truth_rectification = ComputeRectification(sc.rig);
+    const Rectification& rect = *sim->truth_rectification;
+    const Camera rectified = Camera::Make(CameraModelType::kPinhole, rect.size.width, rect.size.height, rect.P1.at<double>(0, 0),
+                                          rect.P1.at<double>(1, 1), rect.P1.at<double>(0, 2), rect.P1.at<double>(1, 2), {});
+    views["rectified_left"] = {CameraRayMap(rectified, options.threads), T_ir_left * InverseTransform(rect.RectFromLeft())};
+  }
+  return views;
+}
+
+cv::Mat1b SeenByDepth(const RigCalibration& rig, const cv::Mat3d& rays, const Eigen::Matrix4d& T_ir_view, const cv::Mat1f& z,
+                      const cv::Mat3d& depth_rays, const cv::Mat1d& depth_truth) {
+  cv::Mat1b seen(z.size(), uchar(0));
   const Camera& ir = rig.cameras.at("ir");
   const Eigen::Vector2d shift(rig.depth->shift_u_px, rig.depth->shift_v_px);
   for (int v = 0; v < z.rows; ++v) {
@@ -385,13 +408,11 @@ ViewDepthTruth ViewTruthWithRays(const RigCalibration& rig, const DepthSimulatio
       // folds far-off points back into the image) and it sees this point (within 1%), not a nearer one.
       const cv::Vec3d& dr = depth_rays(qv, qu);
       const double off = std::hypot(dr[0] - X.x() / X.z(), dr[1] - X.y() / X.z()) * ir.fx();
-      if (zd > 0 && off < 1.5 && std::abs(zd - X.z()) <= 0.01 * X.z()) out.seen_by_depth(v, u) = 1;
+      if (zd > 0 && off < 1.5 && std::abs(zd - X.z()) <= 0.01 * X.z()) seen(v, u) = 1;
     }
   }
-  return out;
+  return seen;
 }
-
-}  // namespace
 
 cv::Mat RenderBoardImage(const Camera& cam, const Eigen::Matrix4d& T_cam_board, const BoardSpec& board,
                          const ImageSettings& settings, uint64_t noise_seed) {
@@ -609,19 +630,7 @@ SimulatedDataset Simulate(const Scenario& sc, uint64_t seed, const SimulateOptio
   cv::Mat3d depth_rays;
   if (sc.rig.depth) depth_rays = DepthPixelRays(sc.rig);
   const Eigen::Matrix4d I = Eigen::Matrix4d::Identity();
-  // The true depth seen by the left and the rectified left camera (rays, T_ir_view), on request.
-  std::map<std::string, std::pair<cv::Mat3d, Eigen::Matrix4d>> view_rays;
-  if (options.view_truth && sc.rig.depth && sc.rig.Has("left")) {
-    const Eigen::Matrix4d T_ir_left = sc.rig.CameraFromLeft("ir");
-    view_rays["left"] = {CameraRayMap(sc.rig.cameras.at("left"), options.threads), T_ir_left};
-    if (sc.rig.Has("right")) {
-      sim.truth_rectification = ComputeRectification(sc.rig);
-      const Rectification& rect = *sim.truth_rectification;
-      const Camera rectified = Camera::Make(CameraModelType::kPinhole, rect.size.width, rect.size.height, rect.P1.at<double>(0, 0),
-                                            rect.P1.at<double>(1, 1), rect.P1.at<double>(0, 2), rect.P1.at<double>(1, 2), {});
-      view_rays["rectified_left"] = {CameraRayMap(rectified, options.threads), T_ir_left * InverseTransform(rect.RectFromLeft())};
-    }
-  }
+  const TruthViews view_rays = MakeTruthViews(sc, options, &sim);
 
   std::vector<cv::Mat> results(jobs.size());
   std::vector<std::map<std::string, ViewDepthTruth>> view_results(jobs.size());
@@ -660,6 +669,7 @@ SimulatedDataset Simulate(const Scenario& sc, uint64_t seed, const SimulateOptio
     for (auto& [view, truth] : view_results[j]) sim.view_truth[view][jobs[j].stem] = std::move(truth);
   }
   SimulateSphereFrames(sc, seed, &sim);
+  SimulateSceneFrames(sc, seed, options, &sim);
   return sim;
 }
 
@@ -678,6 +688,11 @@ void WriteGroundTruth(const SimulatedDataset& sim, const std::string& path) {
     for (size_t i = 0; i < sim.wall_planes.size(); ++i)
       for (int k = 0; k < 4; ++k) planes.at<double>(static_cast<int>(i), k) = sim.wall_planes[i](k);
     if (!sim.wall_planes.empty()) fs << "wall_planes" << planes;
+    if (!sim.scene_stems.empty()) {  // scene frames (no board): the true depth is in ground_truth/<view>/
+      fs << "scene_stems" << "[";
+      for (const auto& s : sim.scene_stems) fs << s;
+      fs << "]";
+    }
     if (!sim.inconsistent.empty()) {
       // What a frame rejection should find (stem: kind), for people checking rigcal on this dataset.
       fs << "inconsistent_frames" << "{";

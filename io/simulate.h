@@ -50,6 +50,7 @@ struct SimulatedDataset {
   // (observation level; at image level each camera's image of the ball is images[camera][stem]);
   // each frame's depth map is images["depth"][stem].
   std::vector<std::string> sphere_stems;
+  std::vector<std::string> scene_stems;  // Scenario::scene_frames: "v000"...
   std::vector<Eigen::Vector3d> sphere_centres;
   std::vector<SphereObservation> spheres;
   // Scenario::inconsistent: board stem -> how it was made inconsistent (moved_depth, right_pose, foreground).
@@ -89,6 +90,18 @@ GroundTruth ReadGroundTruth(const std::string& path);
 // Adds the scenario's sphere frames (io/simulate_sphere.cc); throws rigcal::Error when a ball cannot
 // be placed inside both views.
 void SimulateSphereFrames(const Scenario& scenario, uint64_t seed, SimulatedDataset* sim);
+// Adds the scenario's scene frames (io/simulate_scene.cc): textured surfaces rendered into the left
+// and right images, their depth measured as the board frames' is, and (options.view_truth) the true
+// depth in the left and rectified left views.
+void SimulateSceneFrames(const Scenario& scenario, uint64_t seed, const SimulateOptions& options, SimulatedDataset* sim);
+// The views whose true depth options.view_truth asks for: "left" and (with a right camera)
+// "rectified_left" (the truth rectification, computed into sim), each its rays (z = 1) and T_ir_view.
+using TruthViews = std::map<std::string, std::pair<cv::Mat3d, Eigen::Matrix4d>>;
+TruthViews MakeTruthViews(const Scenario& scenario, const SimulateOptions& options, SimulatedDataset* sim);
+// Where the depth sensor sees the point a view's pixel sees: the view's rays (z = 1) and true depth
+// `z` (mm, 0 = nothing), T_ir_view, the depth pixels' rays and the depth map's true depth (ir frame).
+cv::Mat1b SeenByDepth(const RigCalibration& rig, const cv::Mat3d& view_rays, const Eigen::Matrix4d& T_ir_view, const cv::Mat1f& z,
+                      const cv::Mat3d& depth_rays, const cv::Mat1d& depth_truth);
 // A rendering's last steps: ImageSettings' blur and grey-level noise, then 8 bits (rounded, saturated).
 cv::Mat FinishImage(cv::Mat1f img, const ImageSettings& settings, uint64_t noise_seed);
 
