@@ -17,6 +17,7 @@
 #include "io/rectification.h"
 #include "solver/apply/apply.h"
 #include "solver/apply/fuse.h"
+#include "solver/evaluate/scene_check.h"
 #include "tools/command.h"
 
 DEFINE_int32(num_disparities, 0, "fuse: StereoSGBM's disparity range, a multiple of 16 (0: the rectified width / 8)");
@@ -29,6 +30,8 @@ DECLARE_double(fov_scale);
 DECLARE_double(max_step);
 DECLARE_bool(fill_holes);
 DECLARE_string(out);
+DECLARE_bool(strict);
+DEFINE_bool(scene_check, true, "fuse: check the calibration on the scene: stereo against sensor by region and distance (DIR/scene_check.md)");
 
 namespace rigcal {
 namespace {
@@ -104,6 +107,13 @@ int RunFuse(const std::vector<std::string>& args) {
   const Rectification& rect = pipeline->rect();
   const std::vector<Frame> frames = Frames(args[1]);
   const fs::path out(FLAGS_out);
+  // The scene check: the sensor registered again under each of T_left_ir's sigma directions.
+  std::optional<SceneCheck> check;
+  std::vector<DepthRegistration> perturbed;
+  if (FLAGS_scene_check) {
+    check.emplace(rect.size, rect.FocalPx() * rect.BaselineMm(), SceneCheckOptions());
+    for (const RigCalibration& c : TLeftIrSigmaDirections(calib)) perturbed.emplace_back(c, rect, ro);
+  }
   for (const char* sub : {"fused_depth", "fused_disparity", "sigma", "source", "side_by_side"}) MakeDirectories((out / sub).string());
   std::vector<std::string> names;
   for (const Frame& f : frames) names.push_back(f.left);
@@ -111,9 +121,16 @@ int RunFuse(const std::vector<std::string>& args) {
   const auto t0 = std::chrono::steady_clock::now();
   const int failed = ForEachInputFile("fuse", names, [&](int i) {
     const Frame& fr = frames[static_cast<size_t>(i)];
-    const FusedFrame ff = pipeline->Run(ReadGreyImage(fr.left), ReadGreyImage(fr.right), ReadDepthMap(fr.depth));
+    const cv::Mat1w raw = ReadDepthMap(fr.depth);
+    const FusedFrame ff = pipeline->Run(ReadGreyImage(fr.left), ReadGreyImage(fr.right), raw);
     const FusedDisparity& f = ff.fused;
     const double noise = ff.sensor_noise_mm_at_1m;
+    if (check) {
+      std::vector<cv::Mat1f> moved;
+      cv::Mat1f unused;
+      for (const DepthRegistration& r : perturbed) moved.push_back(SensorDisparity(r.Register(raw), rect.FocalPx(), rect.BaselineMm(), 1.0, &unused));
+      check->Add(ff.stereo.disparity, ff.stereo.sigma, ff.sensor, moved);
+    }
     cv::Mat1w depth(f.disparity.size(), uint16_t(0)), disp(f.disparity.size(), uint16_t(0)), sigma(f.disparity.size(), uint16_t(0));
     double max_d = 1;
     for (int y = 0; y < depth.rows; ++y)
@@ -143,6 +160,13 @@ int RunFuse(const std::vector<std::string>& args) {
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::cout << "fused " << frames.size() - failed << " of " << frames.size() << " frames into " << FLAGS_out << " (" << rect.size.width
             << "x" << rect.size.height << ", " << (frames.size() - failed) / seconds << " frames/s with reading and writing)\n";
+  if (check) {
+    const SceneCheckResult r = check->Finish();
+    WriteFileAtomically((out / "scene_check.md").string(), r.Markdown());
+    std::cout << r.Summary() << (perturbed.empty() ? " (the calibration has no T_left_ir sigmas: judged by the data's scatter alone)" : "")
+              << "\nwrote " << (out / "scene_check.md").string() << "\n";
+    if (failed == 0 && FLAGS_strict && !r.consistent) return 5;
+  }
   return failed > 0 ? 1 : 0;
 }
 
@@ -151,9 +175,11 @@ const CommandRegistrar kRegister({"fuse", "stereo disparity (StereoSGBM) and the
                                   "FOLDER has left/, right/ and depth/ images by stem (a dataset folder does). Writes per stem\n"
                                   "fused_depth/ (16-bit mm), fused_disparity/ (16-bit, 1/16 px), sigma/ (16-bit, 1/1000 px),\n"
                                   "source/ (0 none, 1 stereo, 2 sensor, 3 both, 4 flagged: they disagree beyond --agree_sigmas)\n"
-                                  "and side_by_side/ (rectified left, stereo, sensor, fused, source).",
+                                  "and side_by_side/ (rectified left, stereo, sensor, fused, source). The scene check (--scene_check,\n"
+                                  "on by default) compares stereo and sensor by region and distance against what the data's scatter\n"
+                                  "and T_left_ir's sigmas allow: DIR/scene_check.md and its summary line; --strict exits 5 when it fails.",
                                   {"out", "threads", "balance", "fov_scale", "max_step", "fill_holes", "num_disparities", "block_size",
-                                   "stereo_sigma_px", "sensor_noise_mm_at_1m", "agree_sigmas"},
+                                   "stereo_sigma_px", "sensor_noise_mm_at_1m", "agree_sigmas", "scene_check", "strict"},
                                   RunFuse});
 
 }  // namespace

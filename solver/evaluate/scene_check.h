@@ -1,0 +1,92 @@
+// A calibration checked on any scene, no board (issue 29; docs/apply.md, "Scene check"): where the
+// stereo pair matched texture and the depth sensor measured the same surface, their disagreement in
+// the rectified left view tests T_left_ir, the depth model and the stereo calibration together.
+// Disagreements are gathered by image region and distance; a block of pixels gives one sample (its
+// median: robust to mismatches, and neighbouring pixels' errors are correlated), a group's median of
+// its blocks is compared with its standard error and with what T_left_ir's sigmas move it by.
+#pragma once
+
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "io/calibration.h"
+
+namespace rigcal {
+
+struct SceneCheckOptions {
+  int cols = 3, rows = 3;                               // image regions
+  std::vector<double> distance_edges_mm = {1000, 2000};  // distance bands: below 1 m, 1-2 m, beyond
+  int block_px = 24;             // a block's side (px)
+  int min_block_pixels = 60;     // pixels a block needs to be a sample
+  int min_blocks = 8;            // samples a group needs to be judged
+  double max_stereo_sigma_px = 0.5;  // stereo matches with more texture than this only
+  double edge_px = 1.0;          // the sensor's disparity ranging more than this over 5x5 px: a depth edge, left out
+  // The matcher's own systematic error (px) that no number of blocks averages away, in quadrature with
+  // a group's standard error: StereoSGBM against the true disparity on fusion-default (30 frames,
+  // seed 1) is off by 0.005-0.04 px by region within 2 m, 0.09-0.14 px on the floor beyond 2 m; with
+  // 0.05 the true calibration failed on 1 of 5 seeds of 8 frames (a region at 0.55 m, 3.9 sigmas).
+  double stereo_floor_px = 0.08;
+  double family_alarm = 0.01;    // chance that a correct calibration is called inconsistent (all groups together)
+  std::string Validate() const;
+};
+
+struct SceneGroup {
+  std::string region;  // "top left" ... "bottom right"
+  double min_mm = 0, max_mm = 0;
+  int blocks = 0, pixels = 0;
+  double depth_mm = 0;       // median depth of its pixels
+  double mean_px = 0;        // median of the blocks' median disagreement, stereo minus sensor (px)
+  double mean_mm = 0;        // the same as a depth difference at depth_mm (sensor minus stereo)
+  double se_px = 0;          // standard error of mean_px from the blocks' scatter
+  double calibration_px = 0; // what T_left_ir's covariance moves mean_px by (1 sigma; 0 without sigmas)
+  double ratio = 0;          // |mean_px| / sqrt(se^2 + stereo_floor^2 + calibration^2)
+  bool judged = false, consistent = true;
+};
+
+struct SceneCheckResult {
+  int frames = 0;
+  double limit = 0;  // the ratio beyond which a group disagrees (two-sided, family_alarm over the judged groups)
+  std::vector<SceneGroup> groups;
+  bool consistent = true;
+  std::string Markdown() const;
+  std::string Summary() const;  // one line
+};
+
+class SceneCheck {
+ public:
+  // size: the rectified view; fb: focal x baseline (px mm) of the rectification.
+  SceneCheck(cv::Size size, double fb_px_mm, const SceneCheckOptions& options);
+  // One frame: the stereo disparity and sigma (NaN: none), the sensor's disparity, and the sensor's
+  // disparity under each of the calibration's sigma directions (may be empty). Thread-safe.
+  void Add(const cv::Mat1f& stereo, const cv::Mat1f& stereo_sigma, const cv::Mat1f& sensor, const std::vector<cv::Mat1f>& perturbed);
+  SceneCheckResult Finish() const;
+
+ private:
+  struct Sample {
+    double median_px, depth_mm;
+    int pixels;
+    std::vector<double> shifts;  // per perturbation: the block median's change
+  };
+  int GroupOf(int x, int y, double z_mm) const;
+  cv::Size size_;
+  double fb_;
+  SceneCheckOptions o_;
+  mutable std::mutex mutex_;
+  int frames_ = 0;
+  std::vector<std::vector<Sample>> samples_;  // by group
+};
+
+// The calibration moved along each direction of T_left_ir's 1-sigma ellipsoid (eigenvectors of its
+// covariance, docs/conventions.md "Uncertainty": T_ir_left's tx ty tz mm, rx ry rz deg of the left
+// perturbation), so that the change of any quantity summed in squares over them is its variance
+// from T_left_ir. From `covariance` when it has the six, else from `uncertainty.T_left_ir`'s sigmas;
+// empty when the calibration has neither (or NaN sigmas).
+std::vector<RigCalibration> TLeftIrSigmaDirections(const RigCalibration& calib);
+
+// Two-sided normal quantile: the z with P(|N(0,1)| > z) = p.
+double TwoSidedNormalQuantile(double p);
+
+}  // namespace rigcal

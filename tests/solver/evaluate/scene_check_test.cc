@@ -1,0 +1,124 @@
+#include "solver/evaluate/scene_check.h"
+
+#include <cmath>
+#include <iostream>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "io/error.h"
+#include "io/simulate.h"
+#include "residuals/rigid.h"
+#include "solver/apply/fuse.h"
+#include "tests/test_util.h"
+
+namespace rigcal {
+namespace {
+
+// Sensor disparity a tilted plane's (20 to 40 px across), stereo the same plus 0.2 px noise; in the
+// top left ninth of the view the sensor is 0.3 px off. Depth: fB = 20000 px mm, so 0.5-1 m.
+TEST(SceneCheck, NamesTheRegionWhereStereoAndSensorDisagree) {
+  const cv::Size size(300, 240);
+  std::mt19937 rng(3);
+  std::normal_distribution<float> noise(0, 0.2f);
+  cv::Mat1f stereo(size), sigma(size, 0.25f), sensor(size);
+  for (int y = 0; y < size.height; ++y)
+    for (int x = 0; x < size.width; ++x) {
+      const float d = 20.0f + 20.0f * x / size.width;
+      stereo(y, x) = d + noise(rng);
+      sensor(y, x) = d + (x < 100 && y < 80 ? 0.3f : 0.0f);
+    }
+  SceneCheckOptions o;
+  o.block_px = 20, o.min_blocks = 8, o.distance_edges_mm = {};
+  SceneCheck check(size, 20000, o);
+  check.Add(stereo, sigma, sensor, {});
+  const SceneCheckResult r = check.Finish();
+  std::cout << r.Markdown();
+  ASSERT_EQ(r.groups.size(), 9u);
+  EXPECT_FALSE(r.consistent);
+  for (const SceneGroup& g : r.groups) {
+    ASSERT_TRUE(g.judged) << g.region;
+    if (g.region == "top left") {
+      EXPECT_NEAR(g.mean_px, -0.3, 0.03);
+      EXPECT_FALSE(g.consistent);
+    } else {
+      EXPECT_NEAR(g.mean_px, 0.0, 0.03) << g.region;
+      EXPECT_TRUE(g.consistent) << g.region;
+    }
+  }
+  // 0.3 px at d = 20..26.7 px: Z = 20000 / d, dZ = Z^2 dd / fB, 7.5..13 mm farther for the sensor... sign:
+  // mean_mm is the sensor's depth minus the stereo's, and the sensor's larger disparity is nearer.
+  for (const SceneGroup& g : r.groups)
+    if (g.region == "top left") EXPECT_LT(g.mean_mm, -5.0);
+}
+
+TEST(SceneCheck, LimitIsTheFamilysNormalQuantile) {
+  EXPECT_NEAR(TwoSidedNormalQuantile(0.05), 1.959964, 1e-5);
+  EXPECT_NEAR(TwoSidedNormalQuantile(0.01 / 18), 3.4530, 1e-3);  // 18 groups, 1% for the family
+  EXPECT_THROW(SceneCheck(cv::Size(10, 10), 0, SceneCheckOptions()), Error);
+  SceneCheckOptions bad;
+  bad.distance_edges_mm = {2000, 1000};
+  EXPECT_FALSE(bad.Validate().empty());
+}
+
+// Diagonal sigmas 1, 2, 3 mm and 0.1, 0.2, 0.3 deg: six directions whose squared moves sum to each
+// variance (the translation of T_ir_left moved by one sigma of each component, one at a time).
+TEST(SceneCheck, SigmaDirectionsSpanTheCovariance) {
+  RigCalibration c;
+  c.cameras["left"] = Camera::Make(CameraModelType::kPinhole, 640, 480, 500, 500, 320, 240, {0, 0, 0, 0, 0});
+  c.cameras["ir"] = c.cameras["left"];
+  c.T_left_ir = MakeTransform(RotationFromAxisAngle(Eigen::Vector3d(0.01, -0.02, 0.005)), Eigen::Vector3d(25, -3, 1));
+  EXPECT_TRUE(TLeftIrSigmaDirections(c).empty());
+  c.uncertainty["T_left_ir"] = {{"tx", "ty", "tz", "rx", "ry", "rz"}, {1, 2, 3, 0.1, 0.2, 0.3}, true, ""};
+  const std::vector<RigCalibration> dirs = TLeftIrSigmaDirections(c);
+  ASSERT_EQ(dirs.size(), 6u);
+  const Eigen::Matrix4d T0 = InverseTransform(*c.T_left_ir);
+  Eigen::Vector3d t2 = Eigen::Vector3d::Zero(), r2 = Eigen::Vector3d::Zero();
+  for (const RigCalibration& d : dirs) {
+    const Eigen::Matrix4d T = InverseTransform(*d.T_left_ir);
+    const Eigen::Vector3d dt = T.block<3, 1>(0, 3) - T0.block<3, 1>(0, 3);
+    const Eigen::AngleAxisd aa(Eigen::Matrix3d(T.block<3, 3>(0, 0) * T0.block<3, 3>(0, 0).transpose()));
+    const Eigen::Vector3d dr = aa.axis() * aa.angle() * 180 / M_PI;
+    t2 += dt.cwiseAbs2(), r2 += dr.cwiseAbs2();
+  }
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_NEAR(std::sqrt(t2[k]), k + 1.0, 1e-9);
+    EXPECT_NEAR(std::sqrt(r2[k]), 0.1 * (k + 1), 1e-6);
+  }
+  c.uncertainty["T_left_ir"].stddev[2] = NAN;
+  EXPECT_TRUE(TLeftIrSigmaDirections(c).empty());
+}
+
+// fusion-default (the paper's rig in textured scenes): with the true calibration the check is
+// consistent on 5 seeds; with T_left_ir moved 6 mm along the view's axis it says so (8 frames each).
+// The 3 mm and 0.3 deg are not reached: StereoSGBM's own bias (stereo_floor_px) hides them,
+// and a turn of 0.6 deg about the vertical went unflagged on both seeds (docs/apply.md, "Scene check").
+TEST(SceneCheck, FusionDefaultTrueIsConsistentMovedIsNot) {
+  Scenario sc = ReadScenario(test::ScenarioPath("fusion-default"));
+  sc.scene_frames.count = 8;
+  for (uint64_t seed = 1; seed <= 5; ++seed) {
+    const SimulatedDataset sim = Simulate(sc, seed);
+    const Rectification rect = ComputeRectification(sim.truth);
+    auto run = [&](const Eigen::Matrix4d& move) {
+      RigCalibration c = sim.truth;
+      c.T_left_ir = move * *sim.truth.T_left_ir;
+      const FusionPipeline p(c, rect, RegistrationOptions(), StereoOptions(), FusionOptions(), sc.depth.noise_mm_at_1m);
+      SceneCheck check(rect.size, rect.FocalPx() * rect.BaselineMm(), SceneCheckOptions());
+      for (const std::string& stem : sim.scene_stems) {
+        const FusedFrame f = p.Run(sim.images.at("left").at(stem), sim.images.at("right").at(stem), sim.images.at("depth").at(stem));
+        check.Add(f.stereo.disparity, f.stereo.sigma, f.sensor, {});
+      }
+      return check.Finish();
+    };
+    const SceneCheckResult truth = run(Eigen::Matrix4d::Identity());
+    std::cout << "seed " << seed << " truth: " << truth.Summary() << "\n";
+    EXPECT_TRUE(truth.consistent) << seed;
+    if (seed > 2) continue;
+    const SceneCheckResult tz = run(MakeTransform(Eigen::Matrix3d::Identity(), Eigen::Vector3d(0, 0, 6)));
+    std::cout << "seed " << seed << " tz 6 mm: " << tz.Summary() << "\n";
+    EXPECT_FALSE(tz.consistent) << seed;
+  }
+}
+
+}  // namespace
+}  // namespace rigcal
