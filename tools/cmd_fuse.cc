@@ -129,7 +129,7 @@ int RunFuse(const std::vector<std::string>& args) {
       std::vector<cv::Mat1f> moved;
       cv::Mat1f unused;
       for (const DepthRegistration& r : perturbed) moved.push_back(SensorDisparity(r.Register(raw), rect.FocalPx(), rect.BaselineMm(), 1.0, &unused));
-      check->Add(ff.stereo.disparity, ff.stereo.sigma, ff.sensor, moved);
+      check->Add(ff.stereo.disparity, ff.stereo.sigma, ff.sensor, moved, ff.left_rect, ff.right_rect);
     }
     cv::Mat1w depth(f.disparity.size(), uint16_t(0)), disp(f.disparity.size(), uint16_t(0)), sigma(f.disparity.size(), uint16_t(0));
     double max_d = 1;

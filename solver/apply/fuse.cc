@@ -176,10 +176,9 @@ FusedFrame FusionPipeline::Run(const cv::Mat& left, const cv::Mat& right, const 
       throw Error(std::string("the ") + cam + " image is " + std::to_string(img->cols) + "x" + std::to_string(img->rows) + ", not the " +
                   cam + " camera's size");
   FusedFrame f;
-  cv::Mat right_rect;
   cv::remap(left, f.left_rect, lm1_, lm2_, cv::INTER_LINEAR);
-  cv::remap(right, right_rect, rm1_, rm2_, cv::INTER_LINEAR);
-  f.stereo = MatchStereo(f.left_rect, right_rect, stereo_);
+  cv::remap(right, f.right_rect, rm1_, rm2_, cv::INTER_LINEAR);
+  f.stereo = MatchStereo(f.left_rect, f.right_rect, stereo_);
   f.sensor_noise_mm_at_1m = noise_;
   if (noise_ == 0) {
     f.sensor_noise_mm_at_1m = DepthNoiseAt1m(CorrectedDepthMm(*calib_.depth, raw));

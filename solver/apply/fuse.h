@@ -75,7 +75,7 @@ cv::Mat1f SensorDisparity(const cv::Mat1f& registered_mm, double focal_px, doubl
 // One frame through the whole chain, as `rigcal fuse` and bench_fuse run it: the pair rectified with
 // `rect` and matched, the raw depth map corrected, registered and turned into disparity, both fused.
 struct FusedFrame {
-  cv::Mat left_rect;         // the rectified left image
+  cv::Mat left_rect, right_rect;  // the rectified pair
   StereoDisparity stereo;
   cv::Mat1f sensor, sensor_sigma;  // the sensor's disparity and its sigma (px)
   double sensor_noise_mm_at_1m = 0;

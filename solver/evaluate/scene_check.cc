@@ -19,7 +19,7 @@ std::string SceneCheckOptions::Validate() const {
     if (!(distance_edges_mm[i] > 0) || (i > 0 && !(distance_edges_mm[i] > distance_edges_mm[i - 1])))
       return "the scene check's distance edges must be positive and increasing";
   if (block_px < 4 || min_block_pixels < 1 || min_blocks < 2) return "the scene check's blocks: at least 4 px, 1 pixel and 2 blocks";
-  if (!(stereo_floor_px >= 0)) return "the scene check's stereo floor must not be negative";
+  if (!(stereo_floor_px >= 0) || !(sgbm_floor_px >= 0)) return "the scene check's stereo floor must not be negative";
   if (!(max_stereo_sigma_px > 0) || !(edge_px > 0) || !(family_alarm > 0 && family_alarm < 1))
     return "the scene check's stereo sigma and edge must be positive, its alarm rate in (0, 1)";
   return "";
@@ -62,6 +62,43 @@ cv::Mat1b Smooth(const cv::Mat1f& sensor, double edge) {
   return (mx - mn) <= edge;
 }
 
+// Bilinear sample of a float image at (x, y); NaN outside.
+float Sample(const cv::Mat1f& img, double x, int y) {
+  const int x0 = static_cast<int>(std::floor(x));
+  if (x0 < 0 || x0 + 1 >= img.cols || y < 0 || y >= img.rows) return NAN;
+  const float a = static_cast<float>(x - x0);
+  return (1 - a) * img(y, x0) + a * img(y, x0 + 1);
+}
+
+// The horizontal shift (px) to add to the sensor's disparity `d` over the block's pixels so that the
+// right image R(x - d - shift, y) matches the left L(x, y) best (means removed), three Gauss-Newton
+// steps from 0. NaN when the block has no gradient or a sample falls outside.
+double PhotometricShift(const cv::Mat1f& L, const cv::Mat1f& R, const std::vector<cv::Point>& px, const std::vector<float>& d) {
+  double shift = 0;
+  for (int it = 0; it < 3; ++it) {
+    double ml = 0, mr = 0;
+    std::vector<float> r(px.size()), g(px.size());
+    for (size_t i = 0; i < px.size(); ++i) {
+      const double xr = px[i].x - d[i] - shift;
+      r[i] = Sample(R, xr, px[i].y);
+      g[i] = 0.5f * (Sample(R, xr + 1, px[i].y) - Sample(R, xr - 1, px[i].y));
+      if (!std::isfinite(r[i]) || !std::isfinite(g[i])) return NAN;
+      ml += L(px[i].y, px[i].x), mr += r[i];
+    }
+    ml /= px.size(), mr /= px.size();
+    double eg = 0, gg = 0;
+    for (size_t i = 0; i < px.size(); ++i) {
+      const double e = (L(px[i].y, px[i].x) - ml) - (r[i] - mr);
+      eg += e * g[i], gg += static_cast<double>(g[i]) * g[i];
+    }
+    if (!(gg > 0)) return NAN;
+    // L = R(x - d - shift - step) ~ R(.) - step g: step = -sum e g / sum g^2 with e = L - R(.).
+    shift -= eg / gg;
+    if (std::abs(shift) > 2) return NAN;  // not the same surface
+  }
+  return shift;
+}
+
 }  // namespace
 
 SceneCheck::SceneCheck(cv::Size size, double fb, const SceneCheckOptions& o) : size_(size), fb_(fb), o_(o) {
@@ -76,15 +113,26 @@ int SceneCheck::GroupOf(int x, int y, double z) const {
   return (r * o_.cols + c) * static_cast<int>(o_.distance_edges_mm.size() + 1) + band;
 }
 
-void SceneCheck::Add(const cv::Mat1f& stereo, const cv::Mat1f& stereo_sigma, const cv::Mat1f& sensor, const std::vector<cv::Mat1f>& perturbed) {
+void SceneCheck::Add(const cv::Mat1f& stereo, const cv::Mat1f& stereo_sigma, const cv::Mat1f& sensor, const std::vector<cv::Mat1f>& perturbed,
+                     const cv::Mat& left_rect, const cv::Mat& right_rect) {
   if (stereo.size() != size_ || stereo_sigma.size() != size_ || sensor.size() != size_)
     throw Error("the scene check: the maps are not of the rectified size");
+  const bool photometric = !left_rect.empty();
+  cv::Mat1f L, R;
+  if (photometric) {
+    if (left_rect.size() != size_ || right_rect.size() != size_ || left_rect.type() != CV_8UC1 || right_rect.type() != CV_8UC1)
+      throw Error("the scene check: the rectified images must be 8-bit grey of the rectified size");
+    left_rect.convertTo(L, CV_32F);
+    right_rect.convertTo(R, CV_32F);
+  }
   for (const cv::Mat1f& p : perturbed)
     if (p.size() != size_) throw Error("the scene check: a perturbed sensor map is not of the rectified size");
   const cv::Mat1b smooth = Smooth(sensor, o_.edge_px);
   struct Block {
     std::vector<double> r, z;
     std::vector<std::vector<double>> rk;
+    std::vector<cv::Point> px;
+    std::vector<float> d;
   };
   std::map<std::pair<int, int>, Block> blocks;  // (group, block index) -> values
   const int bx = (size_.width + o_.block_px - 1) / o_.block_px;
@@ -92,22 +140,29 @@ void SceneCheck::Add(const cv::Mat1f& stereo, const cv::Mat1f& stereo_sigma, con
     for (int x = 0; x < size_.width; ++x) {
       const float ds = stereo(y, x), dd = sensor(y, x);
       if (!(ds > 0) || !(dd > 0) || !(stereo_sigma(y, x) <= o_.max_stereo_sigma_px) || !smooth(y, x)) continue;
+      if (photometric && !(std::abs(ds - dd) <= 1.0f)) continue;
       const double z = fb_ / dd;
       Block& b = blocks[{GroupOf(x, y, z), (y / o_.block_px) * bx + x / o_.block_px}];
       b.r.push_back(ds - dd);
       b.z.push_back(z);
+      b.px.emplace_back(x, y);
+      b.d.push_back(dd);
       b.rk.resize(perturbed.size());
+      // A perturbation's effect on the block: the sensor's change (stereo minus sensor moves by d - d_k).
       for (size_t k = 0; k < perturbed.size(); ++k)
-        if (perturbed[k](y, x) > 0) b.rk[k].push_back(ds - perturbed[k](y, x));
+        if (perturbed[k](y, x) > 0) b.rk[k].push_back(dd - perturbed[k](y, x));
     }
   std::vector<std::pair<int, Sample>> found;
   for (const auto& [key, b] : blocks) {
     if (static_cast<int>(b.r.size()) < o_.min_block_pixels) continue;
-    Sample s{Median(b.r), Median(b.z), static_cast<int>(b.r.size()), {}};
-    for (const auto& rk : b.rk) s.shifts.push_back(rk.size() * 2 >= b.r.size() ? Median(rk) - s.median_px : 0.0);
+    Sample s{photometric ? PhotometricShift(L, R, b.px, b.d) : Median(b.r), Median(b.z), static_cast<int>(b.r.size()), {}};
+    if (!std::isfinite(s.median_px)) continue;
+    for (const auto& rk : b.rk) s.shifts.push_back(rk.size() * 2 >= b.r.size() ? Median(rk) : 0.0);
     found.emplace_back(key.first, std::move(s));
   }
   std::lock_guard<std::mutex> lock(mutex_);
+  if (frames_ > 0 && photometric != photometric_) throw Error("the scene check: frames with and without the rectified images cannot be mixed");
+  photometric_ = photometric;
   ++frames_;
   for (auto& [g, s] : found) samples_[static_cast<size_t>(g)].push_back(std::move(s));
 }
@@ -147,7 +202,8 @@ SceneCheckResult SceneCheck::Finish() const {
     for (double v : shift) c2 += v * v;  // the perturbations are the covariance's sigma directions
     grp.calibration_px = std::sqrt(c2);
     grp.judged = grp.blocks >= o_.min_blocks;
-    grp.ratio = std::abs(grp.mean_px) / std::sqrt(grp.se_px * grp.se_px + o_.stereo_floor_px * o_.stereo_floor_px + c2);
+    const double floor = photometric_ ? o_.stereo_floor_px : o_.sgbm_floor_px;
+    grp.ratio = std::abs(grp.mean_px) / std::sqrt(grp.se_px * grp.se_px + floor * floor + c2);
     res.groups.push_back(grp);
   }
   const int judged = static_cast<int>(std::count_if(res.groups.begin(), res.groups.end(), [](const SceneGroup& g) { return g.judged; }));

@@ -24,11 +24,13 @@ struct SceneCheckOptions {
   int min_blocks = 8;            // samples a group needs to be judged
   double max_stereo_sigma_px = 0.5;  // stereo matches with more texture than this only
   double edge_px = 1.0;          // the sensor's disparity ranging more than this over 5x5 px: a depth edge, left out
-  // The matcher's own systematic error (px) that no number of blocks averages away, in quadrature with
-  // a group's standard error: StereoSGBM against the true disparity on fusion-default (30 frames,
-  // seed 1) is off by 0.005-0.04 px by region within 2 m, 0.09-0.14 px on the floor beyond 2 m; with
-  // 0.05 the true calibration failed on 1 of 5 seeds of 8 frames (a region at 0.55 m, 3.9 sigmas).
-  double stereo_floor_px = 0.08;
+  // The stereo's own systematic error (px) that no number of blocks averages away, in quadrature with
+  // a group's standard error. StereoSGBM's disparity against the truth on fusion-default (30 frames,
+  // seed 1) is off by up to 0.10 px within 1 m and 0.09-0.14 px on the floor beyond 2 m, whatever its
+  // block size (3, 5, 9); the photometric shift (Add with the images) by less: see stereo_floor_px's
+  // measurement in docs/apply.md, "Scene check".
+  double stereo_floor_px = 0.02;
+  double sgbm_floor_px = 0.08;  // the same without the images (StereoSGBM's medians)
   double family_alarm = 0.01;    // chance that a correct calibration is called inconsistent (all groups together)
   std::string Validate() const;
 };
@@ -61,7 +63,13 @@ class SceneCheck {
   SceneCheck(cv::Size size, double fb_px_mm, const SceneCheckOptions& options);
   // One frame: the stereo disparity and sigma (NaN: none), the sensor's disparity, and the sensor's
   // disparity under each of the calibration's sigma directions (may be empty). Thread-safe.
-  void Add(const cv::Mat1f& stereo, const cv::Mat1f& stereo_sigma, const cv::Mat1f& sensor, const std::vector<cv::Mat1f>& perturbed);
+  // With the rectified pair (8-bit grey, the view's size), a block's sample is the photometric
+  // shift: the right image warped by the sensor's disparity and aligned to the left over the block
+  // (Gauss-Newton on the horizontal shift, means removed), which StereoSGBM's sub-pixel bias does not
+  // reach; StereoSGBM then only chooses the pixels (it agrees with the sensor within 1 px: both see
+  // the same surface). Without them, the block's median of StereoSGBM minus sensor.
+  void Add(const cv::Mat1f& stereo, const cv::Mat1f& stereo_sigma, const cv::Mat1f& sensor, const std::vector<cv::Mat1f>& perturbed,
+           const cv::Mat& left_rect = cv::Mat(), const cv::Mat& right_rect = cv::Mat());
   SceneCheckResult Finish() const;
 
  private:
@@ -77,6 +85,7 @@ class SceneCheck {
   mutable std::mutex mutex_;
   int frames_ = 0;
   std::vector<std::vector<Sample>> samples_;  // by group
+  bool photometric_ = false;
 };
 
 // The calibration moved along each direction of T_left_ir's 1-sigma ellipsoid (eigenvectors of its

@@ -52,6 +52,31 @@ TEST(SceneCheck, NamesTheRegionWhereStereoAndSensorDisagree) {
     if (g.region == "top left") EXPECT_LT(g.mean_mm, -5.0);
 }
 
+// The photometric shift: a smooth texture L(x, y), the right image R(x, y) = L(x + 10.3, y) (true
+// disparity 10.3 px), the sensor saying 10.0: stereo minus sensor is +0.3 px in every region, and
+// the check (a floor of 0.02 px) calls it inconsistent; with the sensor at 10.3 it is consistent.
+TEST(SceneCheck, PhotometricShiftMeasuresTheSensorsDisparityError) {
+  const cv::Size size(300, 240);
+  auto texture = [](double x, double y) { return 128 + 50 * std::sin(0.7 * x + 0.3 * y) + 40 * std::sin(0.23 * x - 0.5 * y); };
+  cv::Mat1b left(size), right(size);
+  for (int y = 0; y < size.height; ++y)
+    for (int x = 0; x < size.width; ++x) {
+      left(y, x) = cv::saturate_cast<uchar>(texture(x, y));
+      right(y, x) = cv::saturate_cast<uchar>(texture(x + 10.3, y));
+    }
+  const cv::Mat1f stereo(size, 10.3f), sigma(size, 0.25f);
+  SceneCheckOptions o;
+  o.block_px = 20, o.distance_edges_mm = {};
+  for (const float said : {10.0f, 10.3f}) {
+    SceneCheck check(size, 20000, o);
+    check.Add(stereo, sigma, cv::Mat1f(size, said), {}, left, right);
+    const SceneCheckResult r = check.Finish();
+    ASSERT_EQ(r.groups.size(), 9u);
+    for (const SceneGroup& g : r.groups) EXPECT_NEAR(g.mean_px, 10.3 - said, 0.02) << g.region << " sensor " << said;
+    EXPECT_EQ(r.consistent, said == 10.3f) << said;
+  }
+}
+
 TEST(SceneCheck, LimitIsTheFamilysNormalQuantile) {
   EXPECT_NEAR(TwoSidedNormalQuantile(0.05), 1.959964, 1e-5);
   EXPECT_NEAR(TwoSidedNormalQuantile(0.01 / 18), 3.4530, 1e-3);  // 18 groups, 1% for the family
@@ -90,9 +115,10 @@ TEST(SceneCheck, SigmaDirectionsSpanTheCovariance) {
 }
 
 // fusion-default (the paper's rig in textured scenes): with the true calibration the check is
-// consistent on 5 seeds; with T_left_ir moved 6 mm along the view's axis it says so (8 frames each).
-// The 3 mm and 0.3 deg are not reached: StereoSGBM's own bias (stereo_floor_px) hides them,
-// and a turn of 0.6 deg about the vertical went unflagged on both seeds (docs/apply.md, "Scene check").
+// consistent on 5 seeds; with T_left_ir moved 3 mm along the view's axis, or turned 0.3 deg about the
+// horizontal axis, it says so (8 frames each; seeds 1-2). What it does not see at that size (moves
+// across the view and roll: a lateral move changes depth on slopes only, and depth edges are left
+// out) is in docs/apply.md, "Scene check".
 TEST(SceneCheck, FusionDefaultTrueIsConsistentMovedIsNot) {
   Scenario sc = ReadScenario(test::ScenarioPath("fusion-default"));
   sc.scene_frames.count = 8;
@@ -106,7 +132,7 @@ TEST(SceneCheck, FusionDefaultTrueIsConsistentMovedIsNot) {
       SceneCheck check(rect.size, rect.FocalPx() * rect.BaselineMm(), SceneCheckOptions());
       for (const std::string& stem : sim.scene_stems) {
         const FusedFrame f = p.Run(sim.images.at("left").at(stem), sim.images.at("right").at(stem), sim.images.at("depth").at(stem));
-        check.Add(f.stereo.disparity, f.stereo.sigma, f.sensor, {});
+        check.Add(f.stereo.disparity, f.stereo.sigma, f.sensor, {}, f.left_rect, f.right_rect);
       }
       return check.Finish();
     };
@@ -114,9 +140,11 @@ TEST(SceneCheck, FusionDefaultTrueIsConsistentMovedIsNot) {
     std::cout << "seed " << seed << " truth: " << truth.Summary() << "\n";
     EXPECT_TRUE(truth.consistent) << seed;
     if (seed > 2) continue;
-    const SceneCheckResult tz = run(MakeTransform(Eigen::Matrix3d::Identity(), Eigen::Vector3d(0, 0, 6)));
-    std::cout << "seed " << seed << " tz 6 mm: " << tz.Summary() << "\n";
+    const SceneCheckResult tz = run(MakeTransform(Eigen::Matrix3d::Identity(), Eigen::Vector3d(0, 0, 3)));
+    const SceneCheckResult rx = run(MakeTransform(RotationFromAxisAngle(Eigen::Vector3d(0.3 * M_PI / 180, 0, 0)), Eigen::Vector3d::Zero()));
+    std::cout << "seed " << seed << " tz 3 mm: " << tz.Summary() << "\nseed " << seed << " rx 0.3 deg: " << rx.Summary() << "\n";
     EXPECT_FALSE(tz.consistent) << seed;
+    EXPECT_FALSE(rx.consistent) << seed;
   }
 }
 
