@@ -140,26 +140,18 @@ TEST(Fuse, FusionBeatsEachSourceAndFlagsWhatWasMadeWrong) {
   EXPECT_NEAR(f.disparity(60, 220), st(60, 220), 1e-6);
 }
 
-// The whole chain on the paper's rig with its true calibration (image level: the fisheye pair's
-// board images rectified and matched, the depth map registered), against the true depth the
-// rectified left camera sees (the simulator's view truth). On the board pixels both cover and the
-// depth sensor sees (not across an occlusion), the fused depth is at least as good as the better source (within 2%: the sensor, 0.8 mm at
-// 1 m, outweighs the stereo's 0.25 px there), coverage is the union; a block of the depth map made
-// 10% too far on purpose is flagged wherever the stereo matched texture.
-TEST(Fuse, OnTheDefaultRigNoWorseThanEitherAndFlagsWhatWasMadeWrong) {
-  Scenario sc = ReadScenario(test::ScenarioPath("default"));
-  sc.level = SimulationLevel::kImage;
-  sc.board_frames.count = 4;
-  sc.wall_frames.count = 0;
-  SimulateOptions so;
-  so.view_truth = true;
-  const SimulatedDataset sim = Simulate(sc, 5, so);
+// The chain on `stems` of a simulated dataset against the view truth, frame by frame: fused depth RMS
+// within 2% of the better source on the pixels both cover and the sensor sees (`board_only`: on the
+// board), coverage the union, a block of the depth map made 10% too far flagged wherever the stereo
+// matched texture and the move is more than the two sources can tell apart. Returns the frames judged (at least 1000 such pixels).
+int FusedAgainstTruth(const SimulatedDataset& sim, const std::vector<std::string>& stems, bool board_only) {
   const Rectification& rect = *sim.truth_rectification;
-  const FusionPipeline pipeline(sim.truth, rect, RegistrationOptions(), StereoOptions(), FusionOptions(), sc.depth.noise_mm_at_1m);
+  const FusionPipeline pipeline(sim.truth, rect, RegistrationOptions(), StereoOptions(), FusionOptions(), sim.scenario.depth.noise_mm_at_1m);
   const DepthRegistration reg(sim.truth, rect);
   const double fb = rect.FocalPx() * rect.BaselineMm();
   int frames = 0;
-  for (const auto& [stem, raw] : sim.images.at("depth")) {
+  for (const std::string& stem : stems) {
+    const cv::Mat1w raw = sim.images.at("depth").at(stem);
     if (!sim.images.at("left").count(stem) || !sim.images.at("right").count(stem)) continue;
     cv::Mat1w bad = raw.clone();
     const cv::Rect wrong(bad.cols / 2 - 40, bad.rows / 2 - 40, 80, 80);
@@ -181,17 +173,21 @@ TEST(Fuse, OnTheDefaultRigNoWorseThanEitherAndFlagsWhatWasMadeWrong) {
         const bool s = std::isfinite(st.disparity(y, x)), d = std::isfinite(sensor(y, x));
         either += s || d, covered += std::isfinite(f.disparity(y, x));
         // Made wrong: registered depth that moved by more than 5% where the stereo matched texture
-        // (sigma at most 0.5 px: 10% of depth is 2.5-5 px of disparity on these boards) and agreed
-        // with the right depth.
-        if (s && z(y, x) > 0 && z_bad(y, x) > 1.05 * z(y, x) && st.sigma(y, x) <= 0.5 && std::abs(st.disparity(y, x) - sensor(y, x)) < 1.0)
-          ++made_wrong, flagged_wrong += fb_bad.source(y, x) == kFusedFlagged;
-        // Judged on the board where the depth sensor sees the same point (not across an occlusion).
-        if (!(s && d && truth(y, x) > 0 && vt.surface_id(y, x) == 1 && vt.seen_by_depth(y, x))) continue;
+        // (sigma at most 0.5 px) and agreed with the right depth, by more than the two can tell
+        // apart (3 combined sigmas beyond their disagreement before: 10% at 3.5 m is 0.6 px of
+        // disparity, below what a 0.5 px stereo sigma resolves; on the boards at 0.5-2 m 2.5-5 px).
+        if (s && z(y, x) > 0 && z_bad(y, x) > 1.05 * z(y, x) && st.sigma(y, x) <= 0.5 && std::abs(st.disparity(y, x) - sensor(y, x)) < 1.0) {
+          const double moved = fb / z(y, x) - fb / z_bad(y, x), before = std::abs(st.disparity(y, x) - sensor(y, x));
+          if (moved > 3 * std::hypot(st.sigma(y, x), made_bad.sensor_sigma(y, x)) + before)
+            ++made_wrong, flagged_wrong += fb_bad.source(y, x) == kFusedFlagged;
+        }
+        // Judged where the depth sensor sees the same point (not across an occlusion).
+        if (!(s && d && truth(y, x) > 0 && (!board_only || vt.surface_id(y, x) == 1) && vt.seen_by_depth(y, x))) continue;
         ef += std::pow(fb / f.disparity(y, x) - truth(y, x), 2), es += std::pow(fb / st.disparity(y, x) - truth(y, x), 2),
             ed += std::pow(fb / sensor(y, x) - truth(y, x), 2);
         ++both;
       }
-    if (both < 1000) continue;  // the board barely in the rectified view
+    if (both < 1000) continue;  // the surfaces barely in the rectified view
     ++frames;
     const double rf = std::sqrt(ef / both), rs = std::sqrt(es / both), rd = std::sqrt(ed / both);
     std::cout << stem << ": " << both << " px both, depth RMS fused " << rf << ", stereo " << rs << ", sensor " << rd << " mm; "
@@ -202,7 +198,34 @@ TEST(Fuse, OnTheDefaultRigNoWorseThanEitherAndFlagsWhatWasMadeWrong) {
       EXPECT_GE(flagged_wrong, 0.98 * made_wrong) << stem;
     }
   }
-  EXPECT_GE(frames, 2) << "too few frames where stereo and sensor both see the board";
+  return frames;
+}
+
+// The whole chain on the paper's rig with its true calibration (image level: the fisheye pair's
+// board images rectified and matched, the depth map registered), against the true depth the
+// rectified left camera sees (the simulator's view truth). On the board pixels both cover and the
+// depth sensor sees (not across an occlusion), the fused depth is at least as good as the better source (within 2%: the sensor, 0.8 mm at
+// 1 m, outweighs the stereo's 0.25 px there), coverage is the union; a block of the depth map made
+// 10% too far on purpose is flagged wherever the stereo matched texture.
+TEST(Fuse, OnTheDefaultRigNoWorseThanEitherAndFlagsWhatWasMadeWrong) {
+  Scenario sc = ReadScenario(test::ScenarioPath("default"));
+  sc.level = SimulationLevel::kImage;
+  sc.board_frames.count = 4;
+  sc.wall_frames.count = 0;
+  SimulateOptions so;
+  so.view_truth = true;
+  const SimulatedDataset sim = Simulate(sc, 5, so);
+  EXPECT_GE(FusedAgainstTruth(sim, sim.board_stems, true), 2) << "too few frames where stereo and sensor both see the board";
+}
+
+// fusion-default: ordinary scenes (floor, walls, panels at 0.5-4 m, some dark) on the paper's rig.
+TEST(Fuse, OnFusionDefaultScenesNoWorseThanEitherAndFlagsWhatWasMadeWrong) {
+  Scenario sc = ReadScenario(test::ScenarioPath("fusion-default"));
+  sc.scene_frames.count = 4;
+  SimulateOptions so;
+  so.view_truth = true;
+  const SimulatedDataset sim = Simulate(sc, 3, so);
+  EXPECT_EQ(FusedAgainstTruth(sim, sim.scene_stems, false), 4);
 }
 
 // A tilted plane at 0.8-2.6 m with noise 0.8 mm (Z / 1 m)^2, and a step: the estimate finds 0.8.
