@@ -233,6 +233,26 @@ TEST(Simulate, ScenarioErrorsNameTheKey) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("missing map 'T_left_right'"), std::string::npos) << e.what();
   }
+  // Scene frames need the stereo pair and the sensor (pinhole-stereo has no depth), and images.
+  test::WriteText(dir / "c.yaml", text + "scene_frames: { count: 3 }\n");
+  try {
+    ReadScenario(dir / "c.yaml");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("'scene_frames' needs a stereo pair"), std::string::npos) << e.what();
+  }
+  const std::string fusion = test::ReadText(ScenarioPath("fusion-default"));
+  test::WriteText(dir / "d.yaml", fusion.substr(0, fusion.find("level: image")) + "level: observations" +
+                                      fusion.substr(fusion.find("level: image") + 12));
+  try {
+    ReadScenario(dir / "d.yaml");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("need 'level: image'"), std::string::npos) << e.what();
+  }
+  test::WriteText(dir / "e.yaml", fusion.substr(0, fusion.find("distance_mm: [ 500., 10000. ]")) + "distance_mm: [ 500., 800. ]" +
+                                      fusion.substr(fusion.find("distance_mm: [ 500., 10000. ]") + 29));
+  EXPECT_THROW(ReadScenario(dir / "e.yaml"), Error);
   // A board too large for any view: a clear error, not an endless search.
   Scenario sc = ReadScenario(ScenarioPath("pinhole-stereo"));
   sc.board.square_mm = 400;

@@ -138,6 +138,9 @@ TEST(Cli, FuseWritesEveryMapAndCoversTheUnion) {
   EXPECT_EQ(r.exit_code, 1) << r.output;  // one frame failed
   EXPECT_NE(r.output.find("odd.png"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("fused 2 of 3 frames"), std::string::npos) << r.output;
+  // The scene check over the two frames that fused, its summary printed and its table written.
+  EXPECT_NE(r.output.find("scene check over 2 frames"), std::string::npos) << r.output;
+  EXPECT_TRUE(std::filesystem::exists(out + "/scene_check.md"));
   r = test::Run(Bin() + " register " + calib + " " + f + "/depth/" + stems[0] + ".png --out " + (dir / "reg"));
   ASSERT_EQ(r.exit_code, 0) << r.output;
   const cv::Mat registered = cv::imread(dir / ("reg/depth/" + stems[0] + ".png"), cv::IMREAD_UNCHANGED);
