@@ -61,7 +61,9 @@ FusedDisparity FuseDisparities(const cv::Mat1f& stereo, const cv::Mat1f& stereo_
 
 // The depth sensor's noise at 1 m (mm) from one corrected depth map (mm, in the sensor's own image,
 // 0 = none): second differences along rows, Z(u-1) - 2 Z(u) + Z(u+1), which a plane's slope does not
-// reach, each over (Z / 1 m)^2, and 1.4826 MAD / sqrt(6) of them (three pixels' independent noise);
+// reach, each over (Z / 1 m)^2, and their standard deviation within the 1st-99th percentiles over
+// 0.9346 (a normal's) and sqrt(6) (three pixels' independent noise); a map quantised to its unit gives
+// the noise with its rounding, never 0;
 // triples that span a step of more than 5% (an edge) are left out. NaN with fewer than 100 triples.
 // Noise correlated between neighbouring pixels (a real structured-light sensor's) is underestimated.
 double DepthNoiseAt1m(const cv::Mat1f& depth_mm);

@@ -244,6 +244,18 @@ TEST(Fuse, DepthNoiseFromTheMapItself) {
   std::cout << "noise at 1 m estimated " << est << " mm (truth 0.8)\n";
   EXPECT_NEAR(est, 0.8, 0.04);
   EXPECT_TRUE(std::isnan(DepthNoiseAt1m(cv::Mat1f(5, 5, 0.0f))));
+  // Rounded to whole mm at 0.5-0.7 m, where the noise (0.2-0.4 mm) is below the unit: with its
+  // rounding (1/12 mm^2) the pixels' error is 0.35-0.49 mm, 1.0-1.4 mm at 1 m; a MAD gave 0 here.
+  cv::Mat1f q(240, 320);
+  for (int y = 0; y < q.rows; ++y)
+    for (int x = 0; x < q.cols; ++x) {
+      const double truth = 500.0 + 0.6 * x + 0.13 * y, m = truth / 1000.0;
+      q(y, x) = static_cast<float>(std::round(truth + 0.8 * m * m * n(rng)));
+    }
+  const double quantised = DepthNoiseAt1m(q);
+  std::cout << "quantised to 1 mm: " << quantised << " mm at 1 m\n";
+  EXPECT_GT(quantised, 0.9);
+  EXPECT_LT(quantised, 1.5);
 }
 
 TEST(Fuse, SensorDisparityFollowsTheNoiseModel) {
