@@ -23,7 +23,7 @@ cmake --build "$BUILD" -j "$(nproc)"
 if [ "${1:-}" != --fuzz-only ]; then
   # The fast tests: readers, models, the yardstick, the check, the CLI's bad input (the instrumented
   # rigcal binary). The whole joint runs are left to the Release suite (about 3x slower here).
-  FAST='^(FuzzFindings|LogRouting|MarkdownHtml|Plot|Camera|FisheyeModel|PinholeModel|Rigid|DepthModel|DepthResidual|FitPlane|Plane|CalibrationFile|Dataset|YamlUtil|Detect|Detectors/DetectBoth|Rectification|Export|Import|Simulate|Compare|Check|InitialStart|Options|RegistrationOptionsTest|BadInput|Fuse|Sphere|Dcct|Ball|DisparityStart|RadiusCheck|Cli\.(HelpAndUsageErrors|OutputsThatAreInputsAreRefused|CheckExitStatusSaysConsistentOrNot))\.?'
+  FAST='^(FuzzFindings|LogRouting|MarkdownHtml|Plot|Camera|FisheyeModel|PinholeModel|Rigid|DepthModel|DepthResidual|FitPlane|Plane|CalibrationFile|Dataset|YamlUtil|Detect|Detectors/DetectBoth|Rectification|Export|Import|Simulate|Compare|Check|InitialStart|Options|RegistrationOptionsTest|BadInput|Fuse|Sphere|Dcct|Ball|DisparityStart|RadiusCheck|SceneCheck\.(Names|Photometric|Limit|Sigma)|Cli\.(HelpAndUsageErrors|OutputsThatAreInputsAreRefused|CheckExitStatusSaysConsistentOrNot))\.?'
   ctest --test-dir "$BUILD" -R "$FAST" -j "$(nproc)" --output-on-failure --timeout 900
 fi
 
