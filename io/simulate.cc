@@ -195,18 +195,6 @@ std::vector<Eigen::Vector4d> WallPlanes(const Scenario& sc, std::mt19937_64& gen
 }
 
 // Rays of the corners of every pixel ((W+1) x (H+1), at u - 0.5, v - 0.5), NaN where the model has no ray.
-cv::Mat3d PixelCornerRays(const Camera& cam) {
-  cv::Mat3d rays(cam.height + 1, cam.width + 1);
-  ParallelFor(cam.height + 1, [&](int v) {
-    for (int u = 0; u <= cam.width; ++u) {
-      Eigen::Vector3d r;
-      if (cam.Unproject(Eigen::Vector2d(u - 0.5, v - 0.5), &r)) rays(v, u) = cv::Vec3d(r.x(), r.y(), r.z());
-      else rays(v, u) = cv::Vec3d(NAN, NAN, NAN);
-    }
-  });
-  return rays;
-}
-
 // Rays (z = 1, ir frame) of every depth pixel through the shift and the ir model.
 cv::Mat3d DepthPixelRays(const RigCalibration& rig) {
   const Camera& ir = rig.cameras.at("ir");
@@ -372,6 +360,18 @@ ViewDepthTruth ViewTruthWithRays(const RigCalibration& rig, const DepthSimulatio
 }
 
 }  // namespace
+
+cv::Mat3d PixelCornerRays(const Camera& cam) {
+  cv::Mat3d rays(cam.height + 1, cam.width + 1);
+  ParallelFor(cam.height + 1, [&](int v) {
+    for (int u = 0; u <= cam.width; ++u) {
+      Eigen::Vector3d r;
+      if (cam.Unproject(Eigen::Vector2d(u - 0.5, v - 0.5), &r)) rays(v, u) = cv::Vec3d(r.x(), r.y(), r.z());
+      else rays(v, u) = cv::Vec3d(NAN, NAN, NAN);
+    }
+  });
+  return rays;
+}
 
 TruthViews MakeTruthViews(const Scenario& sc, const SimulateOptions& options, SimulatedDataset* sim) {
   TruthViews views;

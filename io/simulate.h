@@ -94,6 +94,9 @@ void SimulateSphereFrames(const Scenario& scenario, uint64_t seed, SimulatedData
 // and right images, their depth measured as the board frames' is, and (options.view_truth) the true
 // depth in the left and rectified left views.
 void SimulateSceneFrames(const Scenario& scenario, uint64_t seed, const SimulateOptions& options, SimulatedDataset* sim);
+// The ray (camera frame, as Camera::Unproject gives it; NaN where none) through every pixel corner
+// (u - 0.5, v - 0.5), (width + 1) x (height + 1): a renderer's samples interpolate between them.
+cv::Mat3d PixelCornerRays(const Camera& cam);
 // The views whose true depth options.view_truth asks for: "left" and (with a right camera)
 // "rectified_left" (the truth rectification, computed into sim), each its rays (z = 1) and T_ir_view.
 using TruthViews = std::map<std::string, std::pair<cv::Mat3d, Eigen::Matrix4d>>;

@@ -124,20 +124,16 @@ Scene MakeScene(const Scenario& sc, std::mt19937_64& gen) {
   return scene;
 }
 
-// The camera's image of the scene: sample rays interpolated between its pixel corners' rays.
-cv::Mat RenderScene(const Scene& scene, const Camera& cam, const Eigen::Matrix4d& T_left_cam, const ImageSettings& is, uint64_t seed) {
-  cv::Mat3d corners(cam.height + 1, cam.width + 1);
-  for (int v = 0; v <= cam.height; ++v)
-    for (int u = 0; u <= cam.width; ++u) {
-      Eigen::Vector3d r;
-      corners(v, u) = cam.Unproject(Eigen::Vector2d(u - 0.5, v - 0.5), &r) ? cv::Vec3d(r.x(), r.y(), r.z()) : cv::Vec3d(NAN, NAN, NAN);
-    }
+// The camera's image of the scene: sample rays interpolated between its pixel corners' rays
+// (PixelCornerRays of the camera).
+cv::Mat RenderScene(const Scene& scene, const cv::Mat3d& corners, const Eigen::Matrix4d& T_left_cam, const ImageSettings& is, uint64_t seed) {
+  const int width = corners.cols - 1, height = corners.rows - 1;
   const Eigen::Matrix3d R = T_left_cam.block<3, 3>(0, 0);
   const Eigen::Vector3d o = T_left_cam.block<3, 1>(0, 3);
   const int ss = std::clamp(is.supersample, 1, 2);
-  cv::Mat1f img(cam.height, cam.width, static_cast<float>(is.background));
-  for (int v = 0; v < cam.height; ++v)
-    for (int u = 0; u < cam.width; ++u) {
+  cv::Mat1f img(height, width, static_cast<float>(is.background));
+  for (int v = 0; v < height; ++v)
+    for (int u = 0; u < width; ++u) {
       const cv::Vec3d &a = corners(v, u), &b = corners(v, u + 1), &c = corners(v + 1, u), &d = corners(v + 1, u + 1);
       if (std::isnan(a[0] + b[0] + c[0] + d[0])) continue;
       double sum = 0;
@@ -194,6 +190,7 @@ void SimulateSceneFrames(const Scenario& sc, uint64_t seed, const SimulateOption
   const cv::Mat3d depth_rays = DepthRayMap(sc.rig.cameras.at("ir"), cv::Size(sc.rig.cameras.at("ir").width, sc.rig.cameras.at("ir").height),
                                            sc.rig.depth->shift_u_px, sc.rig.depth->shift_v_px, options.threads);
   const TruthViews views = MakeTruthViews(sc, options, sim);
+  const cv::Mat3d corners[2] = {PixelCornerRays(sc.rig.cameras.at("left")), PixelCornerRays(sc.rig.cameras.at("right"))};
   // Jobs: per frame the left image, the right image, and the depth map with the views' truth.
   std::vector<cv::Mat> left(n), right(n), depth(n);
   std::vector<std::map<std::string, ViewDepthTruth>> truth(n);
@@ -203,7 +200,7 @@ void SimulateSceneFrames(const Scenario& sc, uint64_t seed, const SimulateOption
     const uint64_t s = seed * 1000003ULL + 7919ULL * k + what;
     if (what < 2) {
       const std::string cam = what == 0 ? "left" : "right";
-      (what == 0 ? left : right)[k] = RenderScene(scene, sc.rig.cameras.at(cam), InverseTransform(sc.rig.CameraFromLeft(cam)), sc.image, s);
+      (what == 0 ? left : right)[k] = RenderScene(scene, corners[what], InverseTransform(sc.rig.CameraFromLeft(cam)), sc.image, s);
       return;
     }
     cv::Mat1b id;

@@ -44,7 +44,8 @@ int RunSimulate(const std::vector<std::string>& args) {
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::cout << "wrote " << FLAGS_out << ": scenario " << sc.name << ", seed " << FLAGS_seed << ", "
             << sim.board_stems.size() << " board frames, " << sim.wall_stems.size() << " wall frames, "
-            << (sim.sphere_stems.empty() ? "" : std::to_string(sim.sphere_stems.size()) + " sphere frames, ") << "level "
+            << (sim.sphere_stems.empty() ? "" : std::to_string(sim.sphere_stems.size()) + " sphere frames, ")
+            << (sim.scene_stems.empty() ? "" : std::to_string(sim.scene_stems.size()) + " scene frames, ") << "level "
             << (sc.level == SimulationLevel::kImage ? "image" : "observations") << ", " << seconds << " s\n";
   return 0;
 }

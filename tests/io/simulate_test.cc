@@ -178,6 +178,14 @@ TEST(Simulate, SameScenarioAndSeedGiveIdenticalFilesWithAnyThreadCount) {
   EXPECT_TRUE(a == b) << "same seed, different thread counts";
   EXPECT_FALSE(a.at("left/000.png") == c.at("left/000.png")) << "another seed gives other data";
   EXPECT_THROW(WriteSimulatedDataset(Simulate(sc, 11, two), dir / "a"), Error) << "non-empty folder without overwrite";
+  // Scene frames (rendered in parallel jobs of their own) too.
+  Scenario scenes = ReadScenario(ScenarioPath("fusion-default"));
+  scenes.scene_frames.count = 2;
+  WriteSimulatedDataset(Simulate(scenes, 11, one), dir / "d");
+  WriteSimulatedDataset(Simulate(scenes, 11, two), dir / "e");
+  const auto d = ReadTree(dir / "d"), e = ReadTree(dir / "e");
+  ASSERT_EQ(d.size(), 1u + 1u + 2u * 3u);  // dataset.yaml, ground_truth.yaml, 2 x (left right depth)
+  EXPECT_TRUE(d == e) << "scene frames: same seed, different thread counts";
 }
 
 TEST(Simulate, GroundTruthHasTheContractKeysAndInfoReadsTheDataset) {

@@ -46,10 +46,15 @@ TEST(SceneCheck, NamesTheRegionWhereStereoAndSensorDisagree) {
       EXPECT_TRUE(g.consistent) << g.region;
     }
   }
-  // 0.3 px at d = 20..26.7 px: Z = 20000 / d, dZ = Z^2 dd / fB, 7.5..13 mm farther for the sensor... sign:
-  // mean_mm is the sensor's depth minus the stereo's, and the sensor's larger disparity is nearer.
-  for (const SceneGroup& g : r.groups)
-    if (g.region == "top left") EXPECT_LT(g.mean_mm, -5.0);
+  // In depth: the top left has d = 20..26.7 px, Z = 20000 / d = 0.75..1 m, and the sensor's disparity
+  // 0.3 px larger puts it nearer by Z^2 0.3 / fB: 8.4..15 mm. mean_mm (the sensor's depth minus the
+  // stereo's) is that at the group's median depth, negative.
+  for (const SceneGroup& g : r.groups) {
+    if (g.region != "top left") continue;
+    EXPECT_GT(g.depth_mm, 750);
+    EXPECT_LT(g.depth_mm, 1000);
+    EXPECT_NEAR(g.mean_mm, -0.3 * g.depth_mm * g.depth_mm / 20000, 0.1 * 0.3 * g.depth_mm * g.depth_mm / 20000);
+  }
 }
 
 // The photometric shift: a smooth texture L(x, y), the right image R(x, y) = L(x + 10.3, y) (true
