@@ -38,6 +38,8 @@ MUTATIONS=(
   "io/detect.cc|s/if (found \&\& options.refine \&\& /if (false \&\& options.refine \&\& /|cornerSubPix skipped"
   "residuals/geometry.cc|s/if (d < 0) normal = -normal, d = -d;/(void)0;/|plane normal not oriented away from the origin"
   "solver/apply/apply.cc|s/if (!options_.fill_holes /if (true /|registration never fills holes"
+  "solver/evaluate/scene_check.cc|s/    shift -= eg \/ gg;/    shift += eg \/ gg;/|scene check's photometric step the wrong way"
+  "solver/evaluate/scene_check.cc|s/TwoSidedNormalQuantile(o_.family_alarm \/ std::max(1, judged))/TwoSidedNormalQuantile(o_.family_alarm)/|scene check's limit without the family's correction"
   "solver/joint/joint_blocks.cc|s/  D \*= 1.0 \/ k;//;s/  d.distortion_map = D;/  d.distortion_map = D * (1.0 \/ k);/|the result written into the start's D (aliasing)"
   "solver/joint/joint_detail.cc|s/constexpr double kMaxShrink = 0.5;/constexpr double kMaxShrink = 1.0;/|a per-pixel detail kept when it is noise"
   "io/rectification.cc|s/fs << \"R1\" << rect.R1 << \"R2\" << rect.R2/fs << \"R1\" << rect.R2 << \"R2\" << rect.R1/|rectification file with R1 and R2 swapped"

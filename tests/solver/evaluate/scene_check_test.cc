@@ -36,6 +36,7 @@ TEST(SceneCheck, NamesTheRegionWhereStereoAndSensorDisagree) {
   std::cout << r.Markdown();
   ASSERT_EQ(r.groups.size(), 9u);
   EXPECT_FALSE(r.consistent);
+  EXPECT_NEAR(r.limit, 3.2608, 1e-3);  // 1% over the 9 judged groups: the two-sided z of 0.01 / 9 (3.26 in tables)
   for (const SceneGroup& g : r.groups) {
     ASSERT_TRUE(g.judged) << g.region;
     if (g.region == "top left") {
@@ -84,7 +85,7 @@ TEST(SceneCheck, PhotometricShiftMeasuresTheSensorsDisparityError) {
 
 TEST(SceneCheck, LimitIsTheFamilysNormalQuantile) {
   EXPECT_NEAR(TwoSidedNormalQuantile(0.05), 1.959964, 1e-5);
-  EXPECT_NEAR(TwoSidedNormalQuantile(0.01 / 18), 3.4530, 1e-3);  // 18 groups, 1% for the family
+  EXPECT_NEAR(TwoSidedNormalQuantile(0.01 / 18), 3.4524, 1e-4);  // 18 groups, 1% for the family
   EXPECT_THROW(SceneCheck(cv::Size(10, 10), 0, SceneCheckOptions()), Error);
   SceneCheckOptions bad;
   bad.distance_edges_mm = {2000, 1000};
