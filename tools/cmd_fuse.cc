@@ -107,12 +107,13 @@ int RunFuse(const std::vector<std::string>& args) {
   const Rectification& rect = pipeline->rect();
   const std::vector<Frame> frames = Frames(args[1]);
   const fs::path out(FLAGS_out);
-  // The scene check: the sensor registered again under each of T_left_ir's sigma directions.
+  // The scene check: the sensor registered again along each sigma direction of its registration.
   std::optional<SceneCheck> check;
   std::vector<DepthRegistration> perturbed;
+  std::string sigma_note;
   if (FLAGS_scene_check) {
     check.emplace(rect.size, rect.FocalPx() * rect.BaselineMm(), SceneCheckOptions());
-    for (const RigCalibration& c : TLeftIrSigmaDirections(calib)) perturbed.emplace_back(c, rect, ro);
+    for (const RigCalibration& c : RegistrationSigmaDirections(calib, &sigma_note)) perturbed.emplace_back(c, rect, ro);
   }
   for (const char* sub : {"fused_depth", "fused_disparity", "sigma", "source", "side_by_side"}) MakeDirectories((out / sub).string());
   std::vector<std::string> names;
@@ -163,7 +164,7 @@ int RunFuse(const std::vector<std::string>& args) {
   if (check) {
     const SceneCheckResult r = check->Finish();
     WriteFileAtomically((out / "scene_check.md").string(), r.Markdown());
-    std::cout << r.Summary() << (perturbed.empty() ? " (the calibration has no T_left_ir sigmas: judged by the data's scatter alone)" : "")
+    std::cout << r.Summary() << (sigma_note.empty() ? "" : " (" + sigma_note + (perturbed.empty() ? ": judged by the data's scatter alone)" : ")"))
               << "\nwrote " << (out / "scene_check.md").string() << "\n";
     if (failed == 0 && FLAGS_strict && !r.consistent) return 5;
   }
@@ -177,7 +178,7 @@ const CommandRegistrar kRegister({"fuse", "stereo disparity (StereoSGBM) and the
                                   "source/ (0 none, 1 stereo, 2 sensor, 3 both, 4 flagged: they disagree beyond --agree_sigmas)\n"
                                   "and side_by_side/ (rectified left, stereo, sensor, fused, source). The scene check (--scene_check,\n"
                                   "on by default) compares stereo and sensor by region and distance against what the data's scatter\n"
-                                  "and T_left_ir's sigmas allow: DIR/scene_check.md and its summary line; --strict exits 5 when it fails.",
+                                  "and the sigmas of T_left_ir, the depth shift and the IR camera allow: DIR/scene_check.md and its summary line; --strict exits 5 when it fails.",
                                   {"out", "threads", "balance", "fov_scale", "max_step", "fill_holes", "num_disparities", "block_size",
                                    "stereo_sigma_px", "sensor_noise_mm_at_1m", "agree_sigmas", "scene_check", "strict"},
                                   RunFuse});

@@ -215,47 +215,101 @@ SceneCheckResult SceneCheck::Finish() const {
   return res;
 }
 
-std::vector<RigCalibration> TLeftIrSigmaDirections(const RigCalibration& calib) {
-  if (!calib.T_left_ir) return {};
-  static const char* const kNames[] = {"tx", "ty", "tz", "rx", "ry", "rz"};
-  Eigen::Matrix<double, 6, 6> cov = Eigen::Matrix<double, 6, 6>::Zero();
-  bool have = false;
-  if (calib.covariance) {
-    std::vector<int> at;
-    for (const char* n : kNames) {
-      const auto it = std::find(calib.covariance->names.begin(), calib.covariance->names.end(), std::string("T_ir_left.") + n);
-      if (it != calib.covariance->names.end()) at.push_back(static_cast<int>(it - calib.covariance->names.begin()));
+namespace {
+
+// The parameters that move the sensor's registration, as the covariance names them
+// (docs/conventions.md "Uncertainty"), and which uncertainty block and name hold each one's sigma.
+struct RegistrationParameter {
+  std::string covariance_name, block, name;
+};
+std::vector<RegistrationParameter> RegistrationParameters(const RigCalibration& calib) {
+  std::vector<RegistrationParameter> out;
+  for (const char* n : {"tx", "ty", "tz", "rx", "ry", "rz"}) out.push_back({std::string("T_ir_left.") + n, "T_left_ir", n});
+  for (const char* n : {"shift_u", "shift_v"}) out.push_back({std::string("depth.") + n, "depth", n});
+  const auto u = calib.uncertainty.find("ir");
+  static const char* const kPinhole[] = {"fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3"};
+  const size_t n = calib.Has("ir") ? calib.cameras.at("ir").params.size() : 0;
+  for (size_t i = 0; i < n; ++i) {
+    const std::string name = u != calib.uncertainty.end() && i < u->second.names.size() ? u->second.names[i] : (i < 9 ? kPinhole[i] : "");
+    if (!name.empty()) out.push_back({"ir." + name, "ir", name});
+  }
+  return out;
+}
+
+// The calibration with parameter k (RegistrationParameters' order) moved by `d`.
+void Move(RigCalibration* c, const RegistrationParameter& p, size_t k, double d) {
+  if (k < 6) {
+    Eigen::Matrix4d T = InverseTransform(*c->T_left_ir);
+    if (k < 3) {
+      T(static_cast<int>(k), 3) += d;
+    } else {
+      const Eigen::Vector3d axis = Eigen::Vector3d::Unit(static_cast<int>(k - 3));
+      T.block<3, 3>(0, 0) = Eigen::AngleAxisd(d * M_PI / 180.0, axis).toRotationMatrix() * T.block<3, 3>(0, 0);
     }
-    if (at.size() == 6) {
-      for (int i = 0; i < 6; ++i)
-        for (int j = 0; j < 6; ++j) cov(i, j) = calib.covariance->matrix(at[i], at[j]);
-      have = true;
+    c->T_left_ir = InverseTransform(T);
+  } else if (p.block == "depth") {
+    (p.name == "shift_u" ? c->depth->shift_u_px : c->depth->shift_v_px) += d;
+  } else {
+    c->cameras.at("ir").params[k - 8] += d;
+  }
+}
+
+}  // namespace
+
+std::vector<RigCalibration> RegistrationSigmaDirections(const RigCalibration& calib, std::string* note) {
+  if (!calib.T_left_ir || !calib.depth || !calib.Has("ir")) return {};
+  const std::vector<RegistrationParameter> params = RegistrationParameters(calib);
+  // Each parameter's row in the covariance, or its sigma from the uncertainty blocks (then alone).
+  std::vector<size_t> used;
+  std::vector<int> row;
+  std::vector<double> sigma;
+  std::vector<std::string> missing;
+  for (size_t k = 0; k < params.size(); ++k) {
+    int r = -1;
+    if (calib.covariance) {
+      const auto& names = calib.covariance->names;
+      const auto it = std::find(names.begin(), names.end(), params[k].covariance_name);
+      if (it != names.end()) r = static_cast<int>(it - names.begin());
+    }
+    double sd = NAN;
+    if (r >= 0) {
+      sd = std::sqrt(calib.covariance->matrix(r, r));
+    } else if (const auto u = calib.uncertainty.find(params[k].block); u != calib.uncertainty.end()) {
+      const auto it = std::find(u->second.names.begin(), u->second.names.end(), params[k].name);
+      if (it != u->second.names.end() && static_cast<size_t>(it - u->second.names.begin()) < u->second.stddev.size())
+        sd = u->second.stddev[static_cast<size_t>(it - u->second.names.begin())];
+    }
+    if (sd == 0) continue;  // held on request: known
+    if (!std::isfinite(sd)) {
+      missing.push_back(params[k].covariance_name);
+      continue;
+    }
+    used.push_back(k), row.push_back(r), sigma.push_back(sd);
+  }
+  if (note) {
+    *note = used.empty() ? "the calibration has no sigmas of what moves the sensor's registration" : "";
+    if (!missing.empty() && !used.empty()) {
+      *note = "without sigmas (undetermined or not given), not carried:";
+      for (const std::string& m : missing) *note += " " + m;
     }
   }
-  const auto u = calib.uncertainty.find("T_left_ir");
-  if (!have && u != calib.uncertainty.end() && u->second.stddev.size() == 6 && u->second.names.size() == 6) {
-    for (int i = 0; i < 6; ++i) {
-      const auto it = std::find(u->second.names.begin(), u->second.names.end(), kNames[i]);
-      if (it == u->second.names.end()) return {};
-      const double sd = u->second.stddev[static_cast<size_t>(it - u->second.names.begin())];
-      cov(i, i) = sd * sd;
-    }
-    have = true;
-  }
-  if (!have || !cov.allFinite()) return {};
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> eig(cov);
-  const Eigen::Matrix4d T_ir_left = InverseTransform(*calib.T_left_ir);
+  if (used.empty()) return {};
+  const int n = static_cast<int>(used.size());
+  Eigen::MatrixXd cov = Eigen::MatrixXd::Zero(n, n);
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j)
+      cov(i, j) = row[i] >= 0 && row[j] >= 0 ? calib.covariance->matrix(row[i], row[j]) : (i == j ? sigma[i] * sigma[i] : 0.0);
+  if (!cov.allFinite()) return {};
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(cov);
   std::vector<RigCalibration> out;
-  for (int k = 0; k < 6; ++k) {
-    const double lambda = eig.eigenvalues()(k);
+  for (int e = 0; e < n; ++e) {
+    const double lambda = eig.eigenvalues()(e);
     if (!(lambda > 0)) continue;
-    const Eigen::Matrix<double, 6, 1> d = eig.eigenvectors().col(k) * std::sqrt(lambda);
-    const Eigen::Vector3d rv = d.tail<3>() * M_PI / 180.0;
-    Eigen::Matrix4d T = T_ir_left;
-    if (rv.norm() > 0) T.block<3, 3>(0, 0) = Eigen::AngleAxisd(rv.norm(), rv.normalized()).toRotationMatrix() * T.block<3, 3>(0, 0);
-    T.block<3, 1>(0, 3) += d.head<3>();
+    const Eigen::VectorXd d = eig.eigenvectors().col(e) * std::sqrt(lambda);
     RigCalibration c = calib;
-    c.T_left_ir = InverseTransform(T);
+    // Rotations of T_ir_left: the left perturbation composed one axis at a time (the sigma
+    // directions' rotations are small: their order matters at second order only).
+    for (int i = 0; i < n; ++i) Move(&c, params[used[i]], used[i], d(i));
     out.push_back(std::move(c));
   }
   return out;
@@ -282,7 +336,8 @@ std::string SceneCheckResult::Markdown() const {
   s.precision(4);
   s << "# Scene check\n\n" << Summary() << "\n\nStereo minus sensor disparity where both see textured, smooth surfaces, by region of the "
     << "rectified left view and distance; each block's median is one sample. `mm`: the sensor's depth minus the stereo's. "
-    << "`calibration`: what T_left_ir's sigmas move the mean by (0 when the calibration has none). Judged with at least the "
+    << "`calibration`: what the sigmas of the sensor's registration (T_left_ir, the depth shift, the IR camera) move the mean by "
+    << "(0 when the calibration has none). Judged with at least the "
     << "option's blocks; the limit keeps a correct calibration's chance of being called inconsistent at the option's alarm rate.\n\n"
     << "| region | distance [m] | blocks | pixels | depth [m] | mean [px] | mean [mm] | SE [px] | calibration [px] | ratio | verdict |\n"
     << "|---|---|---|---|---|---|---|---|---|---|---|\n";

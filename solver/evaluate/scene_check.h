@@ -3,7 +3,7 @@
 // the rectified left view tests T_left_ir, the depth model and the stereo calibration together.
 // Disagreements are gathered by image region and distance; a block of pixels gives one sample (its
 // median: robust to mismatches, and neighbouring pixels' errors are correlated), a group's median of
-// its blocks is compared with its standard error and with what T_left_ir's sigmas move it by.
+// its blocks is compared with its standard error and with what the calibration's sigmas move it by.
 #pragma once
 
 #include <mutex>
@@ -43,7 +43,7 @@ struct SceneGroup {
   double mean_px = 0;        // median of the blocks' median disagreement, stereo minus sensor (px)
   double mean_mm = 0;        // the same as a depth difference at depth_mm (sensor minus stereo)
   double se_px = 0;          // standard error of mean_px from the blocks' scatter
-  double calibration_px = 0; // what T_left_ir's covariance moves mean_px by (1 sigma; 0 without sigmas)
+  double calibration_px = 0; // what the registration's covariance moves mean_px by (1 sigma; 0 without sigmas)
   double ratio = 0;          // |mean_px| / sqrt(se^2 + stereo_floor^2 + calibration^2)
   bool judged = false, consistent = true;
 };
@@ -88,12 +88,14 @@ class SceneCheck {
   bool photometric_ = false;
 };
 
-// The calibration moved along each direction of T_left_ir's 1-sigma ellipsoid (eigenvectors of its
-// covariance, docs/conventions.md "Uncertainty": T_ir_left's tx ty tz mm, rx ry rz deg of the left
-// perturbation), so that the change of any quantity summed in squares over them is its variance
-// from T_left_ir. From `covariance` when it has the six, else from `uncertainty.T_left_ir`'s sigmas;
-// empty when the calibration has neither (or NaN sigmas).
-std::vector<RigCalibration> TLeftIrSigmaDirections(const RigCalibration& calib);
+// The calibration moved along each direction of the 1-sigma ellipsoid of what moves the sensor's
+// registration: T_left_ir (T_ir_left's tx ty tz mm, rx ry rz deg of the left perturbation), the depth
+// shift and the IR camera's intrinsics (docs/conventions.md "Uncertainty"), the eigenvectors of their
+// covariance, so that the change of any quantity summed in squares over them is its variance from
+// them. From `covariance` where it has a parameter, else from the uncertainty blocks' sigmas
+// (uncorrelated); a parameter held on request (sigma 0) is known; one without a sigma (NaN) is not
+// carried and `note` names it. Empty when the calibration has no such sigmas.
+std::vector<RigCalibration> RegistrationSigmaDirections(const RigCalibration& calib, std::string* note = nullptr);
 
 // Two-sided normal quantile: the z with P(|N(0,1)| > z) = p.
 double TwoSidedNormalQuantile(double p);
