@@ -140,13 +140,11 @@ void SceneCheck::Add(const cv::Mat1f& stereo, const cv::Mat1f& stereo_sigma, con
     for (int x = 0; x < size_.width; ++x) {
       const float ds = stereo(y, x), dd = sensor(y, x);
       if (!(ds > 0) || !(dd > 0) || !(stereo_sigma(y, x) <= o_.max_stereo_sigma_px) || !smooth(y, x)) continue;
-      if (photometric && !(std::abs(ds - dd) <= 1.0f)) continue;
       const double z = fb_ / dd;
       Block& b = blocks[{GroupOf(x, y, z), (y / o_.block_px) * bx + x / o_.block_px}];
       b.r.push_back(ds - dd);
       b.z.push_back(z);
-      b.px.emplace_back(x, y);
-      b.d.push_back(dd);
+      if (std::abs(ds - dd) <= 1.0f) b.px.emplace_back(x, y), b.d.push_back(dd);  // both see one surface: aligned photometrically
       b.rk.resize(perturbed.size());
       // A perturbation's effect on the block: the sensor's change (stereo minus sensor moves by d - d_k).
       for (size_t k = 0; k < perturbed.size(); ++k)
@@ -155,8 +153,12 @@ void SceneCheck::Add(const cv::Mat1f& stereo, const cv::Mat1f& stereo_sigma, con
   std::vector<std::pair<int, Sample>> found;
   for (const auto& [key, b] : blocks) {
     if (static_cast<int>(b.r.size()) < o_.min_block_pixels) continue;
-    Sample s{photometric ? PhotometricShift(L, R, b.px, b.d) : Median(b.r), Median(b.z), static_cast<int>(b.r.size()), {}};
-    if (!std::isfinite(s.median_px)) continue;
+    // Photometric where most of the block's pixels agree within 1 px; where most do not (a gross
+    // error, or the stereo matched another surface), StereoSGBM's median: its 0.1 px bias is nothing
+    // beside the disagreement, and dropping such blocks would let a gross error go unjudged.
+    const bool aligned = photometric && b.px.size() * 2 >= b.r.size();
+    Sample s{aligned ? PhotometricShift(L, R, b.px, b.d) : Median(b.r), Median(b.z), static_cast<int>(b.r.size()), {}};
+    if (!std::isfinite(s.median_px)) s.median_px = Median(b.r);
     for (const auto& rk : b.rk) s.shifts.push_back(rk.size() * 2 >= b.r.size() ? Median(rk) : 0.0);
     found.emplace_back(key.first, std::move(s));
   }
@@ -208,6 +210,7 @@ SceneCheckResult SceneCheck::Finish() const {
   }
   const int judged = static_cast<int>(std::count_if(res.groups.begin(), res.groups.end(), [](const SceneGroup& g) { return g.judged; }));
   res.limit = TwoSidedNormalQuantile(o_.family_alarm / std::max(1, judged));
+  res.consistent = judged > 0;  // a check that judged nothing has not passed
   for (SceneGroup& g : res.groups) {
     g.consistent = !g.judged || g.ratio <= res.limit;
     res.consistent = res.consistent && g.consistent;
@@ -335,11 +338,12 @@ std::string SceneCheckResult::Markdown() const {
   std::ostringstream s;
   s.precision(4);
   s << "# Scene check\n\n" << Summary() << "\n\nStereo minus sensor disparity where both see textured, smooth surfaces, by region of the "
-    << "rectified left view and distance; each block's median is one sample. `mm`: the sensor's depth minus the stereo's. "
+    << "rectified left view and distance; each block gives one sample (its photometric shift, or where most of its pixels disagree "
+    << "by more than 1 px StereoSGBM's median), the group's value is their median. `mm`: the sensor's depth minus the stereo's. "
     << "`calibration`: what the sigmas of the sensor's registration (T_left_ir, the depth shift, the IR camera) move the mean by "
     << "(0 when the calibration has none). Judged with at least the "
     << "option's blocks; the limit keeps a correct calibration's chance of being called inconsistent at the option's alarm rate.\n\n"
-    << "| region | distance [m] | blocks | pixels | depth [m] | mean [px] | mean [mm] | SE [px] | calibration [px] | ratio | verdict |\n"
+    << "| region | distance [m] | blocks | pixels | depth [m] | median [px] | median [mm] | SE [px] | calibration [px] | ratio | verdict |\n"
     << "|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const SceneGroup& g : groups) {
     s << "| " << g.region << " | " << g.min_mm / 1000 << "-" << (std::isfinite(g.max_mm) ? std::to_string(g.max_mm / 1000).substr(0, 4) : "") << " | "

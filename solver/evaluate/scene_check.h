@@ -52,7 +52,7 @@ struct SceneCheckResult {
   int frames = 0;
   double limit = 0;  // the ratio beyond which a group disagrees (two-sided, family_alarm over the judged groups)
   std::vector<SceneGroup> groups;
-  bool consistent = true;
+  bool consistent = true;  // false also when no group could be judged
   std::string Markdown() const;
   std::string Summary() const;  // one line
 };
@@ -64,10 +64,11 @@ class SceneCheck {
   // One frame: the stereo disparity and sigma (NaN: none), the sensor's disparity, and the sensor's
   // disparity under each of the calibration's sigma directions (may be empty). Thread-safe.
   // With the rectified pair (8-bit grey, the view's size), a block's sample is the photometric
-  // shift: the right image warped by the sensor's disparity and aligned to the left over the block
-  // (Gauss-Newton on the horizontal shift, means removed), which StereoSGBM's sub-pixel bias does not
-  // reach; StereoSGBM then only chooses the pixels (it agrees with the sensor within 1 px: both see
-  // the same surface). Without them, the block's median of StereoSGBM minus sensor.
+  // shift: the right image warped by the sensor's disparity and aligned to the left over the block's
+  // pixels where StereoSGBM agrees with the sensor within 1 px (both see one surface; Gauss-Newton on
+  // the horizontal shift, means removed), which StereoSGBM's sub-pixel bias does not reach. A block
+  // most of whose pixels disagree by more (a gross error) keeps StereoSGBM's median, so that a large
+  // error is judged, not left out. Without the images, every block's median of StereoSGBM minus sensor.
   void Add(const cv::Mat1f& stereo, const cv::Mat1f& stereo_sigma, const cv::Mat1f& sensor, const std::vector<cv::Mat1f>& perturbed,
            const cv::Mat& left_rect = cv::Mat(), const cv::Mat& right_rect = cv::Mat());
   SceneCheckResult Finish() const;

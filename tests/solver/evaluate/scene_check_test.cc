@@ -1,5 +1,6 @@
 #include "solver/evaluate/scene_check.h"
 
+#include <algorithm>
 #include <cmath>
 #include <iostream>
 #include <random>
@@ -87,6 +88,10 @@ TEST(SceneCheck, LimitIsTheFamilysNormalQuantile) {
   EXPECT_NEAR(TwoSidedNormalQuantile(0.05), 1.959964, 1e-5);
   EXPECT_NEAR(TwoSidedNormalQuantile(0.01 / 18), 3.4524, 1e-4);  // 18 groups, 1% for the family
   EXPECT_THROW(SceneCheck(cv::Size(10, 10), 0, SceneCheckOptions()), Error);
+  // Nothing to judge is not a pass.
+  const SceneCheckResult none = SceneCheck(cv::Size(10, 10), 1000, SceneCheckOptions()).Finish();
+  EXPECT_FALSE(none.consistent);
+  EXPECT_NE(none.Summary().find("not judged"), std::string::npos) << none.Summary();
   SceneCheckOptions bad;
   bad.distance_edges_mm = {2000, 1000};
   EXPECT_FALSE(bad.Validate().empty());
@@ -167,6 +172,14 @@ TEST(SceneCheck, FusionDefaultTrueIsConsistentMovedIsNot) {
     std::cout << "seed " << seed << " tz 3 mm: " << tz.Summary() << "\nseed " << seed << " rx 0.3 deg: " << rx.Summary() << "\n";
     EXPECT_FALSE(tz.consistent) << seed;
     EXPECT_FALSE(rx.consistent) << seed;
+    if (seed > 1) continue;
+    // A gross error (100 mm) is judged in as many groups as the truth, not left out as a disagreement
+    // too large to align (the first version kept blocks within 1 px only: 6 of 12 groups judged).
+    const SceneCheckResult gross = run(MakeTransform(Eigen::Matrix3d::Identity(), Eigen::Vector3d(0, 0, 100)));
+    std::cout << "seed 1 tz 100 mm: " << gross.Summary() << "\n";
+    EXPECT_FALSE(gross.consistent);
+    auto judged = [](const SceneCheckResult& r) { return std::count_if(r.groups.begin(), r.groups.end(), [](const SceneGroup& g) { return g.judged; }); };
+    EXPECT_GE(judged(gross), judged(truth) - 2);
   }
 }
 
