@@ -4,6 +4,7 @@
 #pragma once
 
 #include <filesystem>
+#include <fstream>
 #include <string>
 #include <vector>
 
@@ -44,7 +45,13 @@ inline void Read(const std::string& reader, const std::string& file) {
     ImportCalibration(*FindImportFormat("kalibr"), file, {}, &notes);
   } else if (reader == "ros") {
     const std::string left = (std::filesystem::path(file).parent_path() / "left.yaml").string();
-    if (left != file) std::filesystem::copy_file(file, left, std::filesystem::copy_options::overwrite_existing);
+    // Copied through streams, not std::filesystem::copy_file: its copy was interrupted by libFuzzer's
+    // timer signal once ("cannot copy file: Interrupted system call", 2026-12-24) and it throws on EINTR.
+    if (left != file) {
+      std::ifstream in(file, std::ios::binary);
+      std::ofstream out(left, std::ios::binary | std::ios::trunc);
+      out << in.rdbuf();
+    }
     std::vector<std::string> notes;
     ImportCalibration(*FindImportFormat("ros"), left, {}, &notes);
   }
