@@ -223,41 +223,29 @@ TEST(Simulate, GroundTruthHasTheContractKeysAndInfoReadsTheDataset) {
   EXPECT_NE(r.output.find("depth: depth_mm, unit 1 mm, invalid value 0, 4 board maps (640x480), 3 wall maps"), std::string::npos) << r.output;
 }
 
+// The scenario text `text`, written to `path`, is refused with an error containing `what`.
+void ExpectScenarioError(const std::string& path, const std::string& text, const std::string& what) {
+  test::WriteText(path, text);
+  try {
+    ReadScenario(path);
+    FAIL() << path << " was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+  }
+}
+
 TEST(Simulate, ScenarioErrorsNameTheKey) {
   test::TempDir dir;
   std::string text = test::ReadText(ScenarioPath("pinhole-stereo"));
-  test::WriteText(dir / "a.yaml", text + "colour: red\n");
-  try {
-    ReadScenario(dir / "a.yaml");
-    FAIL();
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("unknown key 'colour'"), std::string::npos) << e.what();
-  }
+  ExpectScenarioError(dir / "a.yaml", text + "colour: red\n", "unknown key 'colour'");
   std::string no_t = text.substr(0, text.find("T_left_right")) + text.substr(text.find("board_frames"));
-  test::WriteText(dir / "b.yaml", no_t);
-  try {
-    ReadScenario(dir / "b.yaml");
-    FAIL();
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("missing map 'T_left_right'"), std::string::npos) << e.what();
-  }
+  ExpectScenarioError(dir / "b.yaml", no_t, "missing map 'T_left_right'");
   // Scene frames need the stereo pair and the sensor (pinhole-stereo has no depth), and images.
-  test::WriteText(dir / "c.yaml", text + "scene_frames: { count: 3 }\n");
-  try {
-    ReadScenario(dir / "c.yaml");
-    FAIL();
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("'scene_frames' needs a stereo pair"), std::string::npos) << e.what();
-  }
+  ExpectScenarioError(dir / "c.yaml", text + "scene_frames: { count: 3 }\n", "'scene_frames' needs a stereo pair");
   const std::string fusion = test::ReadText(ScenarioPath("fusion-default"));
-  test::WriteText(dir / "d.yaml", fusion.substr(0, fusion.find("level: image")) + "level: observations" +
-                                      fusion.substr(fusion.find("level: image") + 12));
-  try {
-    ReadScenario(dir / "d.yaml");
-    FAIL();
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("need 'level: image'"), std::string::npos) << e.what();
-  }
+  ExpectScenarioError(dir / "d.yaml",
+                      fusion.substr(0, fusion.find("level: image")) + "level: observations" + fusion.substr(fusion.find("level: image") + 12),
+                      "need 'level: image'");
   test::WriteText(dir / "e.yaml", fusion.substr(0, fusion.find("distance_mm: [ 500., 10000. ]")) + "distance_mm: [ 500., 800. ]" +
                                       fusion.substr(fusion.find("distance_mm: [ 500., 10000. ]") + 29));
   EXPECT_THROW(ReadScenario(dir / "e.yaml"), Error);
