@@ -71,6 +71,7 @@ add_library(rigcal_core
   io/detect.cc
   io/calibration_input.cc
   io/parallel.cc
+  io/ordered_stream.cc
   io/yaml_util.cc
   solver/evaluate/compare.cc
   solver/evaluate/check.cc

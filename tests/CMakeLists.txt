@@ -52,7 +52,8 @@ rigcal_test(io_test
   io/markdown_html_test.cc
   io/capture_test.cc
   io/detect_test.cc
-  io/rectification_test.cc)
+  io/rectification_test.cc
+  io/ordered_stream_test.cc)
 add_dependencies(io_test rigcal)
 rigcal_test(solver_test
   test_util.cc
