@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <mutex>
 #include <set>
 #include <sstream>
@@ -115,34 +116,66 @@ DatasetSpec ReadDatasetSpec(const std::string& path) {
   });
 }
 
-cv::Mat ReadGreyImage(const std::string& path) {
-  cv::Mat img;
+namespace {
+
+// The image as it is stored, into `decoded` (reused when it has the size and type); false when
+// OpenCV cannot read it.
+bool Decode(const std::string& path, ImageReadBuffer* b, cv::Mat* decoded) {
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) return false;  // a folder's "size" is no size to read
+  std::ifstream in(path, std::ios::binary | std::ios::ate);
+  if (!in) return false;
+  const std::streamsize size = in.tellg();
+  if (size <= 0) return false;
+  b->bytes.resize(static_cast<size_t>(size));
+  in.seekg(0);
+  if (!in.read(reinterpret_cast<char*>(b->bytes.data()), size)) return false;
   try {
-    img = cv::imread(path, cv::IMREAD_UNCHANGED);
+    cv::imdecode(b->bytes, cv::IMREAD_UNCHANGED, decoded);
   } catch (const cv::Exception&) {
-    img.release();
+    decoded->release();
   }
-  if (img.empty()) throw Error(path, "cannot read image (missing, empty or not an image format OpenCV reads)");
-  if (img.channels() == 3) cv::cvtColor(img, img, cv::COLOR_BGR2GRAY);
-  if (img.channels() == 4) cv::cvtColor(img, img, cv::COLOR_BGRA2GRAY);
+  return !decoded->empty();
+}
+
+}  // namespace
+
+cv::Mat ReadGreyImage(const std::string& path) {
+  ImageReadBuffer b;
+  cv::Mat grey;
+  ReadGreyImage(path, &b, &grey);
+  return grey;
+}
+
+void ReadGreyImage(const std::string& path, ImageReadBuffer* b, cv::Mat* grey) {
+  if (!Decode(path, b, &b->decoded)) throw Error(path, "cannot read image (missing, empty or not an image format OpenCV reads)");
+  const cv::Mat& img = b->decoded;
+  if (img.channels() == 3) cv::cvtColor(img, *grey, cv::COLOR_BGR2GRAY);
+  else if (img.channels() == 4) cv::cvtColor(img, *grey, cv::COLOR_BGRA2GRAY);
+  else std::swap(*grey, b->decoded);  // the two buffers take turns: neither is allocated again
   // 16-bit images stay 16-bit: detection brings them to 8 bits its own way (io/detect.h, GreyTo8Bit).
-  if (img.type() != CV_8UC1 && img.type() != CV_16UC1) throw Error(path, "unsupported image type " + TypeName(img));
-  return img;
+  if (grey->type() != CV_8UC1 && grey->type() != CV_16UC1) throw Error(path, "unsupported image type " + TypeName(*grey));
 }
 
 cv::Mat1w ReadDepthMap(const std::string& path) {
+  ImageReadBuffer b;
+  cv::Mat1w depth;
+  ReadDepthMap(path, &b, &depth);
+  return depth;
+}
+
+void ReadDepthMap(const std::string& path, ImageReadBuffer* b, cv::Mat1w* depth) {
   // PGM by hand: OpenCV takes byte-swapped or 8-bit files without a word (io/pgm.h).
-  if (fs::path(path).extension() == ".pgm" || fs::path(path).extension() == ".PGM") return ReadPgm16(path);
-  cv::Mat img;
-  try {
-    img = cv::imread(path, cv::IMREAD_UNCHANGED);
-  } catch (const cv::Exception&) {
-    img.release();
+  if (fs::path(path).extension() == ".pgm" || fs::path(path).extension() == ".PGM") {
+    *depth = ReadPgm16(path);
+    return;
   }
-  if (img.empty()) throw Error(path, "cannot read depth map (missing, empty or not an image)");
-  if (img.type() != CV_16UC1)
-    throw Error(path, "depth map is " + TypeName(img) + ", must be 16-bit single channel");
-  return cv::Mat1w(img);
+  if (!Decode(path, b, &b->decoded)) throw Error(path, "cannot read depth map (missing, empty or not an image)");
+  if (b->decoded.type() != CV_16UC1) throw Error(path, "depth map is " + TypeName(b->decoded) + ", must be 16-bit single channel");
+  // A Mat1w that is handed a 16UC1 Mat shares its memory; the swap keeps both buffers for the next frame.
+  cv::Mat m = *depth;
+  std::swap(m, b->decoded);
+  *depth = m;
 }
 
 cv::Size Dataset::ImageSize(const std::string& camera) const {

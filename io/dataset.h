@@ -84,4 +84,16 @@ cv::Mat ReadGreyImage(const std::string& path);
 // Reads a depth map: must be 16-bit single channel; throws rigcal::Error naming the file.
 cv::Mat1w ReadDepthMap(const std::string& path);
 
+// What reading images frame after frame keeps between frames: the file's bytes and a decoded image,
+// so that a stream of images of one size and type is read without allocating (docs/apply.md,
+// "Streaming"). The same checks and errors as the functions above. The image handed out by one read
+// lends its memory to the next but one: copy it to keep it beyond that.
+struct ImageReadBuffer {
+  std::vector<uchar> bytes;
+  cv::Mat decoded;
+};
+void ReadGreyImage(const std::string& path, ImageReadBuffer* buffer, cv::Mat* grey);
+// A .pgm is read whole as ReadDepthMap reads it (io/pgm.h), without the buffer.
+void ReadDepthMap(const std::string& path, ImageReadBuffer* buffer, cv::Mat1w* depth);
+
 }  // namespace rigcal

@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "io/calibration_input.h"
 #include "io/corners_file.h"
@@ -234,6 +235,49 @@ TEST(Dataset, DepthMapsMustBe16BitSingleChannelAndNotEmpty) {
   EXPECT_EQ(ds.Sensor("depth")->files.size(), 3u);
   EXPECT_THROW(ReadDepthMap(dir / "depth/003.png"), Error);
   EXPECT_EQ(ReadDepthMap(dir / "depth/000.png").rows, 48);
+}
+
+// Reading frame after frame into one buffer (the streaming fuse): each image as cv::imread reads it
+// (colour to grey as cvtColor makes it), the memory of two reads back reused, and the same errors
+// naming the file, a folder and an empty file included.
+TEST(Dataset, ReadingIntoABufferReusesItsMemoryAndNamesBadFiles) {
+  test::TempDir dir;
+  cv::Mat1b grey(30, 40);
+  cv::Mat3b colour(30, 40);
+  cv::Mat1w depth(30, 40);
+  cv::RNG(3).fill(grey, cv::RNG::UNIFORM, 0, 256);
+  cv::RNG(4).fill(colour, cv::RNG::UNIFORM, 0, 256);
+  cv::RNG(5).fill(depth, cv::RNG::UNIFORM, 1, 9000);
+  ASSERT_TRUE(cv::imwrite(dir / "g.png", grey) && cv::imwrite(dir / "c.png", colour) && cv::imwrite(dir / "d.png", depth));
+  ImageReadBuffer b, db;
+  cv::Mat out;
+  cv::Mat1w d;
+  std::vector<const uchar*> seen;
+  for (int k = 0; k < 4; ++k) {
+    ReadGreyImage(dir / "g.png", &b, &out);
+    EXPECT_EQ(cv::norm(out, grey, cv::NORM_INF), 0.0);
+    seen.push_back(out.data);
+    ReadDepthMap(dir / "d.png", &db, &d);
+    EXPECT_EQ(cv::norm(d, depth, cv::NORM_INF), 0.0);
+  }
+  EXPECT_EQ(seen[2], seen[0]);
+  EXPECT_EQ(seen[3], seen[1]);
+  cv::Mat expected;
+  cv::cvtColor(colour, expected, cv::COLOR_BGR2GRAY);
+  ReadGreyImage(dir / "c.png", &b, &out);
+  EXPECT_EQ(cv::norm(out, expected, cv::NORM_INF), 0.0);
+  test::WriteText(dir / "empty.png", "");
+  std::filesystem::create_directories(dir / "folder.png");
+  for (const char* bad : {"missing.png", "empty.png", "folder.png"}) {
+    try {
+      ReadGreyImage(dir / bad, &b, &out);
+      ADD_FAILURE() << bad << " was read";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(bad), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("cannot read image"), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_THROW(ReadDepthMap(dir / "g.png", &db, &d), Error);  // 8-bit: not a depth map
 }
 
 TEST(Dataset, CornersOnlyDatasetWithStringStems) {
