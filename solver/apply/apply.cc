@@ -358,7 +358,7 @@ __attribute__((target_clones("avx2", "default"))) void CorrectRowAffine(int W, c
 }  // namespace
 
 // Row v's corrected depths: hole filling from the raw values, then Z' = Z + f(Z) D; 0 = none.
-void DepthRegistration::CorrectRow(const cv::Mat1w& raw, int v, float step, float* __restrict z) const {
+void DepthRegistration::CorrectRow(const cv::Mat1w& raw, int v, float step, bool fill_holes, float* __restrict z) const {
   const int W = raw.cols, H = raw.rows;
   const DepthMeasurement& meas = model_.measurement;
   const uint16_t* r = raw[v];
@@ -370,7 +370,7 @@ void DepthRegistration::CorrectRow(const cv::Mat1w& raw, int v, float step, floa
   } else {
     for (int u = 0; u < W; ++u) z[u] = meas.IsMeasurement(r[u]) ? corrected(r[u], u) : 0.0f;
   }
-  if (!options_.fill_holes || v == 0 || v + 1 >= H) return;
+  if (!fill_holes || v == 0 || v + 1 >= H) return;
   const uint16_t* up = raw[v - 1];
   const uint16_t* down = raw[v + 1];
   for (int u = 1; u + 1 < W; ++u) {
@@ -464,6 +464,13 @@ void DrawBlockRow(const VertexRow& r0, const VertexRow& r1, const int* need, con
 // between it and the row before are drawn at once, so that only two rows of vertices exist (they
 // stay in cache; with the whole frame's vertices in memory, 4.9 MB per frame were written and read
 // again: docs/apply.md, "Speed").
+void DepthRegistration::Corrected(const cv::Mat1w& raw, cv::Mat1f* corrected) const {
+  CheckDepthSize(model_, depth_size_, raw);
+  corrected->create(raw.size());
+  const float step = 1.0f + static_cast<float>(options_.max_step);
+  for (int v = 0; v < raw.rows; ++v) CorrectRow(raw, v, step, false, (*corrected)[v]);
+}
+
 void DepthRegistration::Register(const cv::Mat1w& raw, cv::Mat1f* registered) const {
   CheckDepthSize(model_, depth_size_, raw);
   const int W = raw.cols, H = raw.rows;
@@ -484,7 +491,7 @@ void DepthRegistration::Register(const cv::Mat1w& raw, cv::Mat1f* registered) co
     VertexRow& cur = rows[v & 1];
     const VertexRow& prev = rows[(v + 1) & 1];
     float* __restrict z = zrow.data();
-    CorrectRow(raw, v, step, z);
+    CorrectRow(raw, v, step, options_.fill_holes, z);
     float* __restrict rx = cur.x.data();
     float* __restrict ry = cur.y.data();
     float* __restrict rw = cur.w.data();

@@ -92,11 +92,14 @@ class DepthRegistration {
   cv::Mat1f Register(const cv::Mat1w& raw) const;
   // The same into `registered`, whose memory is reused when it has the output size (for loops over frames).
   void Register(const cv::Mat1w& raw, cv::Mat1f* registered) const;
+  // The corrected depth in mm in the sensor's own image (0 = none, no hole filling), into `corrected`
+  // (reused when it has the size): what CorrectedDepthMm gives, with -1 as 0, from the table built once.
+  void Corrected(const cv::Mat1w& raw, cv::Mat1f* corrected) const;
   // Disparity f B / Z in pixels for a registered depth map (0 where depth is 0). Needs right and T_left_right.
   cv::Mat1f Disparity(const cv::Mat1f& registered_mm) const;
 
  private:
-  void CorrectRow(const cv::Mat1w& raw, int v, float step, float* z) const;
+  void CorrectRow(const cv::Mat1w& raw, int v, float step, bool fill_holes, float* z) const;
   DepthCalibration model_;
   std::shared_ptr<const DepthCorrectionTable> table_;
   Rectification rect_;

@@ -30,63 +30,74 @@ std::string FusionOptions::Validate() const { return agree_sigmas > 0 ? "" : "ag
 
 namespace {
 
-cv::Mat Grey(const cv::Mat& m) {
+// 8-bit grey: the image itself when it is one channel, else converted into `buffer`.
+const cv::Mat& Grey(const cv::Mat& m, cv::Mat* buffer) {
   if (m.channels() == 1) return m;
-  cv::Mat g;
-  cv::cvtColor(m, g, m.channels() == 4 ? cv::COLOR_BGRA2GRAY : cv::COLOR_BGR2GRAY);
-  return g;
-}
-
-// The grey values' standard deviation over each pixel's block: the texture the match had.
-cv::Mat1f Texture(const cv::Mat& grey, int block) {
-  cv::Mat1f f, mean, mean2;
-  grey.convertTo(f, CV_32F);
-  cv::boxFilter(f, mean, CV_32F, cv::Size(block, block));
-  cv::boxFilter(f.mul(f), mean2, CV_32F, cv::Size(block, block));
-  cv::Mat1f var = mean2 - mean.mul(mean);
-  cv::Mat1f sd;
-  cv::sqrt(cv::max(var, 0.0f), sd);
-  return sd;
+  cv::cvtColor(m, *buffer, m.channels() == 4 ? cv::COLOR_BGRA2GRAY : cv::COLOR_BGR2GRAY);
+  return *buffer;
 }
 
 }  // namespace
 
 StereoDisparity MatchStereo(const cv::Mat& left_rect, const cv::Mat& right_rect, const StereoOptions& o) {
+  StereoWorkspace w;
+  StereoDisparity out;
+  MatchStereo(left_rect, right_rect, o, &w, &out);
+  return out;
+}
+
+void MatchStereo(const cv::Mat& left_rect, const cv::Mat& right_rect, const StereoOptions& o, StereoWorkspace* w, StereoDisparity* out) {
   if (const std::string why = o.Validate(); !why.empty()) throw Error("stereo options: " + why);
   if (left_rect.empty() || left_rect.size() != right_rect.size() || left_rect.type() != right_rect.type() || left_rect.depth() != CV_8U)
     throw Error("stereo: the rectified images must be 8-bit and of one size (left " + std::to_string(left_rect.cols) + "x" +
                 std::to_string(left_rect.rows) + ", right " + std::to_string(right_rect.cols) + "x" + std::to_string(right_rect.rows) + ")");
-  const cv::Mat l = Grey(left_rect), r = Grey(right_rect);
-  cv::Mat disp16;
-  o.Matcher(l.cols)->compute(l, r, disp16);  // CV_16S, 1/16 px; (min_disparity - 1) * 16 where there is none
-  const cv::Mat1f texture = Texture(l, o.block_size);
-  StereoDisparity out;
-  out.disparity.create(l.size());
-  out.sigma.create(l.size());
+  const cv::Mat& l = Grey(left_rect, &w->grey_left);
+  const cv::Mat& r = Grey(right_rect, &w->grey_right);
+  // One matcher per workspace: StereoSGBM keeps its cost buffers between calls.
+  if (!w->matcher || w->matcher_width != l.cols) w->matcher = o.Matcher(l.cols), w->matcher_width = l.cols;
+  w->matcher->compute(l, r, w->disp16);  // CV_16S, 1/16 px; (min_disparity - 1) * 16 where there is none
+  // The grey values' standard deviation over each pixel's block: the texture the match had.
+  l.convertTo(w->values, CV_32F);
+  cv::multiply(w->values, w->values, w->squares);
+  const cv::Size block(o.block_size, o.block_size);
+  cv::boxFilter(w->values, w->mean, CV_32F, block);
+  cv::boxFilter(w->squares, w->mean2, CV_32F, block);
+  out->disparity.create(l.size());
+  out->sigma.create(l.size());
   for (int y = 0; y < l.rows; ++y) {
-    const int16_t* d = disp16.ptr<int16_t>(y);
+    const int16_t* d = w->disp16.ptr<int16_t>(y);
+    const float* m = w->mean[y];
+    const float* m2 = w->mean2[y];
+    float* disparity = out->disparity[y];
+    float* sigma = out->sigma[y];
     for (int x = 0; x < l.cols; ++x) {
       if (d[x] <= 0) {
-        out.disparity(y, x) = out.sigma(y, x) = NAN;
+        disparity[x] = sigma[x] = NAN;
         continue;
       }
-      out.disparity(y, x) = d[x] / 16.0f;
-      const double t = std::max(1e-3, static_cast<double>(texture(y, x)));
-      out.sigma(y, x) = static_cast<float>(o.sigma_px * std::max(1.0, o.texture_ref / t));
+      disparity[x] = d[x] / 16.0f;
+      const double t = std::max(1e-3, std::sqrt(std::max(0.0, static_cast<double>(m2[x]) - static_cast<double>(m[x]) * m[x])));
+      sigma[x] = static_cast<float>(o.sigma_px * std::max(1.0, o.texture_ref / t));
     }
   }
-  return out;
 }
 
 FusedDisparity FuseDisparities(const cv::Mat1f& stereo, const cv::Mat1f& stereo_sigma, const cv::Mat1f& sensor,
                                const cv::Mat1f& sensor_sigma, const FusionOptions& o) {
+  FusedDisparity f;
+  FuseDisparities(stereo, stereo_sigma, sensor, sensor_sigma, o, &f);
+  return f;
+}
+
+void FuseDisparities(const cv::Mat1f& stereo, const cv::Mat1f& stereo_sigma, const cv::Mat1f& sensor, const cv::Mat1f& sensor_sigma,
+                     const FusionOptions& o, FusedDisparity* out) {
   if (const std::string why = o.Validate(); !why.empty()) throw Error("fusion options: " + why);
   if (stereo.size() != sensor.size() || stereo_sigma.size() != stereo.size() || sensor_sigma.size() != sensor.size())
     throw Error("fusion: the stereo and sensor maps and their sigmas must be of one size");
-  FusedDisparity f;
-  f.disparity = cv::Mat1f(stereo.size(), NAN);
-  f.sigma = cv::Mat1f(stereo.size(), NAN);
-  f.source = cv::Mat1b(stereo.size(), kFusedNone);
+  FusedDisparity& f = *out;
+  f.disparity.create(stereo.size()), f.sigma.create(stereo.size()), f.source.create(stereo.size());
+  f.disparity.setTo(NAN), f.sigma.setTo(NAN), f.source.setTo(kFusedNone);
+  f.both = f.flagged = f.stereo_only = f.sensor_only = 0;
   auto has = [](float d, float s) { return std::isfinite(d) && d > 0 && std::isfinite(s) && s > 0; };
   for (int y = 0; y < stereo.rows; ++y)
     for (int x = 0; x < stereo.cols; ++x) {
@@ -115,11 +126,17 @@ FusedDisparity FuseDisparities(const cv::Mat1f& stereo, const cv::Mat1f& stereo_
         ++f.sensor_only;
       }
     }
-  return f;
 }
 
 double DepthNoiseAt1m(const cv::Mat1f& z) {
   std::vector<double> r;
+  return DepthNoiseAt1m(z, &r);
+}
+
+double DepthNoiseAt1m(const cv::Mat1f& z, std::vector<double>* scratch) {
+  std::vector<double>& r = *scratch;
+  r.clear();
+  r.reserve(z.total());  // at most one triple per pixel: no growth after the first map of a size
   for (int y = 0; y < z.rows; ++y)
     for (int x = 1; x + 1 < z.cols; ++x) {
       const float a = z(y, x - 1), b = z(y, x), c = z(y, x + 1);
@@ -142,15 +159,27 @@ double DepthNoiseAt1m(const cv::Mat1f& z) {
 }
 
 cv::Mat1f SensorDisparity(const cv::Mat1f& registered_mm, double focal_px, double baseline_mm, double noise_mm_at_1m, cv::Mat1f* sigma) {
+  cv::Mat1f d;
+  SensorDisparity(registered_mm, focal_px, baseline_mm, noise_mm_at_1m, &d, sigma);
+  return d;
+}
+
+void SensorDisparity(const cv::Mat1f& registered_mm, double focal_px, double baseline_mm, double noise_mm_at_1m, cv::Mat1f* disparity,
+                     cv::Mat1f* sigma) {
   if (!(focal_px > 0) || !(baseline_mm > 0) || !(noise_mm_at_1m > 0))
     throw Error("sensor disparity: the focal length, baseline and noise must be positive");
   const double fb = focal_px * baseline_mm, s = fb * noise_mm_at_1m / 1e6;  // (1 m)^2 in mm^2
-  cv::Mat1f d(registered_mm.size(), NAN);
-  *sigma = cv::Mat1f(registered_mm.size(), NAN);
-  for (int y = 0; y < d.rows; ++y)
-    for (int x = 0; x < d.cols; ++x)
-      if (registered_mm(y, x) > 0) d(y, x) = static_cast<float>(fb / registered_mm(y, x)), (*sigma)(y, x) = static_cast<float>(s);
-  return d;
+  disparity->create(registered_mm.size()), sigma->create(registered_mm.size());
+  for (int y = 0; y < registered_mm.rows; ++y) {
+    const float* z = registered_mm[y];
+    float* d = (*disparity)[y];
+    float* e = (*sigma)[y];
+    for (int x = 0; x < registered_mm.cols; ++x) {
+      const bool has = z[x] > 0;
+      d[x] = has ? static_cast<float>(fb / z[x]) : NAN;
+      e[x] = has ? static_cast<float>(s) : NAN;
+    }
+  }
 }
 
 namespace {
@@ -174,23 +203,30 @@ FusionPipeline::FusionPipeline(const RigCalibration& calib, const Rectification&
 }
 
 FusedFrame FusionPipeline::Run(const cv::Mat& left, const cv::Mat& right, const cv::Mat1w& raw) const {
+  FusionWorkspace w;
+  FusedFrame f;
+  Run(left, right, raw, &w, &f);
+  return f;
+}
+
+void FusionPipeline::Run(const cv::Mat& left, const cv::Mat& right, const cv::Mat1w& raw, FusionWorkspace* w, FusedFrame* f) const {
   for (const auto& [img, cam] : {std::make_pair(&left, "left"), std::make_pair(&right, "right")})
     if (img->cols != calib_.cameras.at(cam).width || img->rows != calib_.cameras.at(cam).height)
       throw Error(std::string("the ") + cam + " image is " + std::to_string(img->cols) + "x" + std::to_string(img->rows) + ", not the " +
                   cam + " camera's size");
-  FusedFrame f;
-  cv::remap(left, f.left_rect, lm1_, lm2_, cv::INTER_LINEAR);
-  cv::remap(right, f.right_rect, rm1_, rm2_, cv::INTER_LINEAR);
-  f.stereo = MatchStereo(f.left_rect, f.right_rect, stereo_);
-  f.sensor_noise_mm_at_1m = noise_;
+  cv::remap(left, f->left_rect, lm1_, lm2_, cv::INTER_LINEAR);
+  cv::remap(right, f->right_rect, rm1_, rm2_, cv::INTER_LINEAR);
+  MatchStereo(f->left_rect, f->right_rect, stereo_, &w->stereo, &f->stereo);
+  f->sensor_noise_mm_at_1m = noise_;
   if (noise_ == 0) {
-    f.sensor_noise_mm_at_1m = DepthNoiseAt1m(CorrectedDepthMm(*calib_.depth, raw));
-    if (!(f.sensor_noise_mm_at_1m > 0)) throw Error("too few depth pixels to estimate the sensor's noise from; give it");
+    reg_.Corrected(raw, &w->corrected);
+    f->sensor_noise_mm_at_1m = DepthNoiseAt1m(w->corrected, &w->noise_scratch);
+    if (!(f->sensor_noise_mm_at_1m > 0)) throw Error("too few depth pixels to estimate the sensor's noise from; give it");
   }
   const Rectification& rect = reg_.rect();
-  f.sensor = SensorDisparity(reg_.Register(raw), rect.FocalPx(), rect.BaselineMm(), f.sensor_noise_mm_at_1m, &f.sensor_sigma);
-  f.fused = FuseDisparities(f.stereo.disparity, f.stereo.sigma, f.sensor, f.sensor_sigma, fusion_);
-  return f;
+  reg_.Register(raw, &w->registered);
+  SensorDisparity(w->registered, rect.FocalPx(), rect.BaselineMm(), f->sensor_noise_mm_at_1m, &f->sensor, &f->sensor_sigma);
+  FuseDisparities(f->stereo.disparity, f->stereo.sigma, f->sensor, f->sensor_sigma, fusion_, &f->fused);
 }
 
 }  // namespace rigcal

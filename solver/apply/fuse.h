@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <string>
+#include <vector>
 
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
@@ -42,6 +43,17 @@ struct StereoDisparity {
 };
 // Rectified 8-bit grey (or BGR) images of one size; throws rigcal::Error on a size or type mismatch.
 StereoDisparity MatchStereo(const cv::Mat& left_rect, const cv::Mat& right_rect, const StereoOptions& options);
+// What matching needs besides its result, kept between frames: the matcher (its own buffers
+// included) and the intermediate images; nothing is allocated again while the size stays.
+struct StereoWorkspace {
+  cv::Ptr<cv::StereoSGBM> matcher;
+  int matcher_width = 0;
+  cv::Mat grey_left, grey_right, disp16;
+  cv::Mat1f values, squares, mean, mean2;
+};
+// The same into `out`, whose maps are reused when they have the size.
+void MatchStereo(const cv::Mat& left_rect, const cv::Mat& right_rect, const StereoOptions& options, StereoWorkspace* workspace,
+                 StereoDisparity* out);
 
 struct FusionOptions {
   double agree_sigmas = 3.0;  // beyond this many combined sigmas the two disagree: the pixel is flagged
@@ -58,6 +70,9 @@ struct FusedDisparity {
 // Inputs of one size: disparities (NaN or <= 0: none) with their sigmas (> 0 where there is a value).
 FusedDisparity FuseDisparities(const cv::Mat1f& stereo, const cv::Mat1f& stereo_sigma, const cv::Mat1f& sensor,
                                const cv::Mat1f& sensor_sigma, const FusionOptions& options);
+// The same into `out` (its maps reused when they have the size, its counts reset).
+void FuseDisparities(const cv::Mat1f& stereo, const cv::Mat1f& stereo_sigma, const cv::Mat1f& sensor, const cv::Mat1f& sensor_sigma,
+                     const FusionOptions& options, FusedDisparity* out);
 
 // The depth sensor's noise at 1 m (mm) from one corrected depth map (mm, in the sensor's own image,
 // 0 = none): second differences along rows, Z(u-1) - 2 Z(u) + Z(u+1), which a plane's slope does not
@@ -67,12 +82,17 @@ FusedDisparity FuseDisparities(const cv::Mat1f& stereo, const cv::Mat1f& stereo_
 // triples that span a step of more than 5% (an edge) are left out. NaN with fewer than 100 triples.
 // Noise correlated between neighbouring pixels (a real structured-light sensor's) is underestimated.
 double DepthNoiseAt1m(const cv::Mat1f& depth_mm);
+// The same with the second differences gathered in `scratch` (its memory kept between frames).
+double DepthNoiseAt1m(const cv::Mat1f& depth_mm, std::vector<double>* scratch);
 
 // The sensor's sigma in disparity for registered depth Z (mm, 0 = none): sigma_Z = noise_mm_at_1m (Z /
 // 1 m)^2 (structured light and stereo alike: a disparity error is a depth error growing with Z^2),
 // through d = f B / Z, sigma_d = f B sigma_Z / Z^2 = f B noise_mm_at_1m / (1 m)^2: one value for
 // every pixel that has depth. Returns the disparity and writes the sigma.
 cv::Mat1f SensorDisparity(const cv::Mat1f& registered_mm, double focal_px, double baseline_mm, double noise_mm_at_1m, cv::Mat1f* sigma);
+// The same into `disparity` and `sigma` (reused when they have the size).
+void SensorDisparity(const cv::Mat1f& registered_mm, double focal_px, double baseline_mm, double noise_mm_at_1m, cv::Mat1f* disparity,
+                     cv::Mat1f* sigma);
 
 // One frame through the whole chain, as `rigcal fuse` and bench_fuse run it: the pair rectified with
 // `rect` and matched, the raw depth map corrected, registered and turned into disparity, both fused.
@@ -82,6 +102,13 @@ struct FusedFrame {
   cv::Mat1f sensor, sensor_sigma;  // the sensor's disparity and its sigma (px)
   double sensor_noise_mm_at_1m = 0;
   FusedDisparity fused;
+};
+// One thread's buffers for FusionPipeline::Run, kept between frames (a streaming loop's worker holds
+// one, with one FusedFrame per frame in flight): after the first frame of a size nothing is allocated.
+struct FusionWorkspace {
+  StereoWorkspace stereo;
+  cv::Mat1f corrected, registered;
+  std::vector<double> noise_scratch;
 };
 class FusionPipeline {
  public:
@@ -93,6 +120,8 @@ class FusionPipeline {
   // Images of the calibration's left and right sizes, a raw depth map of the sensor's; throws
   // rigcal::Error on a size that does not fit or a map too sparse to estimate the noise from.
   FusedFrame Run(const cv::Mat& left, const cv::Mat& right, const cv::Mat1w& raw) const;
+  // The same into `out` with `workspace`'s buffers: every map of `out` reused when it has the size.
+  void Run(const cv::Mat& left, const cv::Mat& right, const cv::Mat1w& raw, FusionWorkspace* workspace, FusedFrame* out) const;
 
  private:
   RigCalibration calib_;

@@ -5,6 +5,7 @@
 #include "solver/apply/fuse.h"
 
 #include <cmath>
+#include <cstring>
 #include <iostream>
 #include <random>
 
@@ -226,6 +227,58 @@ TEST(Fuse, OnFusionDefaultScenesNoWorseThanEitherAndFlagsWhatWasMadeWrong) {
   so.view_truth = true;
   const SimulatedDataset sim = Simulate(sc, 3, so);
   EXPECT_EQ(FusedAgainstTruth(sim, sim.scene_stems, false), 4);
+}
+
+bool SameBytes(const cv::Mat& a, const cv::Mat& b) {
+  return a.size() == b.size() && a.type() == b.type() && a.isContinuous() && b.isContinuous() &&
+         std::memcmp(a.data, b.data, a.total() * a.elemSize()) == 0;
+}
+
+// The streaming form (a workspace and an output kept from frame to frame, as `rigcal fuse`'s workers
+// keep them) gives byte for byte what the one-shot form gives, counts included, and allocates no map
+// after the first frame: each map's memory stays where it was while the first frame's headers hold
+// it (a map made anew would have to land elsewhere).
+TEST(Fuse, StreamingRunReusesItsBuffersAndAgreesWithTheOneShotRun) {
+  Scenario sc = ReadScenario(test::ScenarioPath("default"));
+  sc.level = SimulationLevel::kImage;
+  sc.board_frames.count = 3;
+  sc.wall_frames.count = 0;
+  const SimulatedDataset sim = Simulate(sc, 2);
+  const FusionPipeline pipeline(sim.truth, ComputeRectification(sim.truth), RegistrationOptions(), StereoOptions(), FusionOptions(), 0.0);
+  FusionWorkspace w;
+  FusedFrame out;
+  auto maps = [&] {
+    return std::vector<cv::Mat>{out.left_rect, out.right_rect, out.stereo.disparity, out.stereo.sigma, out.sensor, out.sensor_sigma,
+                                out.fused.disparity, out.fused.sigma, out.fused.source, w.stereo.disp16, w.stereo.values, w.stereo.squares,
+                                w.stereo.mean, w.stereo.mean2, w.corrected, w.registered};
+  };
+  std::vector<cv::Mat> first;
+  const double* scratch = nullptr;
+  int frames = 0;
+  for (const auto& [stem, raw] : sim.images.at("depth")) {
+    const cv::Mat &l = sim.images.at("left").at(stem), &r = sim.images.at("right").at(stem);
+    pipeline.Run(l, r, raw, &w, &out);
+    const FusedFrame once = pipeline.Run(l, r, raw);
+    EXPECT_TRUE(SameBytes(out.fused.disparity, once.fused.disparity)) << stem;
+    EXPECT_TRUE(SameBytes(out.fused.sigma, once.fused.sigma)) << stem;
+    EXPECT_TRUE(SameBytes(out.fused.source, once.fused.source)) << stem;
+    EXPECT_TRUE(SameBytes(out.stereo.sigma, once.stereo.sigma)) << stem;
+    EXPECT_EQ(out.fused.both, once.fused.both) << stem;
+    EXPECT_EQ(out.fused.flagged, once.fused.flagged) << stem;
+    EXPECT_EQ(out.fused.stereo_only, once.fused.stereo_only) << stem;
+    EXPECT_EQ(out.fused.sensor_only, once.fused.sensor_only) << stem;
+    EXPECT_EQ(out.sensor_noise_mm_at_1m, once.sensor_noise_mm_at_1m) << stem;
+    EXPECT_GT(out.fused.both, 1000) << stem;
+    if (frames++ == 0) {
+      first = maps();
+      scratch = w.noise_scratch.data();
+      continue;
+    }
+    const std::vector<cv::Mat> now = maps();
+    for (size_t k = 0; k < now.size(); ++k) EXPECT_EQ(now[k].data, first[k].data) << "map " << k << " made anew for " << stem;
+    EXPECT_EQ(w.noise_scratch.data(), scratch) << stem;
+  }
+  EXPECT_EQ(frames, 3);
 }
 
 // A tilted plane at 0.8-2.6 m with noise 0.8 mm (Z / 1 m)^2, and a step: the estimate finds 0.8.
