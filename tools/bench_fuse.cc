@@ -1,17 +1,24 @@
 // Benchmark: the fusion pipeline of `rigcal fuse` per frame (rectify the pair, StereoSGBM, register
 // the depth map, fuse; no reading or writing), on the default rig's simulated board frames, at the
 // rectified size of the calibration and at 640x400 (the rectification's P scaled), frames in
-// parallel on 1 and 2 threads, each thread reusing its buffers. Prints frames per second and where a
-// frame's time goes. Not a test.
+// parallel on 1 and 2 threads, each thread reusing its buffers, and the streaming path of `rigcal
+// fuse` (the frames read from PNG files ahead of the work, two workers; no writing). Prints frames
+// per second and where a frame's time goes. Not a test.
 //
 // usage: bench_fuse [MIN_FRAMES] (from the repository's root)
+#include <unistd.h>
+
 #include <chrono>
+#include <filesystem>
 #include <iomanip>
 #include <iostream>
 
 #include <opencv2/core/utility.hpp>
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "io/dataset.h"
+#include "io/ordered_stream.h"
 #include "io/parallel.h"
 #include "io/rectification.h"
 #include "io/scenario.h"
@@ -42,8 +49,39 @@ struct Frame {
   cv::Mat1w depth;
 };
 
-void Bench(const SimulatedDataset& sim, const std::vector<Frame>& frames, const Rectification& rect, int num_disparities,
-           int min_frames) {
+// A frame's three files, as `rigcal fuse` reads them.
+struct Files {
+  std::string left, right, depth;
+};
+
+// The streaming path of `rigcal fuse` (io/ordered_stream.h) without its writing: the files read
+// and decoded ahead on one thread, fused on two workers with their own buffers. Frames per second.
+double Streamed(const FusionPipeline& pipeline, const std::vector<Files>& files, int n) {
+  struct Slot {
+    ImageReadBuffer lb, rb, db;
+    cv::Mat left, right;
+    cv::Mat1w raw;
+    FusedFrame out;
+  };
+  std::vector<Slot> slots(4);
+  std::vector<FusionWorkspace> workspaces(2);
+  const auto t0 = std::chrono::steady_clock::now();
+  const int failed = RunOrderedStream<Slot>(
+      n, 2, &slots,
+      [&](int i, Slot& s) {
+        const Files& f = files[static_cast<size_t>(i) % files.size()];
+        ReadGreyImage(f.left, &s.lb, &s.left);
+        ReadGreyImage(f.right, &s.rb, &s.right);
+        ReadDepthMap(f.depth, &s.db, &s.raw);
+      },
+      [&](int, Slot& s, int w) { pipeline.Run(s.left, s.right, s.raw, &workspaces[static_cast<size_t>(w)], &s.out); },
+      [](int, Slot&) {}, [](int i, const std::string& what) { std::cerr << "frame " << i << ": " << what << "\n"; });
+  if (failed > 0) throw std::runtime_error("streaming: frames failed");
+  return n / Since(t0);
+}
+
+void Bench(const SimulatedDataset& sim, const std::vector<Frame>& frames, const std::vector<Files>& files, const Rectification& rect,
+           int num_disparities, int min_frames) {
   StereoOptions so;
   so.num_disparities = num_disparities;
   const double noise = sim.scenario.depth.noise_mm_at_1m > 0 ? sim.scenario.depth.noise_mm_at_1m : 1.0;
@@ -76,11 +114,14 @@ void Bench(const SimulatedDataset& sim, const std::vector<Frame>& frames, const 
   for (int threads : {1, 2}) {
     const auto t0 = std::chrono::steady_clock::now();
     ParallelFor(n, [&](int i) {
+      thread_local FusionWorkspace w;
+      thread_local FusedFrame out;
       const Frame& f = frames[static_cast<size_t>(i) % frames.size()];
-      pipeline.Run(f.left, f.right, f.depth);
+      pipeline.Run(f.left, f.right, f.depth, &w, &out);
     }, threads);
     fps[threads - 1] = n / Since(t0);
   }
+  const double streamed = Streamed(pipeline, files, n);
   // The yardstick: OpenCV's StereoSGBM alone on the same rectified pairs, the same settings.
   std::vector<std::pair<cv::Mat, cv::Mat>> rectified;
   for (const Frame& f : frames) {
@@ -101,8 +142,8 @@ void Bench(const SimulatedDataset& sim, const std::vector<Frame>& frames, const 
   }
   const double total = stage[0] + stage[1] + stage[2] + stage[3];
   std::cout << std::fixed << std::setprecision(1) << rect.size.width << "x" << rect.size.height << ", " << so.DisparitiesFor(rect.size.width)
-            << " disparities: the pipeline " << fps[0] << " fps on 1 thread, " << fps[1] << " on 2 (OpenCV's StereoSGBM alone " << sgbm_fps[0]
-            << ", " << sgbm_fps[1] << "); per frame on 1 thread " << 1e3 * total / n << " ms: rectify " << 1e3 * stage[0] / n
+            << " disparities: the pipeline " << fps[0] << " fps on 1 thread, " << fps[1] << " on 2, streamed from PNG files " << streamed
+            << " (OpenCV's StereoSGBM alone " << sgbm_fps[0] << ", " << sgbm_fps[1] << "); per frame on 1 thread " << 1e3 * total / n << " ms: rectify " << 1e3 * stage[0] / n
             << ", matching and its sigma " << 1e3 * stage[1] / n << ", register " << 1e3 * stage[2] / n << ", fuse " << 1e3 * stage[3] / n << "\n";
 }
 
@@ -122,11 +163,21 @@ int main(int argc, char** argv) {
         frames.push_back({sim.images.at("left").at(stem), sim.images.at("right").at(stem), depth});
     if (frames.empty()) throw std::runtime_error("no frame has left, right and depth images");
     const Rectification rect = ComputeRectification(sim.truth);
+    // The frames as files, for the streaming path: PNG as `rigcal simulate` writes them.
+    const std::string dir = (std::filesystem::temp_directory_path() / ("bench_fuse." + std::to_string(::getpid()))).string();
+    std::filesystem::create_directories(dir);
+    std::vector<Files> files;
+    for (size_t i = 0; i < frames.size(); ++i) {
+      const std::string p = dir + "/" + std::to_string(i);
+      files.push_back({p + "_left.png", p + "_right.png", p + "_depth.png"});
+      cv::imwrite(files.back().left, frames[i].left), cv::imwrite(files.back().right, frames[i].right), cv::imwrite(files.back().depth, frames[i].depth);
+    }
     cv::setNumThreads(1);  // frames run in parallel; no nested OpenCV threads
     std::cout << "machine: " << WorkerThreads(0) << " cores; " << frames.size() << " frames of the default rig, each configuration "
               << std::max(min_frames, static_cast<int>(frames.size())) << " frames\n";
-    Bench(sim, frames, rect, 0, min_frames);
-    Bench(sim, frames, Scaled(rect, cv::Size(640, 400)), 64, min_frames);
+    Bench(sim, frames, files, rect, 0, min_frames);
+    Bench(sim, frames, files, Scaled(rect, cv::Size(640, 400)), 64, min_frames);
+    std::filesystem::remove_all(dir);
   } catch (const std::exception& e) {
     std::cerr << "bench_fuse: " << e.what() << " (run from the repository's root)\n";
     return 1;

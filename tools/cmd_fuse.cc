@@ -7,6 +7,7 @@
 #include <map>
 
 #include <gflags/gflags.h>
+#include <glog/logging.h>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -14,6 +15,8 @@
 #include "io/calibration_file.h"
 #include "io/dataset.h"
 #include "io/error.h"
+#include "io/ordered_stream.h"
+#include "io/parallel.h"
 #include "io/rectification.h"
 #include "solver/apply/apply.h"
 #include "solver/apply/fuse.h"
@@ -30,6 +33,7 @@ DECLARE_double(fov_scale);
 DECLARE_double(max_step);
 DECLARE_bool(fill_holes);
 DECLARE_string(out);
+DECLARE_int32(threads);
 DECLARE_bool(strict);
 DEFINE_bool(scene_check, true, "fuse: check the calibration on the scene: stereo against sensor by region and distance (DIR/scene_check.md)");
 
@@ -84,6 +88,49 @@ cv::Mat SourcePicture(const cv::Mat1b& source) {
   return c;
 }
 
+// One frame in flight: what it was read into, fused into and checked with, reused by later frames.
+struct FuseSlot {
+  ImageReadBuffer left_buffer, right_buffer, depth_buffer;
+  cv::Mat left, right;
+  cv::Mat1w raw;
+  FusedFrame fused;
+  std::vector<cv::Mat1f> moved;  // the sensor's disparity under each sigma direction (the scene check)
+  cv::Mat1f registered, unused;
+  cv::Mat1w depth_mm, disparity16, sigma_milli_px;
+};
+
+// The outputs of one frame, each file whole or not at all.
+struct FuseWriter {
+  fs::path out;
+  double fb;  // focal length x baseline of the rectification (px mm)
+
+  void Write(const std::string& stem, FuseSlot& s) const {
+    const FusedDisparity& f = s.fused.fused;
+    for (cv::Mat1w* m : {&s.depth_mm, &s.disparity16, &s.sigma_milli_px}) m->create(f.disparity.size()), m->setTo(0);
+    double max_d = 1;
+    for (int y = 0; y < f.disparity.rows; ++y)
+      for (int x = 0; x < f.disparity.cols; ++x) {
+        const float d = f.disparity(y, x);
+        if (!(d > 0)) continue;
+        s.depth_mm(y, x) = cv::saturate_cast<uint16_t>(std::round(fb / d));
+        s.disparity16(y, x) = cv::saturate_cast<uint16_t>(std::round(16 * d));
+        s.sigma_milli_px(y, x) = cv::saturate_cast<uint16_t>(std::round(1000 * f.sigma(y, x)));
+        max_d = std::max(max_d, static_cast<double>(d));
+      }
+    const std::string png = stem + ".png";
+    WriteImageAtomically((out / "fused_depth" / png).string(), s.depth_mm);
+    WriteImageAtomically((out / "fused_disparity" / png).string(), s.disparity16);
+    WriteImageAtomically((out / "sigma" / png).string(), s.sigma_milli_px);
+    WriteImageAtomically((out / "source" / png).string(), f.source);
+    cv::Mat grey, picture;
+    cv::cvtColor(s.fused.left_rect, grey, cv::COLOR_GRAY2BGR);
+    cv::hconcat(std::vector<cv::Mat>{grey, Coloured(s.fused.stereo.disparity, max_d), Coloured(s.fused.sensor, max_d),
+                                     Coloured(f.disparity, max_d), SourcePicture(f.source)},
+                picture);
+    WriteImageAtomically((out / "side_by_side" / png).string(), picture);
+  }
+};
+
 int RunFuse(const std::vector<std::string>& args) {
   if (args.size() != 2) return UsageError("fuse", "expects CALIB and a FOLDER with left/, right/ and depth/");
   if (FLAGS_out.empty()) return UsageError("fuse", "--out DIR is required");
@@ -116,51 +163,52 @@ int RunFuse(const std::vector<std::string>& args) {
     for (const RigCalibration& c : RegistrationSigmaDirections(calib, &sigma_note)) perturbed.emplace_back(c, rect, ro);
   }
   for (const char* sub : {"fused_depth", "fused_disparity", "sigma", "source", "side_by_side"}) MakeDirectories((out / sub).string());
-  std::vector<std::string> names;
-  for (const Frame& f : frames) names.push_back(f.left);
-  const double fb = rect.FocalPx() * rect.BaselineMm();
   const auto t0 = std::chrono::steady_clock::now();
-  const int failed = ForEachInputFile("fuse", names, [&](int i) {
-    const Frame& fr = frames[static_cast<size_t>(i)];
-    const cv::Mat1w raw = ReadDepthMap(fr.depth);
-    const FusedFrame ff = pipeline->Run(ReadGreyImage(fr.left), ReadGreyImage(fr.right), raw);
-    const FusedDisparity& f = ff.fused;
-    const double noise = ff.sensor_noise_mm_at_1m;
-    if (check) {
-      std::vector<cv::Mat1f> moved;
-      cv::Mat1f unused;
-      for (const DepthRegistration& r : perturbed) moved.push_back(SensorDisparity(r.Register(raw), rect.FocalPx(), rect.BaselineMm(), 1.0, &unused));
-      check->Add(ff.stereo.disparity, ff.stereo.sigma, ff.sensor, moved, ff.left_rect, ff.right_rect);
-    }
-    cv::Mat1w depth(f.disparity.size(), uint16_t(0)), disp(f.disparity.size(), uint16_t(0)), sigma(f.disparity.size(), uint16_t(0));
-    double max_d = 1;
-    for (int y = 0; y < depth.rows; ++y)
-      for (int x = 0; x < depth.cols; ++x) {
-        const float d = f.disparity(y, x);
-        if (!(d > 0)) continue;
-        depth(y, x) = cv::saturate_cast<uint16_t>(std::round(fb / d));
-        disp(y, x) = cv::saturate_cast<uint16_t>(std::round(16 * d));
-        sigma(y, x) = cv::saturate_cast<uint16_t>(std::round(1000 * f.sigma(y, x)));
-        max_d = std::max(max_d, static_cast<double>(d));
-      }
-    const std::string png = fr.stem + ".png";
-    WriteImageAtomically((out / "fused_depth" / png).string(), depth);
-    WriteImageAtomically((out / "fused_disparity" / png).string(), disp);
-    WriteImageAtomically((out / "sigma" / png).string(), sigma);
-    WriteImageAtomically((out / "source" / png).string(), f.source);
-    cv::Mat grey, picture;
-    cv::cvtColor(ff.left_rect, grey, cv::COLOR_GRAY2BGR);
-    cv::hconcat(std::vector<cv::Mat>{grey, Coloured(ff.stereo.disparity, max_d), Coloured(ff.sensor, max_d), Coloured(f.disparity, max_d),
-                                     SourcePicture(f.source)},
-                picture);
-    WriteImageAtomically((out / "side_by_side" / png).string(), picture);
-    const double n = static_cast<double>(f.disparity.total());
-    std::cout << fr.stem << ": sensor noise " << noise << " mm at 1 m" << (FLAGS_sensor_noise_mm_at_1m == 0 ? " (estimated)" : "") << "; both " << 100 * f.both / n << "%, flagged " << 100 * f.flagged / n << "%, stereo only "
-              << 100 * f.stereo_only / n << "%, sensor only " << 100 * f.sensor_only / n << "%\n";
-  });
+  // The frames as a stream (docs/apply.md, "Streaming"): read ahead on one thread, fused, checked and
+  // written on the workers, reported in order here; every buffer kept in its slot or worker.
+  const int workers = WorkerThreads(FLAGS_threads);
+  std::vector<FuseSlot> slots(static_cast<size_t>(workers + 2));
+  std::vector<FusionWorkspace> workspaces(static_cast<size_t>(workers));
+  const FuseWriter writer{out, rect.FocalPx() * rect.BaselineMm()};
+  const int n = static_cast<int>(frames.size());
+  const int failed = RunOrderedStream<FuseSlot>(
+      n, workers, &slots,
+      [&](int i, FuseSlot& s) {
+        const Frame& fr = frames[static_cast<size_t>(i)];
+        ReadGreyImage(fr.left, &s.left_buffer, &s.left);
+        ReadGreyImage(fr.right, &s.right_buffer, &s.right);
+        ReadDepthMap(fr.depth, &s.depth_buffer, &s.raw);
+      },
+      [&](int i, FuseSlot& s, int w) {
+        pipeline->Run(s.left, s.right, s.raw, &workspaces[static_cast<size_t>(w)], &s.fused);
+        if (check) {
+          s.moved.resize(perturbed.size());
+          for (size_t k = 0; k < perturbed.size(); ++k) {
+            perturbed[k].Register(s.raw, &s.registered);
+            SensorDisparity(s.registered, rect.FocalPx(), rect.BaselineMm(), 1.0, &s.moved[k], &s.unused);
+          }
+          check->Add(s.fused.stereo.disparity, s.fused.stereo.sigma, s.fused.sensor, s.moved, s.fused.left_rect, s.fused.right_rect);
+        }
+        writer.Write(frames[static_cast<size_t>(i)].stem, s);
+      },
+      [&](int i, FuseSlot& s) {
+        const FusedDisparity& f = s.fused.fused;
+        const double px = static_cast<double>(f.disparity.total());
+        std::cout << frames[static_cast<size_t>(i)].stem << ": sensor noise " << s.fused.sensor_noise_mm_at_1m << " mm at 1 m"
+                  << (FLAGS_sensor_noise_mm_at_1m == 0 ? " (estimated)" : "") << "; both " << 100 * f.both / px << "%, flagged "
+                  << 100 * f.flagged / px << "%, stereo only " << 100 * f.stereo_only / px << "%, sensor only " << 100 * f.sensor_only / px << "%\n";
+        if ((i + 1) % 50 == 0 || i + 1 == n) LOG(INFO) << "fuse: " << i + 1 << "/" << n << " frames";
+      },
+      [&](int i, const std::string& what) {
+        const Frame& fr = frames[static_cast<size_t>(i)];
+        const bool named = what.rfind(fr.left, 0) == 0 || what.rfind(fr.right, 0) == 0 || what.rfind(fr.depth, 0) == 0;
+        std::cerr << (named ? what : fr.left + ": " + what)
+                  << "; skipped\n";
+      });
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::cout << "fused " << frames.size() - failed << " of " << frames.size() << " frames into " << FLAGS_out << " (" << rect.size.width
-            << "x" << rect.size.height << ", " << (frames.size() - failed) / seconds << " frames/s with reading and writing)\n";
+            << "x" << rect.size.height << ", " << (frames.size() - failed) / seconds << " frames/s with reading and writing, " << workers
+            << " workers)\n";
   if (check) {
     const SceneCheckResult r = check->Finish();
     WriteFileAtomically((out / "scene_check.md").string(), r.Markdown());

@@ -138,6 +138,10 @@ TEST(Cli, FuseWritesEveryMapAndCoversTheUnion) {
   EXPECT_EQ(r.exit_code, 1) << r.output;  // one frame failed
   EXPECT_NE(r.output.find("odd.png"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("fused 2 of 3 frames"), std::string::npos) << r.output;
+  // Frames are reported in their stems' order, whichever worker finished first (io/ordered_stream.h).
+  const std::string first = std::min(stems[0], stems[1]), second = std::max(stems[0], stems[1]);
+  ASSERT_NE(r.output.find(second + ": sensor noise"), std::string::npos) << r.output;
+  EXPECT_LT(r.output.find(first + ": sensor noise"), r.output.find(second + ": sensor noise")) << r.output;
   // The scene check over the two frames that fused, its summary printed and its table written.
   EXPECT_NE(r.output.find("scene check over 2 frames"), std::string::npos) << r.output;
   EXPECT_TRUE(std::filesystem::exists(out + "/scene_check.md"));
