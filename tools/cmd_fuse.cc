@@ -36,6 +36,10 @@ DECLARE_string(out);
 DECLARE_int32(threads);
 DECLARE_bool(strict);
 DEFINE_bool(scene_check, true, "fuse: check the calibration on the scene: stereo against sensor by region and distance (DIR/scene_check.md)");
+DEFINE_double(scene_stereo_floor_px, rigcal::SceneCheckOptions().stereo_floor_px,
+              "fuse: the scene check's floor for the stereo's own bias (px), in quadrature with each group's standard error "
+              "(measured on rendered pairs: docs/apply.md, \"Scene check\"; a real pair's gain, blur and vignetting may need more)");
+DEFINE_int32(scene_block_px, rigcal::SceneCheckOptions().block_px, "fuse: the scene check's block side (px): one sample per block");
 
 namespace rigcal {
 namespace {
@@ -138,7 +142,9 @@ int RunFuse(const std::vector<std::string>& args) {
   so.num_disparities = FLAGS_num_disparities, so.block_size = FLAGS_block_size, so.sigma_px = FLAGS_stereo_sigma_px;
   FusionOptions fo;
   fo.agree_sigmas = FLAGS_agree_sigmas;
-  for (const std::string& why : {so.Validate(), fo.Validate()})
+  SceneCheckOptions sco;
+  sco.stereo_floor_px = FLAGS_scene_stereo_floor_px, sco.block_px = FLAGS_scene_block_px;
+  for (const std::string& why : {so.Validate(), fo.Validate(), sco.Validate()})
     if (!why.empty()) return UsageError("fuse", why);
   if (!(FLAGS_sensor_noise_mm_at_1m >= 0)) return UsageError("fuse", "--sensor_noise_mm_at_1m must be 0 (estimated) or positive");
   const RigCalibration calib = ReadCalibration(args[0]);
@@ -159,7 +165,7 @@ int RunFuse(const std::vector<std::string>& args) {
   std::vector<DepthRegistration> perturbed;
   std::string sigma_note;
   if (FLAGS_scene_check) {
-    check.emplace(rect.size, rect.FocalPx() * rect.BaselineMm(), SceneCheckOptions());
+    check.emplace(rect.size, rect.FocalPx() * rect.BaselineMm(), sco);
     for (const RigCalibration& c : RegistrationSigmaDirections(calib, &sigma_note)) perturbed.emplace_back(c, rect, ro);
   }
   for (const char* sub : {"fused_depth", "fused_disparity", "sigma", "source", "side_by_side"}) MakeDirectories((out / sub).string());
@@ -228,7 +234,8 @@ const CommandRegistrar kRegister({"fuse", "stereo disparity (StereoSGBM) and the
                                   "on by default) compares stereo and sensor by region and distance against what the data's scatter\n"
                                   "and the sigmas of T_left_ir, the depth shift and the IR camera allow: DIR/scene_check.md and its summary line; --strict exits 5 when it fails.",
                                   {"out", "threads", "balance", "fov_scale", "max_step", "fill_holes", "num_disparities", "block_size",
-                                   "stereo_sigma_px", "sensor_noise_mm_at_1m", "agree_sigmas", "scene_check", "strict"},
+                                   "stereo_sigma_px", "sensor_noise_mm_at_1m", "agree_sigmas", "scene_check", "scene_stereo_floor_px", "scene_block_px",
+                                   "strict"},
                                   RunFuse});
 
 }  // namespace

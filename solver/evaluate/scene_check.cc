@@ -18,7 +18,7 @@ std::string SceneCheckOptions::Validate() const {
   for (size_t i = 0; i < distance_edges_mm.size(); ++i)
     if (!(distance_edges_mm[i] > 0) || (i > 0 && !(distance_edges_mm[i] > distance_edges_mm[i - 1])))
       return "the scene check's distance edges must be positive and increasing";
-  if (block_px < 4 || min_block_pixels < 1 || min_blocks < 2) return "the scene check's blocks: at least 4 px, 1 pixel and 2 blocks";
+  if (block_px < 4 || block_px > 256 || min_block_pixels < 1 || min_blocks < 2) return "the scene check's blocks: 4 to 256 px, at least 1 pixel and 2 blocks";
   if (!(stereo_floor_px >= 0) || !(sgbm_floor_px >= 0)) return "the scene check's stereo floor must not be negative";
   if (!(max_stereo_sigma_px > 0) || !(edge_px > 0) || !(family_alarm > 0 && family_alarm < 1))
     return "the scene check's stereo sigma and edge must be positive, its alarm rate in (0, 1)";
@@ -71,28 +71,39 @@ float Sample(const cv::Mat1f& img, double x, int y) {
 }
 
 // The horizontal shift (px) to add to the sensor's disparity `d` over the block's pixels so that the
-// right image R(x - d - shift, y) matches the left L(x, y) best (means removed), three Gauss-Newton
-// steps from 0. NaN when the block has no gradient or a sample falls outside.
+// right image R(x - d - shift, y) matches the left L(x, y) best, each with its mean removed and the
+// left scaled to the right's contrast (the two cameras' exposure, gain and vignetting differ: with
+// means removed only, a right camera of gain 0.7 read a 0.3 px error as 0.37,
+// SceneCheck.PhotometricShiftMeasuresTheSensorsDisparityError), three Gauss-Newton steps from 0.
+// NaN when the block has no gradient or contrast, or a sample falls outside.
 double PhotometricShift(const cv::Mat1f& L, const cv::Mat1f& R, const std::vector<cv::Point>& px, const std::vector<float>& d) {
+  const double n = static_cast<double>(px.size());
+  double ml = 0, ll = 0;
+  for (const cv::Point& p : px) ml += L(p.y, p.x), ll += static_cast<double>(L(p.y, p.x)) * L(p.y, p.x);
+  ml /= n;
+  const double sl = std::sqrt(std::max(0.0, ll / n - ml * ml));
+  if (!(sl > 0)) return NAN;
   double shift = 0;
+  std::vector<float> r(px.size()), g(px.size());
   for (int it = 0; it < 3; ++it) {
-    double ml = 0, mr = 0;
-    std::vector<float> r(px.size()), g(px.size());
+    double mr = 0, rr = 0;
     for (size_t i = 0; i < px.size(); ++i) {
       const double xr = px[i].x - d[i] - shift;
       r[i] = Sample(R, xr, px[i].y);
       g[i] = 0.5f * (Sample(R, xr + 1, px[i].y) - Sample(R, xr - 1, px[i].y));
       if (!std::isfinite(r[i]) || !std::isfinite(g[i])) return NAN;
-      ml += L(px[i].y, px[i].x), mr += r[i];
+      mr += r[i], rr += static_cast<double>(r[i]) * r[i];
     }
-    ml /= px.size(), mr /= px.size();
+    mr /= n;
+    const double sr = std::sqrt(std::max(0.0, rr / n - mr * mr));
+    if (!(sr > 0)) return NAN;
     double eg = 0, gg = 0;
     for (size_t i = 0; i < px.size(); ++i) {
-      const double e = (L(px[i].y, px[i].x) - ml) - (r[i] - mr);
+      const double e = (L(px[i].y, px[i].x) - ml) * (sr / sl) - (r[i] - mr);
       eg += e * g[i], gg += static_cast<double>(g[i]) * g[i];
     }
     if (!(gg > 0)) return NAN;
-    // L = R(x - d - shift - step) ~ R(.) - step g: step = -sum e g / sum g^2 with e = L - R(.).
+    // L' = R(x - d - shift - step) ~ R(.) - step g: step = -sum e g / sum g^2 with e = L' - R(.).
     shift -= eg / gg;
     if (std::abs(shift) > 2) return NAN;  // not the same surface
   }

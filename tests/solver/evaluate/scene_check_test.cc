@@ -62,25 +62,31 @@ TEST(SceneCheck, NamesTheRegionWhereStereoAndSensorDisagree) {
 // The photometric shift: a smooth texture L(x, y), the right image R(x, y) = L(x + 10.3, y) (true
 // disparity 10.3 px), the sensor saying 10.0: stereo minus sensor is +0.3 px in every region, and
 // the check (a floor of 0.02 px) calls it inconsistent; with the sensor at 10.3 it is consistent.
+// The right camera as bright (gain 1, offset 0) and as a real pair's other camera may be: gain 0.7
+// and an offset of +25 grey levels (another exposure and lens vignetting at the block's scale). The
+// shift against the sensor's disparity is the same, 0.3 px where the sensor says 10.0 for 10.3.
 TEST(SceneCheck, PhotometricShiftMeasuresTheSensorsDisparityError) {
   const cv::Size size(300, 240);
   auto texture = [](double x, double y) { return 128 + 50 * std::sin(0.7 * x + 0.3 * y) + 40 * std::sin(0.23 * x - 0.5 * y); };
-  cv::Mat1b left(size), right(size);
-  for (int y = 0; y < size.height; ++y)
-    for (int x = 0; x < size.width; ++x) {
-      left(y, x) = cv::saturate_cast<uchar>(texture(x, y));
-      right(y, x) = cv::saturate_cast<uchar>(texture(x + 10.3, y));
+  for (const double gain : {1.0, 0.7}) {
+    const double offset = gain == 1.0 ? 0.0 : 25.0;
+    cv::Mat1b left(size), right(size);
+    for (int y = 0; y < size.height; ++y)
+      for (int x = 0; x < size.width; ++x) {
+        left(y, x) = cv::saturate_cast<uchar>(texture(x, y));
+        right(y, x) = cv::saturate_cast<uchar>(offset + gain * texture(x + 10.3, y));
+      }
+    const cv::Mat1f stereo(size, 10.3f), sigma(size, 0.25f);
+    SceneCheckOptions o;
+    o.block_px = 20, o.distance_edges_mm = {};
+    for (const float said : {10.0f, 10.3f}) {
+      SceneCheck check(size, 20000, o);
+      check.Add(stereo, sigma, cv::Mat1f(size, said), {}, left, right);
+      const SceneCheckResult r = check.Finish();
+      ASSERT_EQ(r.groups.size(), 9u);
+      for (const SceneGroup& g : r.groups) EXPECT_NEAR(g.mean_px, 10.3 - said, 0.02) << g.region << " sensor " << said << " gain " << gain;
+      EXPECT_EQ(r.consistent, said == 10.3f) << said << " gain " << gain;
     }
-  const cv::Mat1f stereo(size, 10.3f), sigma(size, 0.25f);
-  SceneCheckOptions o;
-  o.block_px = 20, o.distance_edges_mm = {};
-  for (const float said : {10.0f, 10.3f}) {
-    SceneCheck check(size, 20000, o);
-    check.Add(stereo, sigma, cv::Mat1f(size, said), {}, left, right);
-    const SceneCheckResult r = check.Finish();
-    ASSERT_EQ(r.groups.size(), 9u);
-    for (const SceneGroup& g : r.groups) EXPECT_NEAR(g.mean_px, 10.3 - said, 0.02) << g.region << " sensor " << said;
-    EXPECT_EQ(r.consistent, said == 10.3f) << said;
   }
 }
 
