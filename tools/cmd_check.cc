@@ -68,7 +68,7 @@ std::string WriteFramePlot(const std::string& dir, const CheckResult& r) {
 // Every depth frame's figures, one row each (DIR/depth_frames.csv: what the picture below draws, for
 // plotting several calibrations together, as scripts/real_data_figures.sh does).
 void WriteDepthTable(const std::string& path, const CheckResult& r) {
-  std::string text = CsvLine({"stem", "kind", "points", "z_mm", "raw_mean_mm", "raw_rms_mm", "mean_mm", "rms_mm", "noise_mm", "predicted_mm"});
+  std::string text = CsvLine({"stem", "kind", "points", "z_mm", "raw_mean_mm", "raw_rms_mm", "mean_mm", "rms_mm", "noise_mm", "predicted_mm", "calibration_mm"});
   auto num = [](double v) {
     std::ostringstream o;
     o << std::setprecision(7) << v;
@@ -76,7 +76,7 @@ void WriteDepthTable(const std::string& path, const CheckResult& r) {
   };
   for (const auto& d : r.depth)
     text += CsvLine({d.stem, d.kind, std::to_string(d.points), num(d.z_mm), num(d.raw_mean_mm), num(d.raw_rms_mm), num(d.mean_mm),
-                     num(d.rms_mm), num(d.noise_mm), num(d.predicted_mm)});
+                     num(d.rms_mm), num(d.noise_mm), num(d.predicted_mm), num(d.calibration_mm)});
   WriteFileAtomically(path, text);
 }
 

@@ -14,6 +14,7 @@
 #include "residuals/rigid.h"
 #include "residuals/statistics.h"
 #include "solver/apply/apply.h"
+#include "solver/evaluate/scene_check.h"
 #include "solver/staged/depth_only_start.h"
 
 namespace rigcal {
@@ -134,7 +135,7 @@ void CheckCornerTransfers(const CalibrationInput& in, const RigCalibration& cali
 }
 
 // What one depth frame's pixels say against a plane: the residuals Z - plane(ray) at every step-th
-// pixel with a measurement, and the noise from neighbouring pixels' differences (1.4826 MAD / sqrt 2).
+// pixel with a measurement, and the noise from the differences of residuals 8 px apart (DifferenceNoise).
 struct DepthResiduals {
   std::vector<double> r, z;
   std::vector<Eigen::Vector3d> rays;
@@ -168,30 +169,48 @@ double BlockMeansStandardError(const DepthResiduals& d) {
   return std::sqrt(s2 / (means.size() - 1) / means.size());
 }
 
+// The depth noise from differences of residuals `lag` px apart along rows: their standard deviation
+// within the 1st-99th percentiles (over 0.9346, a normal's there) over sqrt 2. Not the MAD: a
+// quantised map (Kinect disparity, whole mm) has mostly zero differences between neighbours, and
+// on kinect-v1-xw1120's walls the MAD was 0.03-0.05 disparity units where the differences' standard
+// deviation is 0.27-0.36. Not neighbours: a structured-light sensor's errors are correlated over its
+// matching window; those walls' differences grow from 0.3 units at 1 px to a shoulder of 0.5-0.55 at
+// 8-12 px (docs/check.md, "Depth noise").
+double DifferenceNoise(std::vector<double> diffs) {
+  if (diffs.size() < 20) return NAN;
+  std::sort(diffs.begin(), diffs.end());
+  const size_t cut = diffs.size() / 100;
+  double sum = 0, sq = 0;
+  for (size_t i = cut; i + cut < diffs.size(); ++i) sum += diffs[i], sq += diffs[i] * diffs[i];
+  const double n = static_cast<double>(diffs.size() - 2 * cut), var = std::max(0.0, sq / n - (sum / n) * (sum / n));
+  return std::sqrt(var) / 0.9346 / std::sqrt(2.0);
+}
+
 DepthResiduals Residuals(const cv::Mat1f& z_mm, const cv::Mat3d& rays, const Plane& plane, const cv::Mat1b& mask, int step) {
   DepthResiduals out;
-  std::vector<double> diffs;
+  std::vector<double> diffs, row;
+  // The lag of the noise's differences: 8 px of a 640 px wide map (the shoulder above), at least one step.
+  const int lag = std::max(1, static_cast<int>(std::lround(z_mm.cols / 80.0 / step)));
   for (int v = 0; v < z_mm.rows; v += step) {
-    double prev = NAN;
+    row.clear();
     for (int u = 0; u < z_mm.cols; u += step) {
+      row.push_back(NAN);
       const cv::Vec3d& q = rays(v, u);
       const bool use = (mask.empty() || mask(v, u)) && z_mm(v, u) > 0 && std::isfinite(q[0]);
-      if (!use) {
-        prev = NAN;
-        continue;
-      }
+      if (!use) continue;
       const Eigen::Vector3d ray(q[0], q[1], q[2]);
       const double r = z_mm(v, u) - plane.DepthAlongRay(ray);
       if (!std::isfinite(r)) continue;
-      if (std::isfinite(prev)) diffs.push_back(std::abs(r - prev));
-      prev = r;
+      row.back() = r;
+      const size_t j = row.size() - 1;
+      if (j >= static_cast<size_t>(lag) && std::isfinite(row[j - lag])) diffs.push_back(r - row[j - lag]);
       out.r.push_back(r);
       out.z.push_back(z_mm(v, u));
       out.rays.push_back(ray);
       out.where.emplace_back(u, v);
     }
   }
-  if (diffs.size() >= 20) out.noise_mm = 1.4826 * Median(diffs) / std::sqrt(2.0);
+  out.noise_mm = DifferenceNoise(std::move(diffs));
   return out;
 }
 
@@ -257,8 +276,24 @@ DepthMaps Convert(const RigCalibration& calib, const cv::Mat1w& raw) {
   return {CorrectedDepthMm(plain, raw), CorrectedDepthMm(*calib.depth, raw)};
 }
 
+// The calibration moved along one sigma direction of what moves the sensor's registration, with its
+// depth rays (RegistrationSigmaDirections).
+struct SigmaDirection {
+  RigCalibration calib;
+  cv::Mat3d rays;
+};
+
+std::vector<SigmaDirection> SigmaDirections(const RigCalibration& calib, cv::Size size, int threads, std::vector<std::string>* log) {
+  std::string note;
+  std::vector<SigmaDirection> out;
+  for (RigCalibration& c : RegistrationSigmaDirections(calib, &note))
+    out.push_back({c, DepthRayMap(c.cameras.at("ir"), size, c.depth->shift_u_px, c.depth->shift_v_px, threads)});
+  if (!note.empty()) log->push_back("depth boards: " + note);
+  return out;
+}
+
 void CheckBoardDepth(const CalibrationInput& in, const RigCalibration& calib, const std::map<std::string, PoseFit>& left,
-                     const cv::Mat3d& rays, int step, CheckResult* res) {
+                     const cv::Mat3d& rays, const std::vector<SigmaDirection>& dirs, int step, CheckResult* res) {
   const Camera& ir = calib.cameras.at("ir");
   const Eigen::Matrix4d T_ir_left = calib.CameraFromLeft("ir");
   for (const auto& [stem, raw] : in.board_depth) {
@@ -290,7 +325,16 @@ void CheckBoardDepth(const CalibrationInput& in, const RigCalibration& calib, co
     const double independent = d.noise_mm / std::sqrt(static_cast<double>(d.points));
     const double blocks = BlockMeansStandardError(c);
     const double depth_se = std::isfinite(blocks) ? std::max(independent, blocks) : independent;
-    d.predicted_mm = std::sqrt(g.dot(f.cov * g) + depth_se * depth_se);
+    // The calibration's own uncertainty (T_left_ir, the shift, the IR camera): the mean again along each
+    // of its sigma directions, the changes summed in squares. On kinect-v1-xw1120 calibrated from its
+    // even frames, T_left_ir's sigma of 13 mm across the view moves a tilted board's mean by mm.
+    double c2 = 0;
+    for (const SigmaDirection& k : dirs) {
+      const DepthResiduals ck = Residuals(maps.corrected, k.rays, BoardPlane(k.calib.CameraFromLeft("ir") * f.T_cam_board), mask, step);
+      if (ck.r.size() * 2 >= c.r.size()) c2 += std::pow(Mean(ck.r) - d.mean_mm, 2);
+    }
+    d.calibration_mm = std::sqrt(c2);
+    d.predicted_mm = std::sqrt(g.dot(f.cov * g) + depth_se * depth_se + c2);
     res->depth.push_back(d);
   }
 }
@@ -404,7 +448,8 @@ CheckResult CheckCalibration(const CalibrationInput& in, const RigCalibration& c
   if (depth) {
     const cv::Size size(calib.cameras.at("ir").width, calib.cameras.at("ir").height);
     const cv::Mat3d rays = DepthRayMap(calib.cameras.at("ir"), size, calib.depth->shift_u_px, calib.depth->shift_v_px, o.threads);
-    CheckBoardDepth(in, calib, fits.at("left"), rays, o.depth_step_px, &res);
+    const std::vector<SigmaDirection> dirs = in.board_depth.empty() ? std::vector<SigmaDirection>() : SigmaDirections(calib, size, o.threads, &res.log);
+    CheckBoardDepth(in, calib, fits.at("left"), rays, dirs, o.depth_step_px, &res);
     CheckWallDepth(in, calib, rays, o.depth_step_px, &res);
   }
   try {
@@ -447,10 +492,10 @@ std::string CheckReport(const CheckResult& r, const std::string& calib_path, con
   if (!r.depth.empty()) {
     s << "\n## Depth\n\nBoards: depth minus the board plane from the colour corners; walls: depth about the wall's own plane.\n"
       << "Raw: the depth model without its spatial pattern D.\n\n"
-      << "| frame | kind | pixels | Z [mm] | raw mean | raw RMS | mean | RMS | noise | predicted |\n|---|---|---|---|---|---|---|---|---|---|\n";
+      << "| frame | kind | pixels | Z [mm] | raw mean | raw RMS | mean | RMS | noise | calibration | predicted |\n|---|---|---|---|---|---|---|---|---|---|---|\n";
     for (const auto& d : r.depth)
       s << "| " << d.stem << " | " << d.kind << " | " << d.points << " | " << d.z_mm << " | " << d.raw_mean_mm << " | " << d.raw_rms_mm
-        << " | " << d.mean_mm << " | " << d.rms_mm << " | " << d.noise_mm << " | " << d.predicted_mm << " |\n";
+        << " | " << d.mean_mm << " | " << d.rms_mm << " | " << d.noise_mm << " | " << d.calibration_mm << " | " << d.predicted_mm << " |\n";
   }
   if (!r.log.empty()) {
     s << "\n## Not judged\n\n";

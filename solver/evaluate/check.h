@@ -44,8 +44,9 @@ struct DepthFrameCheck {
   double z_mm = NAN;                     // mean depth of the frame's points
   double raw_mean_mm = NAN, raw_rms_mm = NAN;  // without the spatial correction: board: about the board
   double mean_mm = NAN, rms_mm = NAN;          // plane; wall: about its own fitted plane (mean 0)
-  double noise_mm = NAN;                       // from neighbouring pixels' differences
-  double predicted_mm = NAN;                   // board: sigma of the mean; wall: the noise
+  double noise_mm = NAN;                       // from the differences of residuals 8 px apart
+  double calibration_mm = 0;                   // board: what the calibration's sigmas move the mean by (1 sigma)
+  double predicted_mm = NAN;                   // board: sigma of the mean (with calibration_mm); wall: the noise
 };
 
 struct CheckVerdict {

@@ -104,6 +104,18 @@ TEST(RealCaptures, KinectV1Xw1120EvenFramesJudgedOnTheOdd) {
             << " mm\n";
   EXPECT_LT(m, 1.05 * p);
   EXPECT_GT(m, 0.5);
+  // The check's verdict with the calibration's own sigmas in the prediction (issue 31: rigcal's
+  // calibration no less consistent than the published one on frames the published one saw): measured
+  // ratio 0.22, limit 1.2; the published calibration, which carries no sigmas, 3.90 against 2.0 (its
+  // boards 2-6 mm off at 1.1-2 m, predicted 0.3-1.2 mm).
+  const CheckVerdict *vm = nullptr, *vp = nullptr;
+  for (const auto& v : mine.verdicts) vm = v.group.rfind("depth boards", 0) == 0 ? &v : vm;
+  for (const auto& v : theirs.verdicts) vp = v.group.rfind("depth boards", 0) == 0 ? &v : vp;
+  ASSERT_TRUE(vm && vp);
+  std::cout << "odd frames, depth boards: rigcal " << vm->ratio << " (limit " << vm->limit << "), published " << vp->ratio << " (limit "
+            << vp->limit << ")\n";
+  EXPECT_TRUE(vm->consistent);
+  EXPECT_LE(vm->ratio, vp->ratio);
 }
 
 // The same frames as the published calibration (all 15 boards and the 5 walls): the odd frames hold the

@@ -64,6 +64,42 @@ TEST(Check, TheTrueCalibrationIsConsistentInEveryGroup) {
   EXPECT_FALSE(r.log.empty());
 }
 
+// The calibration's own sigmas enter the board depth's prediction: T_ir_left's tz with a sigma of
+// 5 mm and nothing else uncertain moves a board's mean depth by 5 mm x n_z / (n . ray) over its pixels
+// (n the board's normal in the IR frame, ray = (x, y, 1)), 5 mm for a board facing the sensor; a calibration without
+// sigmas (the truth) adds nothing, and the prediction is the two in quadrature.
+TEST(Check, TheCalibrationsSigmasEnterTheBoardDepthsPrediction) {
+  const CalibrationInput in = InputFromSimulation(Sim());
+  RigCalibration c = Sim().truth;
+  Uncertainty u;
+  u.names = {"tx", "ty", "tz", "rx", "ry", "rz"};
+  u.stddev = {0, 0, 5, 0, 0, 0};
+  c.uncertainty["T_left_ir"] = u;
+  const CheckResult plain = CheckCalibration(in, Sim().truth), with = CheckCalibration(in, c);
+  ASSERT_EQ(plain.depth.size(), with.depth.size());
+  std::vector<double> moved;
+  for (size_t i = 0; i < with.depth.size(); ++i) {
+    const DepthFrameCheck &a = plain.depth[i], &b = with.depth[i];
+    ASSERT_EQ(a.stem, b.stem);
+    EXPECT_EQ(a.calibration_mm, 0.0) << a.stem;
+    if (b.kind != "board") {
+      EXPECT_EQ(b.calibration_mm, 0.0) << b.stem;  // a wall's spread about its own plane: no pose
+      continue;
+    }
+    moved.push_back(b.calibration_mm);
+    // cos(tilt) / (x sin(tilt) + cos(tilt)) over the board: 0.53-1.4 for the scenario's tilts and places.
+    EXPECT_GT(b.calibration_mm, 2.5) << b.stem;
+    EXPECT_LT(b.calibration_mm, 10.0) << b.stem;
+    EXPECT_NEAR(b.predicted_mm * b.predicted_mm, a.predicted_mm * a.predicted_mm + b.calibration_mm * b.calibration_mm, 1e-6) << b.stem;
+  }
+  ASSERT_GE(moved.size(), 8u);
+  std::nth_element(moved.begin(), moved.begin() + moved.size() / 2, moved.end());
+  std::cout << "boards' means moved by 5 mm of tz: median " << moved[moved.size() / 2] << " mm\n";
+  EXPECT_GT(moved[moved.size() / 2], 4.0);  // measured 4.65
+  EXPECT_LT(moved[moved.size() / 2], 5.5);
+  EXPECT_LT(Group(with, "depth boards").ratio, 0.5 * Group(plain, "depth boards").ratio);
+}
+
 struct Perturbation {
   std::string name, group;
   std::function<void(RigCalibration*)> apply;
