@@ -76,6 +76,7 @@ add_library(rigcal_core
   solver/evaluate/compare.cc
   solver/evaluate/check.cc
   solver/evaluate/scene_check.cc
+  solver/evaluate/registration_sigmas.cc
   solver/apply/apply.cc
   solver/apply/fuse.cc
   solver/sphere/sphere_features.cc

@@ -81,6 +81,7 @@ rigcal_test(solver_test
   solver/evaluate/compare_test.cc
   solver/evaluate/check_test.cc
   solver/evaluate/scene_check_test.cc
+  solver/evaluate/registration_sigmas_test.cc
   solver/evaluate/study_test.cc)
 add_dependencies(solver_test rigcal)
 rigcal_fixture_tests(solver_test StagedDefault JointDefault VerticalShift)

@@ -20,6 +20,7 @@
 #include "io/rectification.h"
 #include "solver/apply/apply.h"
 #include "solver/apply/fuse.h"
+#include "solver/evaluate/registration_sigmas.h"
 #include "solver/evaluate/scene_check.h"
 #include "tools/command.h"
 

@@ -14,7 +14,7 @@
 #include "residuals/rigid.h"
 #include "residuals/statistics.h"
 #include "solver/apply/apply.h"
-#include "solver/evaluate/scene_check.h"
+#include "solver/evaluate/registration_sigmas.h"
 #include "solver/staged/depth_only_start.h"
 
 namespace rigcal {

@@ -12,7 +12,6 @@
 
 #include <opencv2/core.hpp>
 
-#include "io/calibration.h"
 
 namespace rigcal {
 
@@ -88,15 +87,6 @@ class SceneCheck {
   std::vector<std::vector<Sample>> samples_;  // by group
   bool photometric_ = false;
 };
-
-// The calibration moved along each direction of the 1-sigma ellipsoid of what moves the sensor's
-// registration: T_left_ir (T_ir_left's tx ty tz mm, rx ry rz deg of the left perturbation), the depth
-// shift and the IR camera's intrinsics (docs/conventions.md "Uncertainty"), the eigenvectors of their
-// covariance, so that the change of any quantity summed in squares over them is its variance from
-// them. From `covariance` where it has a parameter, else from the uncertainty blocks' sigmas
-// (uncorrelated); a parameter held on request (sigma 0) is known; one without a sigma (NaN) is not
-// carried and `note` names it. Empty when the calibration has no such sigmas.
-std::vector<RigCalibration> RegistrationSigmaDirections(const RigCalibration& calib, std::string* note = nullptr);
 
 // Two-sided normal quantile: the z with P(|N(0,1)| > z) = p.
 double TwoSidedNormalQuantile(double p);

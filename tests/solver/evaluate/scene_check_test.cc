@@ -103,50 +103,6 @@ TEST(SceneCheck, LimitIsTheFamilysNormalQuantile) {
   EXPECT_FALSE(bad.Validate().empty());
 }
 
-// Diagonal sigmas: T_left_ir 1, 2, 3 mm and 0.1, 0.2, 0.3 deg, the shift 0.5 / 0.25 px, the ir camera's
-// fx fy cx cy 1 / 2 / 0.5 / 0.25 px (its distortion held: 0). The directions' squared moves sum to each
-// variance; a parameter without a sigma (NaN) is named and left out, the others still carried.
-TEST(SceneCheck, SigmaDirectionsSpanTheCovariance) {
-  RigCalibration c;
-  c.cameras["left"] = Camera::Make(CameraModelType::kPinhole, 640, 480, 500, 500, 320, 240, {0, 0, 0, 0, 0});
-  c.cameras["ir"] = c.cameras["left"];
-  c.T_left_ir = MakeTransform(RotationFromAxisAngle(Eigen::Vector3d(0.01, -0.02, 0.005)), Eigen::Vector3d(25, -3, 1));
-  c.depth = DepthCalibration();
-  std::string note;
-  EXPECT_TRUE(RegistrationSigmaDirections(c, &note).empty());
-  EXPECT_FALSE(note.empty());
-  c.uncertainty["T_left_ir"] = {{"tx", "ty", "tz", "rx", "ry", "rz"}, {1, 2, 3, 0.1, 0.2, 0.3}, true, ""};
-  c.uncertainty["depth"] = {{"shift_u", "shift_v"}, {0.5, 0.25}, true, ""};
-  c.uncertainty["ir"] = {{"fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3"}, {1, 2, 0.5, 0.25, 0, 0, 0, 0, 0}, true, ""};
-  const std::vector<RigCalibration> dirs = RegistrationSigmaDirections(c, &note);
-  ASSERT_EQ(dirs.size(), 12u);
-  EXPECT_TRUE(note.empty()) << note;
-  const Eigen::Matrix4d T0 = InverseTransform(*c.T_left_ir);
-  Eigen::Vector3d t2 = Eigen::Vector3d::Zero(), r2 = Eigen::Vector3d::Zero();
-  double su2 = 0, sv2 = 0;
-  Eigen::Vector4d k2 = Eigen::Vector4d::Zero();
-  for (const RigCalibration& d : dirs) {
-    const Eigen::Matrix4d T = InverseTransform(*d.T_left_ir);
-    const Eigen::Vector3d dt = T.block<3, 1>(0, 3) - T0.block<3, 1>(0, 3);
-    const Eigen::AngleAxisd aa(Eigen::Matrix3d(T.block<3, 3>(0, 0) * T0.block<3, 3>(0, 0).transpose()));
-    const Eigen::Vector3d dr = aa.axis() * aa.angle() * 180 / M_PI;
-    t2 += dt.cwiseAbs2(), r2 += dr.cwiseAbs2();
-    su2 += std::pow(d.depth->shift_u_px - c.depth->shift_u_px, 2), sv2 += std::pow(d.depth->shift_v_px - c.depth->shift_v_px, 2);
-    for (int i = 0; i < 4; ++i) k2[i] += std::pow(d.cameras.at("ir").params[i] - c.cameras.at("ir").params[i], 2);
-    for (int i = 4; i < 9; ++i) EXPECT_EQ(d.cameras.at("ir").params[i], 0.0);  // held
-  }
-  for (int k = 0; k < 3; ++k) {
-    EXPECT_NEAR(std::sqrt(t2[k]), k + 1.0, 1e-9);
-    EXPECT_NEAR(std::sqrt(r2[k]), 0.1 * (k + 1), 1e-6);
-  }
-  EXPECT_NEAR(std::sqrt(su2), 0.5, 1e-12);
-  EXPECT_NEAR(std::sqrt(sv2), 0.25, 1e-12);
-  for (int i = 0; i < 4; ++i) EXPECT_NEAR(std::sqrt(k2[i]), (Eigen::Vector4d(1, 2, 0.5, 0.25))[i], 1e-12) << i;
-  c.uncertainty["T_left_ir"].stddev[2] = NAN;
-  EXPECT_EQ(RegistrationSigmaDirections(c, &note).size(), 11u);
-  EXPECT_NE(note.find("T_ir_left.tz"), std::string::npos) << note;
-}
-
 // fusion-default (the paper's rig in textured scenes): with the true calibration the check is
 // consistent on 5 seeds; with T_left_ir moved 3 mm along the view's axis, or turned 0.3 deg about the
 // horizontal axis, it says so (8 frames each; seeds 1-2). What it does not see at that size (moves
