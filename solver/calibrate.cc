@@ -445,6 +445,9 @@ struct JointRun {
   CameraReference reference;            // the cameras from their corners alone (the guard's reference)
   double dispersion[kNumResidualKinds] = {1, 1, 1, 1, 1};  // WeighByDispersion's factors
   std::optional<JointBlocks> depth_stage;  // the solution with the cameras held at their corners
+  // Left out of the solves before the frames are judged (a depth-only start's boards at odds with the
+  // others), then judged with the rest: out only if the judge says so.
+  std::set<std::pair<std::string, std::string>> provisional;
   JointProblem* p() { return owner.get(); }
 };
 
@@ -569,7 +572,18 @@ void JudgeFramesAndPixels(JointRun* r) {
   JointResult& res = *r->res;
   res.frames_judged = r->o.reject_frames;
   if (r->o.reject_frames) {
-    r->owner = LeaveOutContradictingFrames(r->in, r->o, r->samples, std::move(r->owner), &r->b, &res);
+    JointOptions o = r->o;
+    if (!r->provisional.empty()) {
+      // The frames held back come back to be judged with the others at this solution.
+      for (const auto& k : r->provisional) o.exclude.erase(k);
+      auto next = std::make_unique<JointProblem>(r->in, o, &r->b, r->samples);
+      next->BuildProblem();
+      next->SetHolds(r->p()->holds());
+      for (int k = 0; k < kNumResidualKinds; ++k)
+        next->SetNoiseScale(static_cast<ResidualKind>(k), r->p()->NoiseScale(static_cast<ResidualKind>(k)));
+      r->owner = std::move(next);
+    }
+    r->owner = LeaveOutContradictingFrames(r->in, o, r->samples, std::move(r->owner), &r->b, &res);
     res.depth_residuals = r->p()->Count(ResidualKind::kBoardDepth) + r->p()->Count(ResidualKind::kWallDepth);
   }
   r->owner = ChooseBoardPixelsAgain(r->in, r->o, r->refined, &r->samples, std::move(r->owner), &r->b, &res, &r->summary);
@@ -851,17 +865,21 @@ void CheckOwnFrames(JointRun* r) {
   CheckOptions co;
   co.threads = r->o.threads;
   co.depth_step_px = std::max(2, r->o.depth_step_px);
-  // The frames the calibration was made from: those the joint left out are not its own.
+  // The frames the calibration was made from: those the joint left out (asked to, or judged
+  // contradicting) are not its own.
   CalibrationInput own = r->in;
-  for (const FrameRejection& f : res.rejected) {
-    if (f.type == ResidualKindName(ResidualKind::kBoardDepth))
-      own.board_depth.erase(std::remove_if(own.board_depth.begin(), own.board_depth.end(), [&](const auto& d) { return d.first == f.stem; }),
+  std::set<std::pair<std::string, std::string>> out = r->p()->options().exclude;
+  for (const FrameRejection& f : res.rejected) out.insert({f.type, f.stem});
+  for (const auto& [type, stem_] : out) {
+    const std::string& stem = stem_;  // a named variable: clang's C++17 cannot capture a structured binding
+    if (type == ResidualKindName(ResidualKind::kBoardDepth))
+      own.board_depth.erase(std::remove_if(own.board_depth.begin(), own.board_depth.end(), [&](const auto& d) { return d.first == stem; }),
                             own.board_depth.end());
     for (const auto& entry : r->b.intr) {
-      const std::string& cam = entry.first;  // a named variable: clang's C++17 cannot capture a structured binding
-      if (f.type == cam + " corners")
+      const std::string& cam = entry.first;
+      if (type == cam + " corners")
         own.corners.erase(std::remove_if(own.corners.begin(), own.corners.end(),
-                                         [&](const CornerObservation& o) { return o.camera == cam && o.stem == f.stem; }),
+                                         [&](const CornerObservation& o) { return o.camera == cam && o.stem == stem; }),
                           own.corners.end());
     }
   }
@@ -968,11 +986,43 @@ void AppendTable1Row(const CalibrationInput& in, JointResult* res) {
 
 }  // namespace
 
-JointResult RunJoint(const CalibrationInput& in, const StagedResult& init, const JointOptions& o) {
-  if (const std::string why = o.Validate(); !why.empty()) throw Error("joint options: " + why);
+// 0. A depth-only start's board frames whose depth plane disagrees with the others' (a board that
+// moved between colour and depth) are left out of the board depth until the frames are judged: with
+// them in, the depth stage fits them and the frames judged after it are the wrong ones (kinect-v1-real,
+// image level, seed 3: one such frame, 015, took T_left_ir 141 mm and the depth camera's f 50 px off,
+// and the rejection then left out an honest frame; without it, 2.1 mm). Then they are judged with
+// the rest at the first solution (JudgeFramesAndPixels): the start's rough geometry also finds honest
+// frames at odds (kinect-v1 seed 1), and those come back. No more than the rejection's share of the
+// frames, and never a kept one.
+std::set<std::pair<std::string, std::string>> AtOddsInTheStart(const CalibrationInput& in, const StagedResult& init, const JointOptions& o,
+                                                               JointResult* res) {
+  std::set<std::pair<std::string, std::string>> out;
+  if (!o.reject_frames || init.depth_disagreeing.empty()) return out;
+  const double share = static_cast<double>(init.depth_disagreeing.size()) / std::max<size_t>(1, in.board_depth.size());
+  if (share > FrameRejectionOptions().max_share) {
+    res->log.push_back("the depth-only start found " + std::to_string(init.depth_disagreeing.size()) + " of " +
+                       std::to_string(in.board_depth.size()) + " board frames at odds with the others: too many to hold back, all kept");
+    return out;
+  }
+  for (const std::string& stem : init.depth_disagreeing) {
+    if (o.keep_frames.count(stem)) continue;
+    out.insert({ResidualKindName(ResidualKind::kBoardDepth), stem});
+    res->log.push_back("board depth of frame " + stem + ": at odds with the other frames' planes in the depth-only start; held back "
+                       "from the first solves and judged with the rest after them");
+    LOG(INFO) << "joint: " << res->log.back();
+  }
+  return out;
+}
+
+JointResult RunJoint(const CalibrationInput& in, const StagedResult& init, const JointOptions& options) {
+  if (const std::string why = options.Validate(); !why.empty()) throw Error("joint options: " + why);
   const auto t0 = std::chrono::steady_clock::now();
   JointResult res;
+  const std::set<std::pair<std::string, std::string>> provisional = AtOddsInTheStart(in, init, options, &res);
+  JointOptions o = options;
+  o.exclude.insert(provisional.begin(), provisional.end());
   JointRun run(in, o, &res);
+  run.provisional = provisional;
   PrepareStart(init, &run);
   BuildFirstProblem(&run);
   res.setup_seconds = Seconds(t0);

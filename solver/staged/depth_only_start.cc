@@ -229,7 +229,8 @@ std::vector<int> ConsistentPlanes(const std::vector<Plane>& left, const std::vec
 }
 
 void DepthOnlyStart(const CalibrationInput& in, const std::map<std::string, Eigen::Matrix4d>& T_left_board,
-                    RigCalibration* calib, std::vector<std::string>* log) {
+                    RigCalibration* calib, std::vector<std::string>* log, std::vector<std::string>* disagreeing) {
+  if (disagreeing) disagreeing->clear();
   const Camera ir = StartingDepthCamera(in, log);
   DepthCalibration depth;
   depth.measurement = in.spec.depth;
@@ -289,7 +290,10 @@ void DepthOnlyStart(const CalibrationInput& in, const std::map<std::string, Eige
       for (int i : keep) kl.push_back(pl[i]), ki.push_back(pi[i]), ks.push_back(stems[i]), kept[i] = 1;
       if (pass == 2)
         for (size_t i = 0; i < pl.size(); ++i)
-          if (!kept[i]) log->push_back("depth only: the depth of board frame " + stems[i] + " fits no common transform with the others; left out of the start");
+          if (!kept[i]) {
+            log->push_back("depth only: the depth of board frame " + stems[i] + " fits no common transform with the others; left out of the start");
+            if (disagreeing) disagreeing->push_back(stems[i]);
+          }
       pl = kl, pi = ki, stems = ks;
     }
     T_left_ir = LeftFromIrByPlanes(pl, pi);
@@ -315,6 +319,7 @@ void DepthOnlyStart(const CalibrationInput& in, const std::map<std::string, Eige
       T_left_ir = LeftFromIrByPlanes(pl, pi);
     }
     if (pass == 2 && !dropped.empty()) {
+      if (disagreeing) disagreeing->insert(disagreeing->end(), dropped.begin(), dropped.end());
       std::string names;
       for (const auto& d : dropped) names += (names.empty() ? "" : ", ") + d;
       log->push_back("depth only: the depth of board frames " + names + " disagrees with the other frames' planes; left out of the start");

@@ -56,8 +56,11 @@ std::vector<int> ConsistentPlanes(const std::vector<Plane>& planes_left, const s
                                   double dist_mm);
 
 // Both steps over the board frames with a left pose and a depth map, twice (the second with the
-// board masks from the first transform). Fills calib->cameras["ir"] and calib->T_left_ir.
+// board masks from the first transform). Fills calib->cameras["ir"] and calib->T_left_ir, and
+// `disagreeing` (when given) with the board frames whose depth plane the second pass left out (no
+// common transform with the others, or off it by more than 3 robust sigmas and 10 mm or 1 deg: a
+// board that moved between the colour image and the depth map).
 void DepthOnlyStart(const CalibrationInput& in, const std::map<std::string, Eigen::Matrix4d>& T_left_board,
-                    RigCalibration* calib, std::vector<std::string>* log);
+                    RigCalibration* calib, std::vector<std::string>* log, std::vector<std::string>* disagreeing = nullptr);
 
 }  // namespace rigcal

@@ -83,6 +83,9 @@ struct StagedResult {
   std::map<std::string, std::vector<std::string>> views; // views each step kept
   std::optional<StagedDepth> depth;
   std::vector<std::string> log;                          // dropped views, skipped steps, notes
+  // A depth-only sensor's board frames whose depth plane the start found at odds with the others
+  // (DepthOnlyStart): the joint leaves their board depth out.
+  std::vector<std::string> depth_disagreeing;
 };
 
 // Throws rigcal::Error when the data cannot support a step that the rig needs (too few views).

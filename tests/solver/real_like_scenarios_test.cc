@@ -5,8 +5,10 @@
 // 180-degree-symmetric 5x7 board printed with white corner squares, no walls). Over 5 seeds at the
 // observation level every intrinsic lies within 3 of its reported sigmas, and no run lets the depth move
 // a camera beyond the guard without saying so; one seed at the image level goes through detection.
+#include <algorithm>
 #include <cmath>
 #include <iostream>
+#include <set>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -104,6 +106,31 @@ TEST(RealLikeScenarios, DefaultNoWallsShiftWithinItsSigmas) {
       EXPECT_LT(sigma[i], o.consider_shift_px) << what;
     }
   }
+}
+
+// kinect-v1-real at the image level, seed 3: frame 015's depth is from a board moved 30-120 mm (one
+// of the scenario's inconsistent frames, sim.inconsistent). The depth-only start finds its plane at
+// odds with the others'; the joint holds its board depth back from the first solves, then judges it
+// with the rest and leaves it out, and only it. Before (2026-12-25), the depth stage fitted it:
+// T_left_ir 141 mm and the depth camera's f 50 px off, an honest frame (021) rejected instead and the
+// result flagged by its own check (ratio 14.7). Measured now: 2.05 mm, ir fx 0.41 px.
+TEST(RealLikeScenarios, KinectV1RealMovedFrameHeldBackFromTheFirstSolves) {
+  const SimulatedDataset sim = Simulate(ReadScenario(test::ScenarioPath("kinect-v1-real")), 3);
+  ASSERT_EQ(sim.inconsistent.count("015"), 1u) << "the scenario's moved frame is not where this test expects it";
+  const CalibrationInput in = InputFromSimulation(sim);
+  const StagedResult start = FastStart(in);
+  EXPECT_NE(std::find(start.depth_disagreeing.begin(), start.depth_disagreeing.end(), "015"), start.depth_disagreeing.end());
+  const JointResult r = RunJoint(in, start);
+  std::set<std::string> depth_out;
+  for (const FrameRejection& f : r.rejected)
+    if (f.type == "board depth") depth_out.insert(f.stem);
+  EXPECT_EQ(depth_out, std::set<std::string>{"015"});
+  for (const auto& w : r.warnings) EXPECT_EQ(w.find("the depth model does not explain the board depth"), std::string::npos) << w;
+  const TransformError e = CompareTransform(*sim.truth.T_left_ir, *r.calib.T_left_ir);
+  std::cout << "kinect-v1-real image level seed 3: T_left_ir " << e.translation_mm << " mm, " << e.rotation_deg << " deg\n";
+  EXPECT_LT(e.translation_mm, 4.0);
+  EXPECT_LT(e.rotation_deg, 0.3);
+  EXPECT_LT(std::abs(r.calib.cameras.at("ir").fx() - sim.truth.cameras.at("ir").fx()), 3.0);
 }
 
 // Image level, seed 1: the 16-bit IR images are stretched and said to be; the symmetric, white-cornered
