@@ -370,6 +370,17 @@ void WriteUncertainty(const MarginalCovariance& cov, const JointProblem& p, cons
 // Judges every frame after a solve and leaves out those that contradict the rest (frame_rejection.h),
 // rebuilding the problem from the current blocks and solving again, until nothing more is left out
 // (at most 6 rounds). Returns the problem to continue with.
+// The problem built again with `o` (other frames left out, or other samples) from the blocks' current
+// values, with the holds and noise scales of `from`.
+std::unique_ptr<JointProblem> RebuiltProblem(const CalibrationInput& in, const JointOptions& o, JointBlocks* b,
+                                             const std::vector<DepthSample>& samples, const JointProblem& from) {
+  auto next = std::make_unique<JointProblem>(in, o, b, samples);
+  next->BuildProblem();
+  next->SetHolds(from.holds());
+  for (int k = 0; k < kNumResidualKinds; ++k) next->SetNoiseScale(static_cast<ResidualKind>(k), from.NoiseScale(static_cast<ResidualKind>(k)));
+  return next;
+}
+
 std::unique_ptr<JointProblem> LeaveOutContradictingFrames(const CalibrationInput& in, const JointOptions& o,
                                                           const std::vector<DepthSample>& samples,
                                                           std::unique_ptr<JointProblem> p, JointBlocks* b, JointResult* res) {
@@ -387,12 +398,7 @@ std::unique_ptr<JointProblem> LeaveOutContradictingFrames(const CalibrationInput
     }
     JointOptions o2 = o;
     o2.exclude = excluded;
-    auto next = std::make_unique<JointProblem>(in, o2, b, samples);
-    next->BuildProblem();
-    next->SetHolds(p->holds());
-    for (int k = 0; k < kNumResidualKinds; ++k)
-      next->SetNoiseScale(static_cast<ResidualKind>(k), p->NoiseScale(static_cast<ResidualKind>(k)));
-    p = std::move(next);
+    p = RebuiltProblem(in, o2, b, samples, *p);
     SolveStep(p.get(), "without " + std::to_string(excluded.size() - o.exclude.size()) + " frame types left out", 0,
               o.estimate_noise ? 1e-6 : 1e-10);
     if (o.estimate_noise) res->noise = EstimateNoise(p.get(), o.corner_sigma_px);
@@ -413,11 +419,7 @@ std::unique_ptr<JointProblem> ChooseBoardPixelsAgain(const CalibrationInput& in,
   if (!ChooseBoardSamplesAgain(in, StartFromBlocks(*b, start), p->options(), *b, 0.01, samples, &changed)) return p;
   LOG(INFO) << "joint: " << changed << " board depth samples changed with the first solution; chosen again and solved again";
   res->log.push_back(std::to_string(changed) + " board depth samples changed with the first solution's geometry; chosen again");
-  auto next = std::make_unique<JointProblem>(in, p->options(), b, *samples);
-  next->BuildProblem();
-  next->SetHolds(p->holds());
-  for (int k = 0; k < kNumResidualKinds; ++k)
-    next->SetNoiseScale(static_cast<ResidualKind>(k), p->NoiseScale(static_cast<ResidualKind>(k)));
+  auto next = RebuiltProblem(in, p->options(), b, *samples, *p);
   res->depth_residuals = next->Count(ResidualKind::kBoardDepth) + next->Count(ResidualKind::kWallDepth);
   *summary = SolveStep(next.get(), "board pixels chosen again", 0, o.estimate_noise ? 1e-6 : 1e-10);
   if (b->dmap.detail && b->has_depth && b->depth_model->HasPattern()) LogDetail("after the board pixels were chosen again", UpdateDetail(next.get()), res);
@@ -576,12 +578,7 @@ void JudgeFramesAndPixels(JointRun* r) {
     if (!r->provisional.empty()) {
       // The frames held back come back to be judged with the others at this solution.
       for (const auto& k : r->provisional) o.exclude.erase(k);
-      auto next = std::make_unique<JointProblem>(r->in, o, &r->b, r->samples);
-      next->BuildProblem();
-      next->SetHolds(r->p()->holds());
-      for (int k = 0; k < kNumResidualKinds; ++k)
-        next->SetNoiseScale(static_cast<ResidualKind>(k), r->p()->NoiseScale(static_cast<ResidualKind>(k)));
-      r->owner = std::move(next);
+      r->owner = RebuiltProblem(r->in, o, &r->b, r->samples, *r->p());
     }
     r->owner = LeaveOutContradictingFrames(r->in, o, r->samples, std::move(r->owner), &r->b, &res);
     res.depth_residuals = r->p()->Count(ResidualKind::kBoardDepth) + r->p()->Count(ResidualKind::kWallDepth);

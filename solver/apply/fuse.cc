@@ -8,6 +8,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "io/error.h"
+#include "residuals/statistics.h"
 
 namespace rigcal {
 
@@ -146,16 +147,10 @@ double DepthNoiseAt1m(const cv::Mat1f& z, std::vector<double>* scratch) {
       r.push_back((a - 2.0 * b + c) / (m * m));
     }
   if (r.size() < 100) return NAN;
-  // The RMS of the central 98% over 0.9346 (a normal's RMS within its 1st-99th percentiles): robust
-  // to the few triples an edge leaves, and, unlike the MAD, not zero on a map quantised to its unit
-  // where most second differences are 0 (fusion-default's v027, depth in whole mm: the MAD gave
-  // 0.0008 mm at 1 m for a sensor of 0.8).
-  std::sort(r.begin(), r.end());
-  const size_t cut = r.size() / 100;
-  double sum = 0, sq = 0;
-  for (size_t i = cut; i + cut < r.size(); ++i) sum += r[i], sq += r[i] * r[i];
-  const double n = static_cast<double>(r.size() - 2 * cut), var = std::max(0.0, sq / n - (sum / n) * (sum / n));
-  return std::sqrt(var) / 0.9346 / std::sqrt(6.0);
+  // The standard deviation of the central 98% over 0.9346: robust to the few triples an edge leaves,
+  // and, unlike the MAD, not zero on a map quantised to its unit where most second differences are 0
+  // (fusion-default's v027, depth in whole mm: the MAD gave 0.0008 mm at 1 m for a sensor of 0.8).
+  return TrimmedStandardDeviation(&r) / std::sqrt(6.0);
 }
 
 cv::Mat1f SensorDisparity(const cv::Mat1f& registered_mm, double focal_px, double baseline_mm, double noise_mm_at_1m, cv::Mat1f* sigma) {

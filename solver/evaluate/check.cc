@@ -176,15 +176,7 @@ double BlockMeansStandardError(const DepthResiduals& d) {
 // deviation is 0.27-0.36. Not neighbours: a structured-light sensor's errors are correlated over its
 // matching window; those walls' differences grow from 0.3 units at 1 px to a shoulder of 0.5-0.55 at
 // 8-12 px (docs/check.md, "Depth noise").
-double DifferenceNoise(std::vector<double> diffs) {
-  if (diffs.size() < 20) return NAN;
-  std::sort(diffs.begin(), diffs.end());
-  const size_t cut = diffs.size() / 100;
-  double sum = 0, sq = 0;
-  for (size_t i = cut; i + cut < diffs.size(); ++i) sum += diffs[i], sq += diffs[i] * diffs[i];
-  const double n = static_cast<double>(diffs.size() - 2 * cut), var = std::max(0.0, sq / n - (sum / n) * (sum / n));
-  return std::sqrt(var) / 0.9346 / std::sqrt(2.0);
-}
+double DifferenceNoise(std::vector<double> diffs) { return TrimmedStandardDeviation(&diffs) / std::sqrt(2.0); }
 
 DepthResiduals Residuals(const cv::Mat1f& z_mm, const cv::Mat3d& rays, const Plane& plane, const cv::Mat1b& mask, int step) {
   DepthResiduals out;
