@@ -367,9 +367,6 @@ void WriteUncertainty(const MarginalCovariance& cov, const JointProblem& p, cons
   c->covariance = cm;
 }
 
-// Judges every frame after a solve and leaves out those that contradict the rest (frame_rejection.h),
-// rebuilding the problem from the current blocks and solving again, until nothing more is left out
-// (at most 6 rounds). Returns the problem to continue with.
 // The problem built again with `o` (other frames left out, or other samples) from the blocks' current
 // values, with the holds and noise scales of `from`.
 std::unique_ptr<JointProblem> RebuiltProblem(const CalibrationInput& in, const JointOptions& o, JointBlocks* b,
@@ -381,6 +378,9 @@ std::unique_ptr<JointProblem> RebuiltProblem(const CalibrationInput& in, const J
   return next;
 }
 
+// Judges every frame after a solve and leaves out those that contradict the rest (frame_rejection.h),
+// rebuilding the problem from the current blocks and solving again, until nothing more is left out
+// (at most 6 rounds). Returns the problem to continue with.
 std::unique_ptr<JointProblem> LeaveOutContradictingFrames(const CalibrationInput& in, const JointOptions& o,
                                                           const std::vector<DepthSample>& samples,
                                                           std::unique_ptr<JointProblem> p, JointBlocks* b, JointResult* res) {
@@ -987,9 +987,10 @@ void AppendTable1Row(const CalibrationInput& in, JointResult* res) {
 // moved between colour and depth) are left out of the board depth until the frames are judged: with
 // them in, the depth stage fits them and the frames judged after it are the wrong ones (kinect-v1-real,
 // image level, seed 3: one such frame, 015, took T_left_ir 141 mm and the depth camera's f 50 px off,
-// and the rejection then left out an honest frame; without it, 2.1 mm). Then they are judged with
+// and the rejection then left out an honest frame; held back, 2.05 mm). Then they are judged with
 // the rest at the first solution (JudgeFramesAndPixels): the start's rough geometry also finds honest
-// frames at odds (kinect-v1 seed 1), and those come back. No more than the rejection's share of the
+// frames at odds (kinect-v1 seed 1: left out for good, the depth correction's error at 1 m went from
+// 0.87 to 1.04 mm), and those come back. No more than the rejection's share of the
 // frames, and never a kept one.
 std::set<std::pair<std::string, std::string>> AtOddsInTheStart(const CalibrationInput& in, const StagedResult& init, const JointOptions& o,
                                                                JointResult* res) {
