@@ -990,16 +990,21 @@ void AppendTable1Row(const CalibrationInput& in, JointResult* res) {
 // and the rejection then left out an honest frame; held back, 2.05 mm). Then they are judged with
 // the rest at the first solution (JudgeFramesAndPixels): the start's rough geometry also finds honest
 // frames at odds (kinect-v1 seed 1: left out for good, the depth correction's error at 1 m went from
-// 0.87 to 1.04 mm), and those come back. No more than the rejection's share of the
-// frames, and never a kept one.
+// 0.87 to 1.04 mm), and those come back. Only when the start finds few at odds (at most
+// kMaxHeldBackShare of the board frames; never a kept one): when it finds many, its own geometry (a
+// guessed depth camera) is the likelier culprit, and holding them back starves the first solves.
+// kinect-v1-real image level, seeds 1-3: 4 at odds (2 moved), 6 (1 moved), 1 (moved); with seed 2's 6
+// held back the translation ended 8.1 mm off (flagged) against 0.15 mm without.
+constexpr double kMaxHeldBackShare = 0.1;
 std::set<std::pair<std::string, std::string>> AtOddsInTheStart(const CalibrationInput& in, const StagedResult& init, const JointOptions& o,
                                                                JointResult* res) {
   std::set<std::pair<std::string, std::string>> out;
   if (!o.reject_frames || init.depth_disagreeing.empty()) return out;
   const double share = static_cast<double>(init.depth_disagreeing.size()) / std::max<size_t>(1, in.board_depth.size());
-  if (share > FrameRejectionOptions().max_share) {
+  if (share > kMaxHeldBackShare) {
     res->log.push_back("the depth-only start found " + std::to_string(init.depth_disagreeing.size()) + " of " +
-                       std::to_string(in.board_depth.size()) + " board frames at odds with the others: too many to hold back, all kept");
+                       std::to_string(in.board_depth.size()) + " board frames at odds with the others: too many to hold back (the "
+                       "start's own geometry is the likelier culprit); all solved from the start and judged after the first solve");
     return out;
   }
   for (const std::string& stem : init.depth_disagreeing) {
