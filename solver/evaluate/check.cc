@@ -174,8 +174,8 @@ double BlockMeansStandardError(const DepthResiduals& d) {
 // quantised map (Kinect disparity, whole mm) has mostly zero differences between neighbours, and
 // on kinect-v1-xw1120's walls the MAD was 0.03-0.05 disparity units where the differences' standard
 // deviation is 0.27-0.36. Not neighbours: a structured-light sensor's errors are correlated over its
-// matching window; those walls' differences grow from 0.3 units at 1 px to a shoulder of 0.5-0.55 at
-// 8-12 px (docs/check.md, "Depth noise").
+// matching window; those walls' differences grow from 0.27-0.36 units at 1 px to 0.49-0.69 at 8 px and
+// 0.53-0.74 at 12, more slowly beyond (docs/check.md, "What is measured").
 double DifferenceNoise(std::vector<double> diffs) { return TrimmedStandardDeviation(&diffs) / std::sqrt(2.0); }
 
 DepthResiduals Residuals(const cv::Mat1f& z_mm, const cv::Mat3d& rays, const Plane& plane, const cv::Mat1b& mask, int step) {
