@@ -319,7 +319,8 @@ void CheckBoardDepth(const CalibrationInput& in, const RigCalibration& calib, co
     const double depth_se = std::isfinite(blocks) ? std::max(independent, blocks) : independent;
     // The calibration's own uncertainty (T_left_ir, the shift, the IR camera): the mean again along each
     // of its sigma directions, the changes summed in squares. On kinect-v1-xw1120 calibrated from its
-    // even frames, T_left_ir's sigma of 13 mm across the view moves a tilted board's mean by mm.
+    // even frames (T_left_ir's sigma 13 mm across the view) they move the odd boards' means by
+    // 9.3-15.9 mm, where the means are 0.26-6.8 mm off (docs/check.md, "Measured").
     double c2 = 0;
     for (const SigmaDirection& k : dirs) {
       const DepthResiduals ck = Residuals(maps.corrected, k.rays, BoardPlane(k.calib.CameraFromLeft("ir") * f.T_cam_board), mask, step);
