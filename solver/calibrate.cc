@@ -353,8 +353,13 @@ void WriteUncertainty(const MarginalCovariance& cov, const JointProblem& p, cons
   std::vector<int> idx;
   for (size_t i = 0; i < cov.names.size(); ++i) {
     const std::string& n = cov.names[i];
-    if (n.rfind("D.", 0) == 0 || n.rfind("depth_model.", 0) == 0) continue;
+    if (n.rfind("D.", 0) == 0) continue;
     if ((n == "depth.shift_u" && p.holds().shift_u) || (n == "depth.shift_v" && p.holds().shift_v)) continue;  // held
+    if (n.rfind("depth_model.", 0) == 0 && b.has_depth) {
+      const auto names = b.depth_model->SolveParamNames(b.gauge.encoding);
+      const auto it = std::find(names.begin(), names.end(), n.substr(12));
+      if (it == names.end() || p.holds().depth_params.count(static_cast<int>(it - names.begin()))) continue;  // held
+    }
     cm.names.push_back(n);
     idx.push_back(static_cast<int>(i));
   }

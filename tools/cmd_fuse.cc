@@ -233,7 +233,7 @@ const CommandRegistrar kRegister({"fuse", "stereo disparity (StereoSGBM) and the
                                   "source/ (0 none, 1 stereo, 2 sensor, 3 both, 4 flagged: they disagree beyond --agree_sigmas)\n"
                                   "and side_by_side/ (rectified left, stereo, sensor, fused, source). The scene check (--scene_check,\n"
                                   "on by default) compares stereo and sensor by region and distance against what the data's scatter\n"
-                                  "and the sigmas of T_left_ir, the depth shift and the IR camera allow: DIR/scene_check.md and its summary line; --strict exits 5 when it fails.",
+                                  "and the sigmas of T_left_ir, the depth shift, the IR camera and the depth model allow: DIR/scene_check.md and its summary line; --strict exits 5 when it fails.",
                                   {"out", "threads", "balance", "fov_scale", "max_step", "fill_holes", "num_disparities", "block_size",
                                    "stereo_sigma_px", "sensor_noise_mm_at_1m", "agree_sigmas", "scene_check", "scene_stereo_floor_px", "scene_block_px",
                                    "strict"},

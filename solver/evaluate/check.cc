@@ -317,13 +317,16 @@ void CheckBoardDepth(const CalibrationInput& in, const RigCalibration& calib, co
     const double independent = d.noise_mm / std::sqrt(static_cast<double>(d.points));
     const double blocks = BlockMeansStandardError(c);
     const double depth_se = std::isfinite(blocks) ? std::max(independent, blocks) : independent;
-    // The calibration's own uncertainty (T_left_ir, the shift, the IR camera): the mean again along each
-    // of its sigma directions, the changes summed in squares. On kinect-v1-xw1120 calibrated from its
-    // even frames (T_left_ir's sigma 13 mm across the view) they move the odd boards' means by
-    // 9.3-15.9 mm, where the means are 0.26-6.8 mm off (docs/check.md, "Measured").
+    // The calibration's own uncertainty (T_left_ir, the shift, the IR camera, the depth model): the mean
+    // again along each of its sigma directions, the changes summed in squares. On kinect-v1-xw1120
+    // calibrated from its even frames (T_left_ir's sigma 13 mm across the view) they move the odd
+    // boards' means by 9.4-14.7 mm, where the means are 0.26-6.8 mm off (docs/check.md, "Measured").
     double c2 = 0;
     for (const SigmaDirection& k : dirs) {
-      const DepthResiduals ck = Residuals(maps.corrected, k.rays, BoardPlane(k.calib.CameraFromLeft("ir") * f.T_cam_board), mask, step);
+      // A direction that moves the depth model corrects the raw map anew.
+      const bool model_moved = k.calib.depth->params != calib.depth->params;
+      const cv::Mat1f moved = model_moved ? CorrectedDepthMm(*k.calib.depth, raw) : maps.corrected;
+      const DepthResiduals ck = Residuals(moved, k.rays, BoardPlane(k.calib.CameraFromLeft("ir") * f.T_cam_board), mask, step);
       if (ck.r.size() * 2 >= c.r.size()) c2 += std::pow(Mean(ck.r) - d.mean_mm, 2);
     }
     d.calibration_mm = std::sqrt(c2);

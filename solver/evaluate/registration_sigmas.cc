@@ -5,6 +5,7 @@
 
 #include <Eigen/Eigenvalues>
 
+#include "residuals/depth_model.h"
 #include "residuals/rigid.h"
 
 namespace rigcal {
@@ -20,6 +21,8 @@ std::vector<RegistrationParameter> RegistrationParameters(const RigCalibration& 
   std::vector<RegistrationParameter> out;
   for (const char* n : {"tx", "ty", "tz", "rx", "ry", "rz"}) out.push_back({std::string("T_ir_left.") + n, "T_left_ir", n});
   for (const char* n : {"shift_u", "shift_v"}) out.push_back({std::string("depth.") + n, "depth", n});
+  if (const DepthModel* m = calib.depth ? FindDepthModel(calib.depth->model) : nullptr)
+    for (const std::string& n : m->SolveParamNames(calib.depth->measurement.encoding)) out.push_back({"depth_model." + n, "depth_model", n});
   const auto u = calib.uncertainty.find("ir");
   static const char* const kPinhole[] = {"fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3"};
   const size_t n = calib.Has("ir") ? calib.cameras.at("ir").params.size() : 0;
@@ -30,8 +33,26 @@ std::vector<RegistrationParameter> RegistrationParameters(const RigCalibration& 
   return out;
 }
 
-// The calibration with parameter k (RegistrationParameters' order) moved by `d`.
-void Move(RigCalibration* c, const RegistrationParameter& p, size_t k, double d) {
+// The depth model moved by `delta` in its solve parametrisation (SolveParamNames' order) with D_solve
+// kept (docs/joint.md, "Gauge"), all at once in the gauge of the calibration's own parameters (the
+// solve made its gauge from its start's; for herrera that moves the reference disparity of 2 m by
+// the start's error, a few units).
+void MoveDepthModel(RigCalibration* c, const std::vector<double>& delta) {
+  DepthCalibration& dc = *c->depth;
+  const DepthModel& m = *FindDepthModel(dc.model);
+  const DepthGauge g = m.MakeGauge(dc.params, dc.measurement.encoding);
+  std::vector<double> solve(delta.size());
+  double k = 1;
+  m.ToSolve(g, dc.params, solve.data(), &k);
+  for (size_t i = 0; i < solve.size(); ++i) solve[i] += delta[i];
+  dc.params = m.FromSolve(g, solve.data(), k);
+}
+
+// The calibration with parameter k (RegistrationParameters' order) moved by `d`; the IR camera's
+// parameters follow the transform's, the shift's and the depth model's. The depth model's moves are
+// gathered in `model_delta` (by `model_index`) and made at once by MoveDepthModel.
+void Move(RigCalibration* c, const RegistrationParameter& p, size_t k, double d, size_t first_ir, int model_index,
+          std::vector<double>* model_delta) {
   if (k < 6) {
     Eigen::Matrix4d T = InverseTransform(*c->T_left_ir);
     if (k < 3) {
@@ -43,8 +64,10 @@ void Move(RigCalibration* c, const RegistrationParameter& p, size_t k, double d)
     c->T_left_ir = InverseTransform(T);
   } else if (p.block == "depth") {
     (p.name == "shift_u" ? c->depth->shift_u_px : c->depth->shift_v_px) += d;
+  } else if (p.block == "depth_model") {
+    (*model_delta)[static_cast<size_t>(model_index)] += d;
   } else {
-    c->cameras.at("ir").params[k - 8] += d;
+    c->cameras.at("ir").params[k - first_ir] += d;
   }
 }
 
@@ -53,6 +76,9 @@ void Move(RigCalibration* c, const RegistrationParameter& p, size_t k, double d)
 std::vector<RigCalibration> RegistrationSigmaDirections(const RigCalibration& calib, std::string* note) {
   if (!calib.T_left_ir || !calib.depth || !calib.Has("ir")) return {};
   const std::vector<RegistrationParameter> params = RegistrationParameters(calib);
+  const DepthModel* model = FindDepthModel(calib.depth->model);
+  const std::vector<std::string> model_names = model ? model->SolveParamNames(calib.depth->measurement.encoding) : std::vector<std::string>();
+  const size_t first_ir = static_cast<size_t>(std::find_if(params.begin(), params.end(), [](const RegistrationParameter& p) { return p.block == "ir"; }) - params.begin());
   // Each parameter's row in the covariance, or its sigma from the uncertainty blocks (then alone).
   std::vector<size_t> used;
   std::vector<int> row;
@@ -103,7 +129,13 @@ std::vector<RigCalibration> RegistrationSigmaDirections(const RigCalibration& ca
     RigCalibration c = calib;
     // Rotations of T_ir_left: the left perturbation composed one axis at a time (the sigma
     // directions' rotations are small: their order matters at second order only).
-    for (int i = 0; i < n; ++i) Move(&c, params[used[i]], used[i], d(i));
+    std::vector<double> model_delta(model_names.size(), 0.0);
+    for (int i = 0; i < n; ++i) {
+      const auto it = std::find(model_names.begin(), model_names.end(), params[used[i]].name);
+      const int model_index = params[used[i]].block == "depth_model" ? static_cast<int>(it - model_names.begin()) : -1;
+      Move(&c, params[used[i]], used[i], d(i), first_ir, model_index, &model_delta);
+    }
+    if (std::any_of(model_delta.begin(), model_delta.end(), [](double x) { return x != 0.0; })) MoveDepthModel(&c, model_delta);
     out.push_back(std::move(c));
   }
   return out;

@@ -13,7 +13,8 @@ namespace rigcal {
 
 // The calibration moved along each direction of the 1-sigma ellipsoid of what moves the sensor's
 // registration: T_left_ir (T_ir_left's tx ty tz mm, rx ry rz deg of the left perturbation), the depth
-// shift and the IR camera's intrinsics (docs/conventions.md "Uncertainty"), the eigenvectors of their
+// shift, the IR camera's intrinsics and the depth model's solve parameters (docs/conventions.md
+// "Uncertainty"; D_solve kept, so D_file's scale moves with them), the eigenvectors of their
 // covariance, so that the change of any quantity summed in squares over them is its variance from
 // them. From `covariance` where it has a parameter, else from the uncertainty blocks' sigmas
 // (uncorrelated); a parameter held on request (sigma 0) is known; one without a sigma (NaN) is not

@@ -249,7 +249,7 @@ std::string SceneCheckResult::Markdown() const {
   s << "# Scene check\n\n" << Summary() << "\n\nStereo minus sensor disparity where both see textured, smooth surfaces, by region of the "
     << "rectified left view and distance; each block gives one sample (its photometric shift, or where most of its pixels disagree "
     << "by more than 1 px StereoSGBM's median), the group's value is their median. `mm`: the sensor's depth minus the stereo's. "
-    << "`calibration`: what the sigmas of the sensor's registration (T_left_ir, the depth shift, the IR camera) move the mean by "
+    << "`calibration`: what the sigmas of the sensor's registration (T_left_ir, the depth shift, the IR camera, the depth model) move the mean by "
     << "(0 when the calibration has none). Judged with at least the "
     << "option's blocks; the limit keeps a correct calibration's chance of being called inconsistent at the option's alarm rate.\n\n"
     << "| region | distance [m] | blocks | pixels | depth [m] | median [px] | median [mm] | SE [px] | calibration [px] | ratio | verdict |\n"

@@ -249,6 +249,10 @@ TEST_F(JointDefault, UncertaintiesCoverTheErrorsWithoutInflation) {
   const int i = static_cast<int>(std::find(m.names.begin(), m.names.end(), "ir.cx") - m.names.begin());
   ASSERT_LT(i, static_cast<int>(m.names.size()));
   EXPECT_NEAR(std::sqrt(m.matrix(i, i)), c.uncertainty.at("ir").stddev[2], 1e-12);
+  // The depth model's solve parameters too, so that the checks can move it with what it trades with.
+  const int w0 = static_cast<int>(std::find(m.names.begin(), m.names.end(), "depth_model.w0") - m.names.begin());
+  ASSERT_LT(w0, static_cast<int>(m.names.size()));
+  EXPECT_NEAR(std::sqrt(m.matrix(w0, w0)), c.uncertainty.at("depth_model").stddev[0], 1e-12);
   EXPECT_LT((m.matrix - m.matrix.transpose()).cwiseAbs().maxCoeff(), 1e-12 * m.matrix.cwiseAbs().maxCoeff());
   EXPECT_GT(Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(m.matrix).eigenvalues().minCoeff(), -1e-12 * m.matrix.cwiseAbs().maxCoeff());
   test::TempDir dir;

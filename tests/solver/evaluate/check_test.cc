@@ -100,6 +100,29 @@ TEST(Check, TheCalibrationsSigmasEnterTheBoardDepthsPrediction) {
   EXPECT_LT(Group(with, "depth boards").ratio, 0.5 * Group(plain, "depth boards").ratio);
 }
 
+// The depth model's sigma moves the boards' means too: w0 (f's slope per metre, f(Z_ref = 2 m) held at
+// 1, residuals/depth_model_polynomial.h) by 0.5 changes a pixel's correction by f_file(Z_ref) D (Z - Z_ref)
+// / 1 m x 0.5; with D = 1 over the map, a board's mean by that at its mean depth (f is linear in Z).
+TEST(Check, TheDepthModelsSigmaEntersTheBoardDepthsPrediction) {
+  const CalibrationInput in = InputFromSimulation(Sim());
+  RigCalibration c = Sim().truth;
+  c.depth->distortion_map.setTo(1.0f);
+  const std::vector<double>& W = c.depth->params;
+  const double k = W[0] + 2000.0 * W[1] + 2000.0 * 2000.0 * W[2];
+  c.uncertainty["depth_model"] = {{"w0", "w1"}, {0.5, 0.0}, true, ""};
+  c.uncertainty["T_left_ir"] = {{"tx", "ty", "tz", "rx", "ry", "rz"}, {0, 0, 0, 0, 0, 0}, true, ""};
+  const CheckResult r = CheckCalibration(in, c);
+  int boards = 0;
+  for (const DepthFrameCheck& d : r.depth) {
+    if (d.kind != "board") continue;
+    ++boards;
+    // 2% and 0.02 mm for f taken at the measured depth where z_mm is the corrected one's mean.
+    const double expected = std::abs(k * (d.z_mm - 2000.0) / 1000.0 * 0.5);
+    EXPECT_NEAR(d.calibration_mm, expected, 0.02 * expected + 0.02) << d.stem << " at " << d.z_mm << " mm";
+  }
+  EXPECT_GE(boards, 8);
+}
+
 struct Perturbation {
   std::string name, group;
   std::function<void(RigCalibration*)> apply;
