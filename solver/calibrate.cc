@@ -942,7 +942,7 @@ void ComputeUncertainty(JointRun* r) {
   MarginalCovariance cov;
   {
     // Held is not known: what was held for lack of data gets its spread back for the covariance.
-    ConsiderHeld consider(p, r->o, IsDepthOnly(r->in));
+    ConsiderHeld consider(p, r->o, IsDepthOnly(r->in), r->dispersion[static_cast<int>(ResidualKind::kBoardDepth)]);
     std::vector<ceres::ResidualBlockId> ids = p->DataResidualIds();
     const auto reg = p->SmoothnessIds();
     ids.insert(ids.end(), reg.begin(), reg.end());

@@ -63,7 +63,8 @@ std::string Line(const std::string& what, double spread, const std::string& unit
 
 }  // namespace
 
-ConsiderHeld::ConsiderHeld(JointProblem* p, const JointOptions& o, bool shift_is_gauge) : p_(p), original_(p->holds()) {
+ConsiderHeld::ConsiderHeld(JointProblem* p, const JointOptions& o, bool shift_is_gauge, double d_structure)
+    : p_(p), original_(p->holds()) {
   if (!o.consider_held) return;
   const JointBlocks& b = p->blocks();
   Holds relaxed = original_;
@@ -120,13 +121,25 @@ ConsiderHeld::ConsiderHeld(JointProblem* p, const JointOptions& o, bool shift_is
   const JointProblem::DHoldPriors d = p->DPriors();
   const bool disparity = p->measurement().encoding == DepthEncoding::kKinectDisparity;
   const std::string unit = disparity ? " disparity units" : " mm";
+  // D held flat and the board depth left with structure beyond its noise: the spreads measured on the
+  // paper's D (JointOptions) are one sensor's; this one's D is larger by what the check measured.
+  // Without it, a rig like the paper's with f(Z) D of 2.9 / 7.8 / 14.7 mm at 1 / 2 / 3 m (1.4 times
+  // the paper's) and 15 boards had its IR cx 6.1 px off at a sigma of 1.16 (5.2 sigmas; the board
+  // depth's pools scattering 2.8 times); with it 2.5 sigmas (docs/joint.md, "Held is not known").
+  const double structure = flat ? std::max(1.0, d_structure) : 1.0;
+  if (structure > 1.0) {
+    std::ostringstream s;
+    s << std::setprecision(3) << "the board depth's model-check pools scatter " << structure
+      << " times their standard errors with D held flat: D's spreads below are that many times the paper's";
+    lines_.push_back(s.str());
+  }
   if (modes && d.mode_sigma > 0) {
-    const double spread = (disparity ? o.consider_d_mode_disparity : o.consider_d_mode_mm) / magnified;
+    const double spread = (disparity ? o.consider_d_mode_disparity : o.consider_d_mode_mm) * structure / magnified;
     for (auto id : d.modes) modes_.push_back(id), scaled_[id] = std::pow(spread / d.mode_sigma, 2);
     lines_.push_back(Line("D's low-order modes", spread, unit + " at Z_ref"));
   }
   if (flat && d.flat_sigma > 0) {
-    const double spread = (disparity ? o.consider_d_step_disparity : o.consider_d_step_mm) * o.d_cell_px / 16.0 / magnified;
+    const double spread = (disparity ? o.consider_d_step_disparity : o.consider_d_step_mm) * o.d_cell_px / 16.0 * structure / magnified;
     for (auto id : d.flat) scaled_[id] = std::pow(spread / d.flat_sigma, 2);
     lines_.push_back(Line("D's shape (flat without walls)", spread, unit + " between neighbouring nodes"));
   }
