@@ -942,7 +942,17 @@ void ComputeUncertainty(JointRun* r) {
   MarginalCovariance cov;
   {
     // Held is not known: what was held for lack of data gets its spread back for the covariance.
-    ConsiderHeld consider(p, r->o, IsDepthOnly(r->in), r->dispersion[static_cast<int>(ResidualKind::kBoardDepth)]);
+    // The board depth's structure beyond its noise, as the second solve weighed it (its dispersion after
+    // the first solve) or, depth in mm, as its size at the solution over the paper's D's
+    // (JointOptions::consider_d_structure_mm): after the first solve D's mean and slopes were still
+    // free to hide some of it (a D twice the paper's without walls: nothing weighed, 0.83 mm of
+    // structure at the end, IR cx 3.6 sigmas off). The dispersion at the end alone would not do: it
+    // grows with the residuals' number, and on default-no-walls it reached 5 with 0.16 mm of structure.
+    double structure = r->dispersion[static_cast<int>(ResidualKind::kBoardDepth)];
+    const auto s = res.model_check.structure.find("depth");
+    if (p->measurement().encoding == DepthEncoding::kDepthMm && s != res.model_check.structure.end())
+      structure = std::max(structure, s->second / r->o.consider_d_structure_mm);
+    ConsiderHeld consider(p, r->o, IsDepthOnly(r->in), structure);
     std::vector<ceres::ResidualBlockId> ids = p->DataResidualIds();
     const auto reg = p->SmoothnessIds();
     ids.insert(ids.end(), reg.begin(), reg.end());

@@ -47,7 +47,7 @@ std::string JointOptions::Validate() const {
   if (!(undetermined_shift_px > 0) || !(undetermined_shape > 0) || !(undetermined_d_mode > 0))
     return "undetermined thresholds must be positive";
   for (double v : {consider_shift_px, consider_shape, consider_d_mode_mm, consider_d_mode_disparity, consider_d_step_mm,
-                   consider_d_step_disparity, consider_distortion_px})
+                   consider_d_step_disparity, consider_distortion_px, consider_d_structure_mm})
     if (!(v > 0) || !std::isfinite(v)) return "the spreads of held parameters (consider_*) must be positive and finite";
   if (max_iterations < 0 || max_iterations > 100000) return "max_iterations must be in 0..100000";
   for (const auto& h : hold)

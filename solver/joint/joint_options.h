@@ -78,6 +78,10 @@ struct JointOptions {
   double consider_d_step_mm = 0.75;      // D between points 16 px apart (scaled with d_cell_px)
   double consider_d_step_disparity = 0.4;
   double consider_distortion_px = 12.0;  // each coefficient's displacement at the worst image corner
+  // The board depth's structure (ModelCheck::structure, depth in mm) that the paper's D leaves when held
+  // flat: default-no-walls seeds 1-8 leave 0-0.27 mm. A larger structure is a larger D than the spreads
+  // above were measured on, and D's spreads grow by structure / this (solver/uncertainty/consider.h).
+  double consider_d_structure_mm = 0.3;
   // Before the whole problem: the cameras from their corners alone, then the staged depth steps again
   // on those cameras (a poor staged start, e.g. 12 boards at 0.3 px, otherwise leads the whole problem
   // into a local minimum with D absorbing the cameras' errors).

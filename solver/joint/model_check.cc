@@ -20,8 +20,17 @@ namespace {
 
 struct Pool {
   double sum_n = 0, sum_p = 0;  // clipped normalised and physical sums
+  double sum_sigma2 = 0;        // the residuals' noise variances (physical / normalised, squared)
+  int sigmas = 0;               // residuals whose noise that gives (normalised not 0)
   int n = 0;
 };
+
+// A region pool's squared physical mean less what its noise alone gives (its standard error squared).
+double ExcessSquare(const Pool& pool) {
+  if (pool.n < 20 || pool.sigmas == 0) return NAN;
+  const double mean = pool.sum_p / pool.n;
+  return mean * mean - pool.sum_sigma2 / pool.sigmas / pool.n;
+}
 
 // Tests one pool; returns its z (NaN when too small to test).
 double Test(const std::string& type, const std::string& where, const Pool& pool, const ModelCheckOptions& o, ModelCheck* out) {
@@ -70,6 +79,7 @@ class PoolTable {
       if (row.size() <= static_cast<size_t>(w)) row.resize(wheres_.size());
       Pool& pool = row[w];
       pool.sum_n += clipped, pool.sum_p += physical, ++pool.n;
+      if (normalised != 0.0) pool.sum_sigma2 += (physical / normalised) * (physical / normalised), ++pool.sigmas;
     }
   }
   // Every pool tested in the order of its names; flags by size.
@@ -79,11 +89,14 @@ class PoolTable {
       for (size_t w = 0; w < pools_[t].size(); ++w)
         if (pools_[t][w].n > 0) named[{types_[t], wheres_[w]}] = &pools_[t][w];
     ModelCheck out;
-    std::map<std::string, std::pair<double, int>> z2;  // per type: sum of z^2, pools
+    std::map<std::string, std::pair<double, int>> z2, excess;  // per type: sum of z^2 / of the excess, pools
     for (const auto& [key, pool] : named) {
       const double z = Test(key.first, key.second, *pool, o_, &out);
       if (std::isfinite(z)) z2[key.first].first += z * z, ++z2[key.first].second;
+      const double e = key.second.rfind("region", 0) == 0 ? ExcessSquare(*pool) : NAN;
+      if (std::isfinite(e)) excess[key.first].first += e, ++excess[key.first].second;
     }
+    for (const auto& [type, s] : excess) out.structure[type] = std::sqrt(std::max(0.0, s.first / s.second));
     for (const auto& [type, s] : z2) {
       const double mean = s.first / s.second;
       out.dispersion[type] = s.second >= 4 && mean > 1.0 + 3.0 * std::sqrt(2.0 / s.second) ? std::sqrt(mean) : 1.0;

@@ -41,6 +41,11 @@ struct ModelCheck {
   // information than independent ones: the covariance widens that type's sigmas by it (Birge's ratio;
   // docs/joint.md, "Model check").
   std::map<std::string, double> dispersion;
+  // Per pool type: the RMS over the image's region pools of their mean residual beyond what their
+  // noise gives, sqrt(mean(mean^2 - SE^2)) (0 when the noise explains them), in px or the depth unit:
+  // the size of the structure, whatever the number of residuals (unlike the dispersion, which grows
+  // with it). Frames' pools are not in it.
+  std::map<std::string, double> structure;
   // The dispersion of a residual kind (corners: the larger of u and v; depth: "depth"); 1 when absent.
   double Dispersion(ResidualKind kind) const;
 };

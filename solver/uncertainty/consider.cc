@@ -125,12 +125,14 @@ ConsiderHeld::ConsiderHeld(JointProblem* p, const JointOptions& o, bool shift_is
   // paper's D (JointOptions) are one sensor's; this one's D is larger by what the check measured.
   // Without it, a rig like the paper's with f(Z) D of 2.9 / 7.8 / 14.7 mm at 1 / 2 / 3 m (1.4 times
   // the paper's) and 15 boards had its IR cx 6.1 px off at a sigma of 1.16 (5.2 sigmas; the board
-  // depth's pools scattering 2.8 times); with it 2.5 sigmas (docs/joint.md, "Held is not known").
+  // depth's pools scattering 2.8 times); with it 2.5 sigmas; with D twice the paper's 3.6, now 2.6
+  // (docs/joint.md, "Held is not known").
   const double structure = flat ? std::max(1.0, d_structure) : 1.0;
   if (structure > 1.0) {
     std::ostringstream s;
-    s << std::setprecision(3) << "the board depth's model-check pools scatter " << structure
-      << " times their standard errors with D held flat: D's spreads below are that many times the paper's";
+    s << std::setprecision(3) << "with D held flat the board depth shows " << structure
+      << " times the structure of the paper's D (its model-check pools' scatter, or its size at the solution): "
+      << "D's spreads below are that many times the paper's";
     lines_.push_back(s.str());
   }
   if (modes && d.mode_sigma > 0) {

@@ -29,9 +29,10 @@ class ConsiderHeld {
   // Frees the held coordinates that have a spread (p's holds change until destruction). For a
   // depth-only sensor the shift is no physical unknown but the depth camera's principal point
   // (docs/joint.md, "Depth-only sensors"): `shift_is_gauge` leaves it held exactly.
-  // `d_structure` (>= 1): how many times their standard errors the board depth's model-check pools
-  // scatter (ModelCheck::dispersion). With D held flat (no walls) that is D's shape the hold left
-  // unexplained, so D's spreads are carried that many times larger.
+  // `d_structure` (>= 1): how many times the structure of the paper's D the board depth shows (the
+  // caller's measure: its model-check pools' scatter, or the structure's size over the paper's D's).
+  // With D held flat (no walls) that is D's shape the hold left unexplained, so D's spreads are
+  // carried that many times larger.
   ConsiderHeld(JointProblem* p, const JointOptions& o, bool shift_is_gauge, double d_structure = 1.0);
   ~ConsiderHeld();  // removes the priors and restores the holds
   ConsiderHeld(const ConsiderHeld&) = delete;

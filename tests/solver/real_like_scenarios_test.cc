@@ -108,27 +108,31 @@ TEST(RealLikeScenarios, DefaultNoWallsShiftWithinItsSigmas) {
   }
 }
 
-// A held-out rig of issue 31's kind: the paper's rig without walls, 15 boards out to 3 m, and a
-// sensor whose D is 1.4 times the paper's (W = 0, 1.9e-3, 1e-6: f(Z) D of 2.9 / 7.8 / 14.7 mm at
-// 1 / 2 / 3 m where default-no-walls has 2.1 / 5.4 / 9.9). Seed 2's IR cx was 6.1 px off at a sigma
-// of 1.16 px (5.2 sigmas) while the board depth's model-check pools scattered 2.8 times their
-// standard errors; the spreads of the held-flat D are now that many times the paper's: 2.5 sigmas
-// (seeds 1-8: at most 2.52).
+// Held-out rigs of issue 31's kind: the paper's rig without walls, 15 boards out to 3 m, and a sensor
+// whose D is larger than the paper's: 1.4 times (W = 0, 1.9e-3, 1e-6: f(Z) D of 2.9 / 7.8 / 14.7 mm at
+// 1 / 2 / 3 m where default-no-walls has 2.1 / 5.4 / 9.9) and 2 times (W = 0, 3e-3, 1.2e-6). Seed 2's
+// IR cx was 6.1 px off at a sigma of 1.16 px (5.2 sigmas) and 7.6 px at 2.1 (3.6) while the board
+// depth showed structure beyond its noise (pools scattering 2.8 times, and 0.72 / 0.83 mm of it at the
+// solution against the paper's D's 0-0.27 mm); the spreads of the held-flat D now grow with it:
+// 2.5 and 2.6 sigmas (seeds 1-8 / 1-6: at most 2.52 / 2.60).
 TEST(RealLikeScenarios, NoWallsDLargerThanThePapersWithinItsSigmas) {
-  Scenario sc = ReadScenario(test::ScenarioPath("default-no-walls"));
-  sc.level = SimulationLevel::kObservations;
-  sc.board_frames.count = 15;
-  sc.board_frames.max_mm = 3000.0;
-  sc.rig.depth->params = {0.0, 1.9e-3, 1.0e-6};
-  const SimulatedDataset sim = Simulate(sc, 2);
-  const CalibrationInput in = InputFromSimulation(sim);
-  JointOptions o;
-  o.depth_step_px = 4;
-  const JointResult r = RunJoint(in, FastStart(in), o);
-  EXPECT_LT(WorstIntrinsic(sim.truth, r.calib, 3.5, "no walls, D 1.4 x the paper's, seed 2"), 3.5);
-  bool widened = false;
-  for (const std::string& l : r.considered) widened |= l.find("pools scatter") != std::string::npos;
-  EXPECT_TRUE(widened) << "the board depth's structure widens D's spreads: " << ::testing::PrintToString(r.considered);
+  for (const std::vector<double>& W : {std::vector<double>{0.0, 1.9e-3, 1.0e-6}, std::vector<double>{0.0, 3.0e-3, 1.2e-6}}) {
+    Scenario sc = ReadScenario(test::ScenarioPath("default-no-walls"));
+    sc.level = SimulationLevel::kObservations;
+    sc.board_frames.count = 15;
+    sc.board_frames.max_mm = 3000.0;
+    sc.rig.depth->params = W;
+    const SimulatedDataset sim = Simulate(sc, 2);
+    const CalibrationInput in = InputFromSimulation(sim);
+    JointOptions o;
+    o.depth_step_px = 4;
+    const JointResult r = RunJoint(in, FastStart(in), o);
+    const std::string what = "no walls, W1 " + std::to_string(W[1]) + ", seed 2";
+    EXPECT_LT(WorstIntrinsic(sim.truth, r.calib, 3.5, what), 3.5) << what;
+    bool widened = false;
+    for (const std::string& l : r.considered) widened |= l.find("times the structure of the paper's D") != std::string::npos;
+    EXPECT_TRUE(widened) << what << ": the board depth's structure widens D's spreads: " << ::testing::PrintToString(r.considered);
+  }
 }
 
 // kinect-v1-real at the image level, seed 3: frame 015's depth is from a board moved 30-120 mm (one

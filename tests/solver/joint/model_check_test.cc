@@ -2,6 +2,8 @@
 // flag; structure put into one region and one frame is flagged where it is.
 #include "solver/joint/model_check.h"
 
+#include <cmath>
+#include <iostream>
 #include <random>
 #include <vector>
 
@@ -62,6 +64,37 @@ TEST(ModelCheck, StructureIsFlaggedWhereItIs) {
   // Nothing else: the other frames' and regions' pools hold pure noise (the frame-3 offset spreads
   // over every region by 0.05 of the noise, under the 10% floor).
   EXPECT_EQ(m.flags.size(), 2u) << m.flags.back().Describe("mm");
+}
+
+}  // namespace
+}  // namespace rigcal
+
+namespace rigcal {
+namespace {
+
+// The structure's size in the physical unit: a region-wise offset of +-0.5 mm (noise 2 mm per
+// residual) reads 0.5 mm whatever the number of residuals, where the dispersion grows with it
+// (sqrt(1 + (0.5 / (2 / sqrt(n)))^2) over n per region pool); pure noise reads near zero.
+TEST(ModelCheck, StructureSizeIsInThePhysicalUnitWhateverTheResidualCount) {
+  for (int n : {20000, 80000}) {
+    std::mt19937_64 gen(7);
+    std::vector<CheckedResidual> r = Noise(n, &gen);
+    const ModelCheck clean = CheckResiduals(r);
+    ASSERT_TRUE(clean.structure.count("depth"));
+    // Pure noise: each pool's excess is 0 on average with a spread of sqrt(2) SE^2, their mean over 48
+    // pools sqrt(2 / 48) SE^2: 3 of that is (0.71 SE)^2.
+    const double se = 2.0 / std::sqrt(n / 48.0);
+    EXPECT_LT(clean.structure.at("depth"), 0.71 * se) << n;
+    for (CheckedResidual& c : r) {
+      const int rx = static_cast<int>(c.where.x() * 8 / 640), ry = static_cast<int>(c.where.y() * 6 / 480);
+      const double offset = (rx + ry) % 2 == 0 ? 0.5 : -0.5;  // mm
+      c.physical += offset;
+      c.normalised += offset / 2.0;
+    }
+    const ModelCheck m = CheckResiduals(r);
+    EXPECT_NEAR(m.structure.at("depth"), 0.5, 0.03) << n << " residuals";
+    std::cout << n << " residuals: structure " << m.structure.at("depth") << " mm, dispersion " << m.dispersion.at("depth") << "\n";
+  }
 }
 
 }  // namespace
