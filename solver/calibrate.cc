@@ -777,12 +777,28 @@ void GuardCameras(JointRun* r) {
   const Holds holds = p->holds();
   const JointBlocks final_solution = r->b;
   CopyBlockValues(*r->depth_stage, &r->b);
-  if (!p->Evaluable()) {  // a depth block has no value there (pixels chosen again since): nothing to fall back to
+  if (!p->Evaluable()) {
+    // A depth residual has no value at the depth stage's depth part (its pixels were chosen again, or
+    // frames left out, since): the cameras and board poses from there (the corners'), the depth part
+    // from the final solution, solved again with the cameras held. IR in 8 of 30 frames without walls
+    // and a D 1.4 times the paper's (a scratch sweep, seed 1): the joint's T_left_ir ended 61 mm and
+    // 2 deg off, which the guard saw (210 sigmas) and could not undo.
     CopyBlockValues(final_solution, &r->b);
-    res.warnings.push_back("the guard could not fall back to the depth stage (the final problem has no value there): the cameras "
-                           "are the joint's, moved by the depth as above");
-    LOG(WARNING) << "joint: " << res.warnings.back();
-    return;
+    CopyCameraValues(*r->depth_stage, &r->b);
+    // The board pixels chosen again at these cameras, where the final solution's fall off the boards.
+    int changed = 0;
+    if (!p->Evaluable() && ChooseBoardSamplesAgain(r->in, StartFromBlocks(r->b, r->refined), p->options(), r->b, 0.01, &r->samples, &changed)) {
+      r->owner = RebuiltProblem(r->in, p->options(), &r->b, r->samples, *p);
+      p = r->p();
+      res.log.push_back("the guard: " + std::to_string(changed) + " board depth samples chosen again at the cameras from their corners");
+    }
+    if (!p->Evaluable()) {
+      CopyBlockValues(final_solution, &r->b);
+      res.warnings.push_back("the guard could not fall back to the cameras from their corners (the final problem has no value "
+                             "there): the cameras are the joint's, moved by the depth as above");
+      LOG(WARNING) << "joint: " << res.warnings.back();
+      return;
+    }
   }
   Holds h = holds;
   for (const std::string& block : CornerCameraBlocks(r->in, r->b)) h.blocks.insert(block);

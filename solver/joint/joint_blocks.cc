@@ -193,15 +193,19 @@ JointBlocks BlocksFromStart(const CalibrationInput& in, const StagedResult& star
 }
 
 void CopyBlockValues(const JointBlocks& from, JointBlocks* to) {
-  for (auto& [cam, v] : to->intr) std::copy(from.intr.at(cam).begin(), from.intr.at(cam).end(), v.begin());
-  to->right_left = from.right_left;
-  to->ir_left = from.ir_left;
-  for (auto& [stem, pose] : to->left_board) pose = from.left_board.at(stem);
+  CopyCameraValues(from, to);
   for (auto& [stem, m] : to->wall_m) m = from.wall_m.at(stem);
   to->shift[0] = from.shift[0], to->shift[1] = from.shift[1];
   std::copy(from.depth_params.begin(), from.depth_params.end(), to->depth_params.begin());
   std::copy(from.dmap.nodes.begin(), from.dmap.nodes.end(), to->dmap.nodes.begin());
   std::copy(from.dmap.fine.begin(), from.dmap.fine.end(), to->dmap.fine.begin());
+}
+
+void CopyCameraValues(const JointBlocks& from, JointBlocks* to) {
+  for (auto& [cam, v] : to->intr) std::copy(from.intr.at(cam).begin(), from.intr.at(cam).end(), v.begin());
+  to->right_left = from.right_left;
+  to->ir_left = from.ir_left;
+  for (auto& [stem, pose] : to->left_board) pose = from.left_board.at(stem);
 }
 
 RigCalibration CalibrationFromBlocks(const JointBlocks& b, const RigCalibration& start, const cv::Mat1b& estimated) {

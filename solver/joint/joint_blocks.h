@@ -97,6 +97,9 @@ JointBlocks BlocksFromStart(const CalibrationInput& in, const StagedResult& star
 // must have the same blocks (a copy of `to` made before).
 void CopyBlockValues(const JointBlocks& from, JointBlocks* to);
 
+// The cameras' values only (intrinsics, both transforms, the board poses `to` has) of `from`.
+void CopyCameraValues(const JointBlocks& from, JointBlocks* to);
+
 // The depth blocks (shift, model, D) from a depth calibration, replacing what the blocks held.
 void SetDepthStart(const CalibrationInput& in, const DepthCalibration& depth, const JointOptions& options, JointBlocks* blocks);
 

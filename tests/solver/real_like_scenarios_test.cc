@@ -135,6 +135,29 @@ TEST(RealLikeScenarios, NoWallsDLargerThanThePapersWithinItsSigmas) {
   }
 }
 
+// The guard's fall-back where the final problem has no value at the depth stage's depth part: IR
+// corners in a quarter of 30 frames, no walls, D 1.4 times the paper's with W0 = 1, seed 1. The joint
+// dragged T_left_ir 61.9 mm and 2.1 deg off (the guard saw 204 corners-only sigmas) and the fall-back
+// gave up; now it keeps the final depth part with the corners' cameras, chooses the board pixels
+// again, and lands 0.30 mm and 0.19 deg from the truth, every intrinsic within 1.7 of its sigmas.
+TEST(RealLikeScenarios, GuardFallsBackToTheCornersWhenTheDepthStageNoLongerFits) {
+  Scenario sc = ReadScenario(test::ScenarioPath("default-no-walls"));
+  sc.level = SimulationLevel::kObservations;
+  sc.board_frames.ir_fraction = 0.25;
+  sc.rig.depth->params = {1.0, 1.0e-3, 1.2e-6};
+  const SimulatedDataset sim = Simulate(sc, 1);
+  const CalibrationInput in = InputFromSimulation(sim);
+  JointOptions o;
+  o.depth_step_px = 4;
+  const JointResult r = RunJoint(in, FastStart(in), o);
+  ASSERT_TRUE(r.guard_tripped);
+  for (const std::string& w : r.warnings) EXPECT_EQ(w.find("could not fall back"), std::string::npos) << w;
+  const TransformError e = CompareTransform(*sim.truth.T_left_ir, *r.calib.T_left_ir);
+  EXPECT_LT(e.translation_mm, 1.5);
+  EXPECT_LT(e.rotation_deg, 0.5);
+  EXPECT_LT(WorstIntrinsic(sim.truth, r.calib, 3.5, "ir in a quarter of the frames, seed 1"), 3.5);
+}
+
 // kinect-v1-real at the image level, seed 3: frame 015's depth is from a board moved 30-120 mm (one
 // of the scenario's inconsistent frames, sim.inconsistent). The depth-only start finds its plane at
 // odds with the others'; the joint holds its board depth back from the first solves, then judges it
