@@ -355,9 +355,10 @@ void WriteUncertainty(const MarginalCovariance& cov, const JointProblem& p, cons
     const std::string& n = cov.names[i];
     if (n.rfind("D.", 0) == 0) continue;
     if ((n == "depth.shift_u" && p.holds().shift_u) || (n == "depth.shift_v" && p.holds().shift_v)) continue;  // held
-    if (n.rfind("depth_model.", 0) == 0 && b.has_depth) {
+    static const std::string kModel = "depth_model.";
+    if (n.rfind(kModel, 0) == 0 && b.has_depth) {
       const auto names = b.depth_model->SolveParamNames(b.gauge.encoding);
-      const auto it = std::find(names.begin(), names.end(), n.substr(12));
+      const auto it = std::find(names.begin(), names.end(), n.substr(kModel.size()));
       if (it == names.end() || p.holds().depth_params.count(static_cast<int>(it - names.begin()))) continue;  // held
     }
     cm.names.push_back(n);
