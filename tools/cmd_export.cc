@@ -12,7 +12,7 @@
 #include "io/export_format.h"
 #include "tools/command.h"
 
-DEFINE_string(format, "", "file format: export opencv, ros, kalibr, orbslam3 or json; import opencv, ros, kalibr or herrera; convert herrera or iai_kinect2");
+DEFINE_string(format, "", "file format: export opencv, ros, kalibr, orbslam3 or json; import opencv, ros, kalibr, herrera or iai_kinect2; convert herrera or iai_kinect2");
 DECLARE_string(out);
 
 namespace rigcal {

@@ -59,7 +59,7 @@ std::string Help() {
   return s + "Conventions (directions, units) per format: docs/export.md.";
 }
 
-const CommandRegistrar kRegister({"import", "read a calibration of Kalibr, ROS or an OpenCV program", Help(),
+const CommandRegistrar kRegister({"import", "read a calibration of Kalibr, ROS, an OpenCV program, Herrera's toolbox or iai_kinect2", Help(),
                                   {"format", "out", "cameras", "width", "height", "t_unit_mm"}, RunImport});
 
 }  // namespace

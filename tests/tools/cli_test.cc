@@ -13,7 +13,10 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "io/calibration_file.h"
+#include "io/capture_format.h"
 #include "io/csv.h"
+#include "io/export_format.h"
+#include "io/import_format.h"
 #include "tests/test_util.h"
 
 namespace rigcal {
@@ -47,6 +50,26 @@ TEST(Cli, HelpAndUsageErrors) {
   r = test::Run(Bin() + " info some/dir --seed 3");
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.output.find("--seed is not a flag of this command"), std::string::npos) << r.output;
+}
+
+// The --format flag's text is written by hand beside the registries: each registered format must be
+// in it (it once left out herrera and iai_kinect2 for import).
+TEST(Cli, FormatFlagNamesEveryRegisteredFormat) {
+  const auto r = test::Run(Bin() + " import --help");
+  ASSERT_EQ(r.exit_code, 0);
+  const size_t flag = r.output.find("file format:");
+  ASSERT_NE(flag, std::string::npos) << r.output;
+  const std::string text = r.output.substr(flag, r.output.find('\n', flag) - flag);
+  auto part = [&](const std::string& verb) {
+    const size_t a = text.find(verb + " ");
+    return a == std::string::npos ? std::string() : text.substr(a, text.find(';', a) - a);
+  };
+  for (const auto& [verb, names] : {std::make_pair(std::string("export"), ExportFormatNames()),
+                                    std::make_pair(std::string("import"), ImportFormatNames()),
+                                    std::make_pair(std::string("convert"), CaptureFormatNames())}) {
+    ASSERT_FALSE(names.empty()) << verb;
+    for (const auto& n : names) EXPECT_NE(part(verb).find(n), std::string::npos) << verb << " " << n << " in: " << text;
+  }
 }
 
 TEST(Cli, CalibrateWritesCalibrationReportAndPictures) {
