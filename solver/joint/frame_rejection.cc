@@ -20,7 +20,11 @@ namespace {
 
 constexpr double kCornerFloor = 3.0;      // median |r| / sigma; 1.18 for pure noise
 constexpr double kCornerFactor = 3.0;
-constexpr double kDepthMedianFloor = 1.5; // |median r| / sigma
+// |median r| / sigma of the depth noise, with kPoseSigmas the board depth's other bar. At 1.5,
+// kinect-v1-handheld seed 22 (a fifth of the frames moved) kept one: after the first solve had fitted
+// the moved frames in part and three had gone, it showed 1.33 of these and 12.2 pose sigmas, and
+// T_left_ir ended 24 mm off; at 1.0, 1.5 mm (docs/joint.md, "Frames left out").
+constexpr double kDepthMedianFloor = 1.0;
 constexpr double kFrontShareFloor = 0.03; // share more than 5 sigma in front of the board
 constexpr double kDepthShareFloor = 0.15; // share beyond 5 sigma either way
 constexpr double kDepthFactor = 4.0;

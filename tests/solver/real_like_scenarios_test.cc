@@ -183,6 +183,34 @@ TEST(RealLikeScenarios, KinectV1RealMovedFrameHeldBackFromTheFirstSolves) {
   EXPECT_LT(std::abs(r.calib.cameras.at("ir").fx() - sim.truth.cameras.at("ir").fx()), 3.0);
 }
 
+// kinect-v1-handheld at the image level, seed 22: 5 of its 24 board frames have their depth from a
+// board moved 30-120 mm (sim.inconsistent). The first solve fits them in part, so honest frames' depth
+// medians grow too; frame 000's was 1.33 sigmas of the depth noise (12.2 of its pose) after three
+// others had gone, under the judge's former floor of 1.5, and T_left_ir ended 24.1 mm off (30.9 mm at
+// every depth pixel). With the floor at 1.0: 000, 011, 014 and 021 left out and no honest frame,
+// 1.49 mm (007's depth stayed in).
+TEST(RealLikeScenarios, KinectV1HandheldFifthOfTheFramesMoved) {
+  const SimulatedDataset sim = Simulate(ReadScenario(test::ScenarioPath("kinect-v1-handheld")), 22);
+  ASSERT_EQ(sim.inconsistent.size(), 5u);
+  const CalibrationInput in = InputFromSimulation(sim);
+  JointOptions o;
+  o.depth_step_px = 4;
+  o.covariance = false;
+  const JointResult r = RunJoint(in, FastStart(in), o);
+  int moved_out = 0;
+  for (const FrameRejection& f : r.rejected) {
+    if (f.type != "board depth") continue;
+    EXPECT_EQ(sim.inconsistent.count(f.stem), 1u) << "an honest frame's depth left out: " << f.Describe("disparity");
+    moved_out += sim.inconsistent.count(f.stem) > 0;
+  }
+  EXPECT_GE(moved_out, 4);
+  const TransformError e = CompareTransform(*sim.truth.T_left_ir, *r.calib.T_left_ir);
+  std::cout << "kinect-v1-handheld image level seed 22: " << moved_out << " of 5 moved frames' depth left out, T_left_ir "
+            << e.translation_mm << " mm, " << e.rotation_deg << " deg\n";
+  EXPECT_LT(e.translation_mm, 4.0);
+  EXPECT_LT(e.rotation_deg, 0.3);
+}
+
 // Image level, seed 1: the 16-bit IR images are stretched and said to be; the symmetric, white-cornered
 // board is found in every camera; the depth offset by distance (24 mm at 1 m) is taken by D's free
 // mean; the cameras within 3 of their sigmas. Measured: left within 0.2 px, IR 0.08 px, T_left_ir
