@@ -188,7 +188,7 @@ TEST(RealLikeScenarios, KinectV1RealMovedFrameHeldBackFromTheFirstSolves) {
 // medians grow too; frame 000's was 1.33 sigmas of the depth noise (12.2 of its pose) after three
 // others had gone, under the judge's former floor of 1.5, and T_left_ir ended 24.1 mm off (30.9 mm at
 // every depth pixel). With the floor at 1.0: 000, 011, 014 and 021 left out and no honest frame,
-// 1.49 mm (007's depth stayed in).
+// 1.49 mm (007 goes through its colour corners, 5.31 sigmas off, and its depth with them).
 TEST(RealLikeScenarios, KinectV1HandheldFifthOfTheFramesMoved) {
   const SimulatedDataset sim = Simulate(ReadScenario(test::ScenarioPath("kinect-v1-handheld")), 22);
   ASSERT_EQ(sim.inconsistent.size(), 5u);
