@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include <Eigen/Eigenvalues>
+#include <Eigen/QR>
 
 namespace rigcal {
 
@@ -47,6 +48,31 @@ bool FitPlane(const std::vector<Eigen::Vector3d>& points, Plane* plane, double o
     for (size_t i = 0; i < points.size(); ++i) use[i] = std::abs(plane->n.dot(points[i]) - plane->d) <= limit;
     if (!FitOnce(points, use, plane)) return false;
   }
+  return true;
+}
+
+bool FitPlaneAlongRays(const std::vector<Eigen::Vector3d>& points, Plane* plane) {
+  const int n = static_cast<int>(points.size());
+  if (n < 3) return false;
+  Eigen::MatrixXd A(n, 3);
+  Eigen::VectorXd w(n);
+  for (int i = 0; i < n; ++i) {
+    const Eigen::Vector3d& p = points[i];
+    if (!(p.z() > 0)) return false;
+    A.row(i) << p.x() / p.z(), p.y() / p.z(), 1.0;
+    w(i) = 1.0 / p.z();
+  }
+  const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(A);
+  if (qr.rank() < 3) return false;
+  const Eigen::Vector3d m = qr.solve(w);
+  const double norm = m.norm();
+  if (!(norm > 0) || !std::isfinite(norm)) return false;
+  plane->n = m / norm;
+  plane->d = 1.0 / norm;
+  plane->points = n;
+  double sq = 0;
+  for (const auto& p : points) sq += std::pow(plane->n.dot(p) - plane->d, 2);
+  plane->rms_mm = std::sqrt(sq / n);
   return true;
 }
 

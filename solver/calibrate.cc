@@ -1015,35 +1015,40 @@ void AppendTable1Row(const CalibrationInput& in, JointResult* res) {
 
 }  // namespace
 
-// 0. A depth-only start's board frames whose depth plane disagrees with the others' (a board that
-// moved between colour and depth) are left out of the board depth until the frames are judged: with
-// them in, the depth stage fits them and the frames judged after it are the wrong ones (kinect-v1-real,
+// 0. A depth-only start's board frames whose depth plane fits the others' worst (a board that moved
+// between colour and depth) are left out of the board depth until the frames are judged: with them
+// in, the depth stage fits them and the frames judged after it are the wrong ones (kinect-v1-real,
 // image level, seed 3: one such frame, 015, took T_left_ir 141 mm and the depth camera's f 50 px off,
 // and the rejection then left out an honest frame; held back, 2.05 mm). Then they are judged with
-// the rest at the first solution (JudgeFramesAndPixels): the start's rough geometry also finds honest
-// frames at odds (kinect-v1 seed 1: left out for good, the depth correction's error at 1 m went from
-// 0.87 to 1.04 mm), and those come back. Only when the start finds few at odds (at most
-// kMaxHeldBackShare of the board frames; never a kept one): when it finds many, its own geometry (a
-// guessed depth camera) is the likelier culprit, and holding them back starves the first solves.
-// kinect-v1-real image level, seeds 1-3: 4 at odds (2 moved), 6 (1 moved), 1 (moved); with seed 2's 6
-// held back the translation ended 8.1 mm off (flagged) against 0.15 mm without.
-constexpr double kMaxHeldBackShare = 0.1;
-std::set<std::pair<std::string, std::string>> AtOddsInTheStart(const CalibrationInput& in, const StagedResult& init, const JointOptions& o,
-                                                               JointResult* res) {
+// the rest at the first solution (JudgeFramesAndPixels), and the honest ones come back (left out for
+// good, kinect-v1 seed 1's depth correction error at 1 m went from 0.87 to 1.04 mm). A fixed share,
+// the worst kHeldBackShare by the start's plane misfit (DepthOnlyStart's worst_first; never a kept
+// frame), not the frames beyond a bar: a moved board that passes the bar drags the depth stage as
+// much (kinect-v1-handheld, a fifth of the frames moved, seed 21: its 2 beyond the bar held back, the
+// other moved ones took T_left_ir 35 mm off), and the bar's count, from a guessed depth camera, said
+// little (the former rule, hold back only when at most 10% are beyond it: seed 23 and kinect-v1-real
+// seed 3 with 3 beyond it, all in, 262 and 141 mm). Only when the start found a frame beyond the
+// bar (DepthOnlyStart's disagreeing): without that evidence of frames from different moments,
+// holding back costs geometry (kinect-v1-xw1120's 8 even frames: 2 held back and then judged at the
+// other 6's solution, the odd frames' median RMS 3.70 -> 5.74 mm). And never below
+// kMinFirstSolveFrames left for the first solves, which judge the held-back frames: 11 of
+// kinect-v1-xw1120's 15 judged an honest near frame out (T_left_ir 3.65 -> 11.5 mm from the
+// published calibration), 17 of the simulated captures' 24 never did. Measured in docs/joint.md,
+// "Frames left out".
+constexpr double kHeldBackShare = 0.3;
+constexpr int kMinFirstSolveFrames = 16;
+std::set<std::pair<std::string, std::string>> AtOddsInTheStart(const StagedResult& init, const JointOptions& o, JointResult* res) {
   std::set<std::pair<std::string, std::string>> out;
   if (!o.reject_frames || init.depth_disagreeing.empty()) return out;
-  const double share = static_cast<double>(init.depth_disagreeing.size()) / std::max<size_t>(1, in.board_depth.size());
-  if (share > kMaxHeldBackShare) {
-    res->log.push_back("the depth-only start found " + std::to_string(init.depth_disagreeing.size()) + " of " +
-                       std::to_string(in.board_depth.size()) + " board frames at odds with the others: too many to hold back (the "
-                       "start's own geometry is the likelier culprit); all solved from the start and judged after the first solve");
-    return out;
-  }
-  for (const std::string& stem : init.depth_disagreeing) {
+  const int ranked = static_cast<int>(init.depth_worst_first.size());
+  const size_t n = static_cast<size_t>(std::max(0, std::min(static_cast<int>(std::floor(kHeldBackShare * ranked)), ranked - kMinFirstSolveFrames)));
+  for (size_t i = 0; i < n; ++i) {
+    const std::string& stem = init.depth_worst_first[i];
     if (o.keep_frames.count(stem)) continue;
     out.insert({ResidualKindName(ResidualKind::kBoardDepth), stem});
-    res->log.push_back("board depth of frame " + stem + ": at odds with the other frames' planes in the depth-only start; held back "
-                       "from the first solves and judged with the rest after them");
+    res->log.push_back("board depth of frame " + stem + ": among the " + std::to_string(n) + " of " +
+                       std::to_string(init.depth_worst_first.size()) + " board frames whose depth plane the depth-only start "
+                       "fits worst; held back from the first solves and judged with the rest after them");
     LOG(INFO) << "joint: " << res->log.back();
   }
   return out;
@@ -1053,7 +1058,7 @@ JointResult RunJoint(const CalibrationInput& in, const StagedResult& init, const
   if (const std::string why = options.Validate(); !why.empty()) throw Error("joint options: " + why);
   const auto t0 = std::chrono::steady_clock::now();
   JointResult res;
-  const std::set<std::pair<std::string, std::string>> provisional = AtOddsInTheStart(in, init, options, &res);
+  const std::set<std::pair<std::string, std::string>> provisional = AtOddsInTheStart(init, options, &res);
   JointOptions o = options;
   o.exclude.insert(provisional.begin(), provisional.end());
   JointRun run(in, o, &res);

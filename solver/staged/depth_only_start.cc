@@ -6,6 +6,7 @@
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
+#include <glog/logging.h>
 #include <opencv2/imgproc.hpp>
 
 #include "io/error.h"
@@ -69,6 +70,17 @@ bool FitLine(const std::vector<double>& x, const std::vector<double>& y, const s
   return true;
 }
 
+// How far T_ir_left leaves a left plane from the ir plane of the same board: along the ir plane's
+// normal, and the angle between the normals.
+struct PlaneGap {
+  double dist_mm, angle_deg;
+};
+PlaneGap GapUnder(const Plane& left, const Plane& ir, const Eigen::Matrix4d& T_ir_left) {
+  const double dist = std::abs(ir.d - left.d - ir.n.dot(T_ir_left.block<3, 1>(0, 3)));
+  const double cos = std::clamp((T_ir_left.block<3, 3>(0, 0) * left.n).dot(ir.n), -1.0, 1.0);
+  return {dist, std::acos(cos) * 180 / M_PI};
+}
+
 }  // namespace
 
 cv::Mat1b BoardMask(const BoardSpec& board, const Camera& ir, const Eigen::Matrix4d& T_ir_board, double shrink,
@@ -99,7 +111,7 @@ Plane FitDepthPlane(const cv::Mat1w& raw, const Camera& ir, const DepthCalibrati
       pts.push_back(z * ray / ray.z());
     }
   Plane f;
-  if (pts.size() < 100 || !FitPlane(pts, &f)) return Plane();
+  if (pts.size() < 100 || !FitPlaneAlongRays(pts, &f)) return Plane();
   // One refit without the points beyond 3 robust sigmas (board edges, a hand, the background).
   std::vector<double> r;
   for (const auto& p : pts) r.push_back(std::abs(f.n.dot(p) - f.d));
@@ -107,7 +119,7 @@ Plane FitDepthPlane(const cv::Mat1w& raw, const Camera& ir, const DepthCalibrati
   std::vector<Eigen::Vector3d> kept;
   for (size_t i = 0; i < pts.size(); ++i)
     if (r[i] <= limit) kept.push_back(pts[i]);
-  if (kept.size() < 100 || !FitPlane(kept, &f)) return Plane();
+  if (kept.size() < 100 || !FitPlaneAlongRays(kept, &f)) return Plane();
   return f;
 }
 
@@ -228,9 +240,28 @@ std::vector<int> ConsistentPlanes(const std::vector<Plane>& left, const std::vec
   return best.size() >= 3 ? best : all;
 }
 
+std::vector<std::string> RankByPlaneMisfit(const std::vector<Plane>& left, const std::vector<Plane>& ir,
+                                           const std::vector<std::string>& stems, const Eigen::Matrix4d& T_left_ir) {
+  const Eigen::Matrix4d T = InverseTransform(T_left_ir);
+  std::vector<std::pair<double, size_t>> misfit;
+  for (size_t i = 0; i < left.size(); ++i) {
+    const PlaneGap g = GapUnder(left[i], ir[i], T);
+    misfit.push_back({std::max(g.dist_mm / 10.0, g.angle_deg / 1.0), i});
+  }
+  std::stable_sort(misfit.begin(), misfit.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+  std::vector<std::string> out;
+  for (const auto& m : misfit) {
+    out.push_back(stems[m.second]);
+    VLOG(1) << "depth only: board frame " << stems[m.second] << ": its plane's misfit at the start's transform " << m.first;
+  }
+  return out;
+}
+
 void DepthOnlyStart(const CalibrationInput& in, const std::map<std::string, Eigen::Matrix4d>& T_left_board,
-                    RigCalibration* calib, std::vector<std::string>* log, std::vector<std::string>* disagreeing) {
+                    RigCalibration* calib, std::vector<std::string>* log, std::vector<std::string>* disagreeing,
+                    std::vector<std::string>* worst_first) {
   if (disagreeing) disagreeing->clear();
+  if (worst_first) worst_first->clear();
   const Camera ir = StartingDepthCamera(in, log);
   DepthCalibration depth;
   depth.measurement = in.spec.depth;
@@ -282,6 +313,8 @@ void DepthOnlyStart(const CalibrationInput& in, const std::map<std::string, Eige
     // Pairs no common transform explains first (planes through board and background): 3 deg and
     // 30 mm are loose for a start (the fitted planes agree to 0.5 deg and a few mm) and tight for a
     // plane that mixes two surfaces.
+    const std::vector<Plane> all_left = pl, all_ir = pi;
+    const std::vector<std::string> all_stems = stems;
     const std::vector<int> keep = ConsistentPlanes(pl, pi, 3.0, 30.0);
     if (keep.size() < pl.size()) {
       std::vector<Plane> kl, ki;
@@ -304,8 +337,8 @@ void DepthOnlyStart(const CalibrationInput& in, const std::map<std::string, Eige
       const Eigen::Matrix4d T = InverseTransform(T_left_ir);
       std::vector<double> dist(pl.size()), ang(pl.size());
       for (size_t i = 0; i < pl.size(); ++i) {
-        dist[i] = std::abs(pi[i].d - pl[i].d - pi[i].n.dot(T.block<3, 1>(0, 3)));
-        ang[i] = std::acos(std::clamp((T.block<3, 3>(0, 0) * pl[i].n).dot(pi[i].n), -1.0, 1.0)) * 180 / M_PI;
+        const PlaneGap g = GapUnder(pl[i], pi[i], T);
+        dist[i] = g.dist_mm, ang[i] = g.angle_deg;
       }
       const double dl = std::max(ThreeRobustSigmas(dist), 10.0), al = std::max(ThreeRobustSigmas(ang), 1.0);
       std::vector<Plane> kl, ki;
@@ -324,6 +357,7 @@ void DepthOnlyStart(const CalibrationInput& in, const std::map<std::string, Eige
       for (const auto& d : dropped) names += (names.empty() ? "" : ", ") + d;
       log->push_back("depth only: the depth of board frames " + names + " disagrees with the other frames' planes; left out of the start");
     }
+    if (pass == 2 && worst_first) *worst_first = RankByPlaneMisfit(all_left, all_ir, all_stems, T_left_ir);
     if (pass == 2) {
       s << "depth only: T_left_ir from " << pl.size() << " board planes (translation " << T_left_ir.block<3, 1>(0, 3).norm() << " mm)";
       if (disparity) s << ", Kinect c0 " << depth.params[3] << ", c1 " << depth.params[4] << " along the board rays";

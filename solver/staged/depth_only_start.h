@@ -27,8 +27,9 @@ Camera StartingDepthCamera(const CalibrationInput& in, std::vector<std::string>*
 
 
 // The plane of the depth pixels under `mask` (raw map -> mm with `depth` without its pattern, rays
-// through `ir` and depth's shift), least squares, refitted once without the points beyond 3 robust
-// sigmas (residuals/geometry.h's FitPlane both times). points == 0 when fewer than 100 pixels remain.
+// through `ir` and depth's shift), least squares along the rays, refitted once without the points
+// beyond 3 robust sigmas (residuals/geometry.h's FitPlaneAlongRays both times). points == 0 when fewer
+// than 100 pixels remain.
 Plane FitDepthPlane(const cv::Mat1w& raw, const Camera& ir, const DepthCalibration& depth, const cv::Mat1b& mask);
 
 // The depth pixels of a board frame: the inner corners' quadrilateral shrunk to `shrink` about its
@@ -55,12 +56,20 @@ Eigen::Matrix4d LeftFromIrByPlanes(const std::vector<Plane>& planes_left, const 
 std::vector<int> ConsistentPlanes(const std::vector<Plane>& planes_left, const std::vector<Plane>& planes_ir, double angle_deg,
                                   double dist_mm);
 
+// The stems of plane pairs ordered by how far T_left_ir leaves them apart, worst first: the larger of
+// the distance along the depth plane's normal over 10 mm and the angle between the normals over 1 deg
+// (the start's floors below). Ties keep the input order.
+std::vector<std::string> RankByPlaneMisfit(const std::vector<Plane>& planes_left, const std::vector<Plane>& planes_ir,
+                                           const std::vector<std::string>& stems, const Eigen::Matrix4d& T_left_ir);
+
 // Both steps over the board frames with a left pose and a depth map, twice (the second with the
-// board masks from the first transform). Fills calib->cameras["ir"] and calib->T_left_ir, and
+// board masks from the first transform). Fills calib->cameras["ir"] and calib->T_left_ir,
 // `disagreeing` (when given) with the board frames whose depth plane the second pass left out (no
 // common transform with the others, or off it by more than 3 robust sigmas and 10 mm or 1 deg: a
-// board that moved between the colour image and the depth map).
+// board that moved between the colour image and the depth map), and `worst_first` (when given) with
+// every board frame of the second pass, RankByPlaneMisfit at the final transform.
 void DepthOnlyStart(const CalibrationInput& in, const std::map<std::string, Eigen::Matrix4d>& T_left_board,
-                    RigCalibration* calib, std::vector<std::string>* log, std::vector<std::string>* disagreeing = nullptr);
+                    RigCalibration* calib, std::vector<std::string>* log, std::vector<std::string>* disagreeing = nullptr,
+                    std::vector<std::string>* worst_first = nullptr);
 
 }  // namespace rigcal

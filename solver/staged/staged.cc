@@ -330,7 +330,7 @@ StagedResult RunStaged(const CalibrationInput& in, const StagedOptions& o) {
     if (BoardPoseFromCorners(left, in.spec.board, o2.points, &T)) res.T_left_board[o2.stem] = T;
     else res.log.push_back("left " + o2.stem + ": no board pose from its corners");
   }
-  if (IsDepthOnly(in)) DepthOnlyStart(in, res.T_left_board, &res.calib, &res.log, &res.depth_disagreeing);
+  if (IsDepthOnly(in)) DepthOnlyStart(in, res.T_left_board, &res.calib, &res.log, &res.depth_disagreeing, &res.depth_worst_first);
   if (in.spec.has_depth) {
     DepthCalibration depth;
     depth.measurement = in.spec.depth;

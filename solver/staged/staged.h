@@ -86,6 +86,8 @@ struct StagedResult {
   // A depth-only sensor's board frames whose depth plane the start found at odds with the others
   // (DepthOnlyStart): the joint leaves their board depth out.
   std::vector<std::string> depth_disagreeing;
+  // Every board frame of that start, by its plane's misfit at the start's transform, worst first.
+  std::vector<std::string> depth_worst_first;
 };
 
 // Throws rigcal::Error when the data cannot support a step that the rig needs (too few views).

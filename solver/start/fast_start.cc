@@ -262,7 +262,7 @@ StagedResult FastStart(const CalibrationInput& in, int threads, double max_rms_p
     (std::string(name) == "right" ? res.calib.T_left_right : res.calib.T_left_ir) = T;
   }
   if (res.calib.Has("right")) res.rect = ComputeRectification(res.calib);
-  if (depth_only) DepthOnlyStart(in, res.T_left_board, &res.calib, &res.log, &res.depth_disagreeing);
+  if (depth_only) DepthOnlyStart(in, res.T_left_board, &res.calib, &res.log, &res.depth_disagreeing, &res.depth_worst_first);
   if (in.spec.has_depth && res.calib.Has("ir")) {
     DepthCalibration depth;
     depth.measurement = in.spec.depth;

@@ -172,9 +172,10 @@ TEST(DepthOnly, StagedStartSurvivesPlanesFittedAcrossTwoSurfaces) {
   const StagedResult staged = RunStaged(InputFromSimulation(sim), so);
   ASSERT_TRUE(staged.calib.T_left_ir.has_value());
   const TransformError te = CompareTransform(*sim.truth.T_left_ir, *staged.calib.T_left_ir);
-  // Measured 28.6 mm and 2.25 deg (the planes come through the start's f = 0.9 w, 1.7% short); the
-  // joint from it ends at 7.4 mm and 0.48 deg (`rigcal calibrate --start staged`; 1.5 mm before the
-  // board pixels were chosen again; T_left_ir's sigmas on this data are 3-13 mm per axis).
+  std::cout << "kinect-v1 seed 1110870, staged start: T_left_ir " << te.translation_mm << " mm, " << te.rotation_deg << " deg\n";
+  // Measured 29.7 mm and 1.79 deg with the planes fitted along the rays (28.6 mm and 2.25 deg by total
+  // least squares before 2026-12-25; the planes come through the start's f = 0.9 w, 1.7% short).
+  // T_left_ir's sigmas on this data are 3-13 mm per axis.
   EXPECT_LT(te.translation_mm, 60.0);
   EXPECT_LT(te.rotation_deg, 4.0);
   std::string log;
@@ -183,9 +184,10 @@ TEST(DepthOnly, StagedStartSurvivesPlanesFittedAcrossTwoSurfaces) {
 }
 
 // kinect-v1 at observation level, seed 1134627 (a study's realization, 5.3 sigma off before): the
-// staged start's T_left_ir is 50 mm off, its board masks take background pixels for board, and the
+// staged start's T_left_ir was 50 mm off, its board masks took background pixels for board, and the
 // joint stayed there (60.5 mm). The board pixels chosen again after the first solve: 2.68 mm and
-// 0.10 deg (from the truth's masks: 3.04 mm).
+// 0.10 deg (from the truth's masks: 3.04 mm). Since the start's planes are fitted along the rays
+// (2026-12-25) it starts 19 mm off, so the test moves it 30 mm further along x.
 TEST(DepthOnly, BoardPixelsAreChosenAgainAfterTheFirstSolve) {
   Scenario sc = ReadScenario(ScenarioPath("kinect-v1"));
   sc.level = SimulationLevel::kObservations;
@@ -193,7 +195,8 @@ TEST(DepthOnly, BoardPixelsAreChosenAgainAfterTheFirstSolve) {
   const CalibrationInput in = InputFromSimulation(sim);
   StagedOptions so;
   so.compare_models = false;
-  const StagedResult staged = RunStaged(in, so);
+  StagedResult staged = RunStaged(in, so);
+  (*staged.calib.T_left_ir)(0, 3) += 30.0;
   ASSERT_GT(CompareTransform(*sim.truth.T_left_ir, *staged.calib.T_left_ir).translation_mm, 20.0) << "the start is no longer far off";
   JointOptions jo;
   jo.covariance = false;
@@ -202,6 +205,7 @@ TEST(DepthOnly, BoardPixelsAreChosenAgainAfterTheFirstSolve) {
   for (const auto& l : r.log) log += l + "\n";
   EXPECT_NE(log.find("chosen again"), std::string::npos) << log;
   const TransformError te = CompareTransform(*sim.truth.T_left_ir, *r.calib.T_left_ir);
+  std::cout << "kinect-v1 seed 1134627 from a start 30 mm further off: T_left_ir " << te.translation_mm << " mm, " << te.rotation_deg << " deg\n";
   EXPECT_LT(te.translation_mm, 8.0);
   EXPECT_LT(te.rotation_deg, 0.3);
 }

@@ -183,32 +183,47 @@ TEST(RealLikeScenarios, KinectV1RealMovedFrameHeldBackFromTheFirstSolves) {
   EXPECT_LT(std::abs(r.calib.cameras.at("ir").fx() - sim.truth.cameras.at("ir").fx()), 3.0);
 }
 
-// kinect-v1-handheld at the image level, seed 22: 5 of its 24 board frames have their depth from a
-// board moved 30-120 mm (sim.inconsistent). The first solve fits them in part, so honest frames' depth
-// medians grow too; frame 000's was 1.33 sigmas of the depth noise (12.2 of its pose) after three
-// others had gone, under the judge's former floor of 1.5, and T_left_ir ended 24.1 mm off (30.9 mm at
-// every depth pixel). With the floor at 1.0: 000, 011, 014 and 021 left out and no honest frame,
-// 1.49 mm (007 goes through its colour corners, 5.31 sigmas off, and its depth with them).
-TEST(RealLikeScenarios, KinectV1HandheldFifthOfTheFramesMoved) {
-  const SimulatedDataset sim = Simulate(ReadScenario(test::ScenarioPath("kinect-v1-handheld")), 22);
-  ASSERT_EQ(sim.inconsistent.size(), 5u);
+// kinect-v1-handheld at the image level, every 4th depth pixel, without the covariance: each board
+// frame whose depth the joint leaves out must be a moved one (sim.inconsistent); the count of those
+// out, and T_left_ir's error.
+TransformError HandheldMovedFramesLeftOut(int seed, int* moved_out) {
+  const SimulatedDataset sim = Simulate(ReadScenario(test::ScenarioPath("kinect-v1-handheld")), seed);
+  EXPECT_EQ(sim.inconsistent.size(), 5u);
   const CalibrationInput in = InputFromSimulation(sim);
   JointOptions o;
   o.depth_step_px = 4;
   o.covariance = false;
   const JointResult r = RunJoint(in, FastStart(in), o);
-  int moved_out = 0;
+  *moved_out = 0;
   for (const FrameRejection& f : r.rejected) {
     if (f.type != "board depth") continue;
     EXPECT_EQ(sim.inconsistent.count(f.stem), 1u) << "an honest frame's depth left out: " << f.Describe("disparity");
-    moved_out += sim.inconsistent.count(f.stem) > 0;
+    *moved_out += sim.inconsistent.count(f.stem) > 0;
   }
-  EXPECT_GE(moved_out, 4);
   const TransformError e = CompareTransform(*sim.truth.T_left_ir, *r.calib.T_left_ir);
-  std::cout << "kinect-v1-handheld image level seed 22: " << moved_out << " of 5 moved frames' depth left out, T_left_ir "
+  std::cout << "kinect-v1-handheld image level seed " << seed << ": " << *moved_out << " of 5 moved frames' depth left out, T_left_ir "
             << e.translation_mm << " mm, " << e.rotation_deg << " deg\n";
-  EXPECT_LT(e.translation_mm, 4.0);
-  EXPECT_LT(e.rotation_deg, 0.3);
+  return e;
+}
+
+// kinect-v1-handheld, seeds 22 and 24: 5 of their 24 board frames have their depth from a board moved
+// 30-120 mm. Seed 22: the first solve fits them in part, so honest frames' depth medians grow too;
+// frame 000's was 1.33 sigmas of the depth noise (12.2 of its pose) after three others had gone, under
+// the judge's former floor of 1.5, and T_left_ir ended 24.1 mm off (30.9 mm at every depth pixel);
+// with the floor at 1.0, 1.49 mm. Seed 24: the depth-only start's bar (10 mm or 1 deg off the planes' consensus) names 3 of the 5
+// moved frames; the other two sit among the 30% it fits worst and are held back with them. Before
+// (2026-12-25), only the frames beyond the bar were candidates, and as more than 10% of the frames
+// they all went in: the depth stage fitted them and T_left_ir ended 19.0 mm off (every depth pixel,
+// `rigcal calibrate`), flagged by the guard. Measured now: seed 22 5 of 5 out, 1.46 mm; seed 24 5 of
+// 5, 1.50 mm.
+TEST(RealLikeScenarios, KinectV1HandheldFifthOfTheFramesMoved) {
+  for (int seed : {22, 24}) {
+    int moved_out = 0;
+    const TransformError e = HandheldMovedFramesLeftOut(seed, &moved_out);
+    EXPECT_GE(moved_out, 4) << "seed " << seed;
+    EXPECT_LT(e.translation_mm, 4.0) << "seed " << seed;
+    EXPECT_LT(e.rotation_deg, 0.3) << "seed " << seed;
+  }
 }
 
 // Image level, seed 1: the 16-bit IR images are stretched and said to be; the symmetric, white-cornered
