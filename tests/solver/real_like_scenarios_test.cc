@@ -210,12 +210,12 @@ TransformError HandheldMovedFramesLeftOut(int seed, int* moved_out) {
 // 30-120 mm. Seed 22: the first solve fits them in part, so honest frames' depth medians grow too;
 // frame 000's was 1.33 sigmas of the depth noise (12.2 of its pose) after three others had gone, under
 // the judge's former floor of 1.5, and T_left_ir ended 24.1 mm off (30.9 mm at every depth pixel);
-// with the floor at 1.0, 1.49 mm. Seed 24: the depth-only start's bar (10 mm or 1 deg off the planes' consensus) names 3 of the 5
-// moved frames; the other two sit among the 30% it fits worst and are held back with them. Before
-// (2026-12-25), only the frames beyond the bar were candidates, and as more than 10% of the frames
-// they all went in: the depth stage fitted them and T_left_ir ended 19.0 mm off (every depth pixel,
-// `rigcal calibrate`), flagged by the guard. Measured now: seed 22 5 of 5 out, 1.46 mm; seed 24 5 of
-// 5, 1.50 mm.
+// with the floor at 1.0, 1.49 mm. Seed 24: the depth-only start's bar (10 mm or 1 deg off the planes'
+// consensus) names 4 of the 5 moved frames and one honest; the fifth (023) ranks 7th of 24 and is held
+// back with them. Before (2026-12-25), with the planes fitted by total least squares, the bar named 8
+// (4 moved), over 10% of the frames, and all went in: the depth stage fitted them and T_left_ir ended
+// 19.0 mm off (every depth pixel, `rigcal calibrate`), flagged by the guard. Measured now: seed 22 5 of
+// 5 out, 1.46 mm; seed 24 5 of 5, 1.50 mm.
 TEST(RealLikeScenarios, KinectV1HandheldFifthOfTheFramesMoved) {
   for (int seed : {22, 24}) {
     int moved_out = 0;

@@ -85,7 +85,7 @@ TEST(DepthOnly, PlanesNoTransformExplainsAreLeftOut) {
 }
 
 // Four exact pairs and four moved by hand: 12 mm along the normal (1.2 of the 10 mm unit), 25 mm
-// (2.5), 0.5 deg (0.5 of the 1 deg unit; its distance moves by 0.2 mm) and 4 mm (0.4). Worst first:
+// (2.5), 0.5 deg (0.5 of the 1 deg unit; its distance moves by under 0.1 mm) and 4 mm (0.4). Worst first:
 // 25 mm, 12 mm, 0.5 deg, 4 mm, then the exact ones.
 TEST(DepthOnly, PlanesRankedByTheirMisfitWorstFirst) {
   const Eigen::Matrix4d T_ir_left = MakeTransform(Rot(0.004, 0.006, -0.002), Eigen::Vector3d(-25.0, 0.4, 1.1));
