@@ -26,9 +26,10 @@ bool FitPlane(const std::vector<Eigen::Vector3d>& points, Plane* plane, double o
 // The plane through depth points X = Z (x, y, 1) seen from the origin, fitted where their error lies:
 // along the rays, as 1 / Z = a x + b y + c by ordinary least squares (n = (a, b, c) / |(a, b, c)|,
 // d = 1 / |(a, b, c)|). A total least squares fit treats depth noise as if it were isotropic and
-// tilts a small, tilted, far plane towards the rays: on kinect-v1-handheld seed 23 (a print of 8x5
-// squares of 30 mm) a board at 1.9 m came out 4.8 deg and 139 mm off at the true calibration, along
-// the rays 0.4 deg and 15 mm (docs/joint.md, "Frames left out").
+// tilts a small, tilted, far plane towards the rays: on kinect-v1-handheld seed 23 without its depth
+// pattern and moved frames (a print of 8x5 squares of 30 mm) a board at 1.9 m came out 4.8 deg and
+// 139 mm off at the true calibration, along the rays 0.26 deg and 1.2 mm (docs/joint.md, "Frames
+// left out").
 // Returns false for fewer than 3 points, points behind the origin, or rays on one line.
 bool FitPlaneAlongRays(const std::vector<Eigen::Vector3d>& points, Plane* plane);
 

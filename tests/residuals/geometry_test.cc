@@ -88,8 +88,9 @@ TEST(FitPlaneAlongRays, ExactPlaneByHand) {
 // A print of 168 x 96 mm (the inner corners of kinect-v1-handheld's 8x5 board shrunk to 80%) at 1.9 m,
 // its short side receding at 60 deg, 8 mm of depth noise along each ray (Kinect disparity there): the
 // plane's normal is n = e1 x e2 = (0, -sin 60, cos 60), d = 1900 cos 60 = 950 mm. Total least squares
-// takes the noise as isotropic and tilts the plane towards the rays (by about s^2 sin 2a / (2 w^2) for
-// noise s across a width w: 2.1 deg); along the rays the fit is unbiased. Over 200 draws (seeds 0-199):
+// takes the noise as isotropic and tilts the plane towards the rays (by about s^2 sin 2a / (2 q^2) for
+// noise s and points spread q = w / sqrt 12 across the receding width w: 2.1 deg for w = 96 mm);
+// along the rays the fit is unbiased. Over 200 draws (seeds 0-199):
 // along the rays d off by 0.06 mm on average, at worst 0.69 deg and 20 mm; total least squares d
 // off by -53 mm on average, at least 1.24 deg and 35 mm. This draw: 0.24 deg and 6.9 mm against 2.0 deg
 // and 58 mm.
